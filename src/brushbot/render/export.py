@@ -1,0 +1,107 @@
+"""Exact export raster at any resolution (OpenCV, sub-pixel precise), from the shared geometry.
+
+Each stroke is drawn as the swept disc along its sampled centre line: filled circles at the
+samples and convex quads between them, all with the stroke's colour. Pieces of one stroke share a
+colour, so their overlapping anti-aliased edges leave no seams; opacity makes the paint order the
+only thing that matters, as with a real brush.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import cv2
+
+from brushbot.core.geometry import bezier_points
+from brushbot.core.painting import Painting
+
+#: Fixed-point bits for OpenCV's sub-pixel drawing.
+SHIFT = 6
+_ONE = 1 << SHIFT
+#: OpenCV's anti-aliased fills spread ~0.65 px beyond the exact outline (measured on discs and
+#: squares against their true areas); drawing that much inside makes the coverage exact.
+AA_SPREAD_PX = 0.65
+
+
+def samples_for(width_px: int, max_length: float) -> int:
+    """Centre-line samples so the chord error stays below ~0.1 px at this resolution."""
+    return int(np.clip(np.ceil(np.sqrt(max_length * width_px) * 1.2), 8, 96))
+
+
+#: Below this width the raster is drawn supersampled without anti-aliasing and area-averaged
+#: down: OpenCV's anti-aliased discs are a fraction of a pixel off at small radii.
+SUPERSAMPLE_BELOW_PX = 1024
+
+
+def supersampling(width_px: int) -> int:
+    return 1 if width_px >= SUPERSAMPLE_BELOW_PX else min(8, -(-SUPERSAMPLE_BELOW_PX // width_px))
+
+
+def draw_strokes(
+    canvas: np.ndarray, ctrl: np.ndarray, rgb: np.ndarray, radius: float, width_px: int,
+) -> np.ndarray:
+    """Draw strokes (canvas units) onto a uint8 RGB canvas in place and return it."""
+    if len(ctrl) == 0:
+        return canvas
+    ss = supersampling(width_px)
+    if ss > 1:
+        h, w = canvas.shape[:2]
+        big = cv2.resize(canvas, (w * ss, h * ss), interpolation=cv2.INTER_NEAREST)
+        _draw(big, ctrl, rgb, radius, width_px * ss, cv2.LINE_8)
+        canvas[...] = cv2.resize(big, (w, h), interpolation=cv2.INTER_AREA)
+        return canvas
+    return _draw(canvas, ctrl, rgb, radius, width_px, cv2.LINE_AA)
+
+
+def _draw(
+    canvas: np.ndarray, ctrl: np.ndarray, rgb: np.ndarray, radius: float, width_px: int,
+    line_type: int,
+) -> np.ndarray:
+    n_samples = samples_for(width_px, float(np.max(np.ptp(ctrl, axis=1))) + 1e-6)
+    t = np.linspace(0.0, 1.0, n_samples + 1)
+    # OpenCV pixel centres are at integer coordinates; ours at +0.5.
+    pts = bezier_points(ctrl, t) * width_px - 0.5  # (N, T, 2)
+    spread = AA_SPREAD_PX if line_type == cv2.LINE_AA else 0.0
+    r = max(radius * width_px - spread, 0.25)
+    r_fixed = int(round(r * _ONE))
+    colors = np.clip(np.asarray(rgb) * 255.0 + 0.5, 0, 255).astype(np.int32)
+    fixed = np.round(pts * _ONE).astype(np.int64)
+    d = np.diff(pts, axis=1)
+    norm = np.linalg.norm(d, axis=-1, keepdims=True)
+    nrm = np.where(norm > 1e-9, np.stack([-d[..., 1], d[..., 0]], -1) / np.maximum(norm, 1e-9), 0.0) * r
+    left = np.round((pts[:, :-1] + nrm) * _ONE).astype(np.int64)
+    right = np.round((pts[:, :-1] - nrm) * _ONE).astype(np.int64)
+    left2 = np.round((pts[:, 1:] + nrm) * _ONE).astype(np.int64)
+    right2 = np.round((pts[:, 1:] - nrm) * _ONE).astype(np.int64)
+    for i in range(len(ctrl)):
+        color = tuple(int(c) for c in colors[i])
+        for j in range(n_samples + 1):
+            cv2.circle(canvas, (int(fixed[i, j, 0]), int(fixed[i, j, 1])), r_fixed, color, -1,
+                       line_type, SHIFT)
+        for j in range(n_samples):
+            quad = np.array([left[i, j], left2[i, j], right2[i, j], right[i, j]], dtype=np.int32)
+            cv2.fillConvexPoly(canvas, quad, color, line_type, SHIFT)
+    return canvas
+
+
+def blank_canvas(painting: Painting, width_px: int) -> np.ndarray:
+    h, w = painting.canvas.pixel_size(width_px)
+    bg = np.clip(np.asarray(painting.canvas.background) * 255 + 0.5, 0, 255).astype(np.uint8)
+    return np.broadcast_to(bg, (h, w, 3)).copy()
+
+
+def render_painting(painting: Painting, width_px: int, upto: int | None = None) -> np.ndarray:
+    """The painting (first ``upto`` strokes) as uint8 RGB ``(H, W, 3)``."""
+    n = len(painting) if upto is None else upto
+    canvas = blank_canvas(painting, width_px)
+    return draw_strokes(canvas, painting.ctrl[:n], painting.rgb[:n], painting.brush.radius, width_px)
+
+
+def render_frames(painting: Painting, width_px: int, counts: list[int]) -> list[np.ndarray]:
+    """Snapshots after each stroke count in ``counts`` (ascending), drawn incrementally."""
+    canvas = blank_canvas(painting, width_px)
+    frames, done = [], 0
+    for c in counts:
+        draw_strokes(canvas, painting.ctrl[done:c], painting.rgb[done:c], painting.brush.radius, width_px)
+        done = c
+        frames.append(canvas.copy())
+    return frames
