@@ -1,0 +1,265 @@
+"""strokes → steps: travel with the brush up, down, follow the Bézier, up; dips, cleans, prompts.
+
+Every stroke is sampled so the polyline the arm follows stays within ``chord_mm`` of the planned
+quadratic Bézier (the bound |B''|·h²/8 of a quadratic's chord error is exact enough to size the
+steps). Long brush-up moves are cut into short legs so joint-space interpolation between
+waypoints cannot sag into the paper.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from brushbot.core.geometry import arc_length
+from brushbot.core.painting import Painting, rgb_to_hex
+from brushbot.robot import kinematics
+from brushbot.robot.calibration import Calibration
+from brushbot.robot.errors import UnreachableError
+from brushbot.robot.ordering import group_colors
+from brushbot.robot.placement import Placement, place
+from brushbot.robot.plan import Plan, Step, Unit
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class CompileOptions:
+    window: int = 1  #: colour-grouping window in strokes (1 = the planned order)
+    chord_mm: float = 0.5  #: largest distance between the followed polyline and the curve
+    max_segment_mm: float = 10.0  #: longest painted step
+    travel_segment_mm: float = 25.0  #: longest brush-up step
+    paint_budget_mm: float | None = None  #: overrides the calibration's paint budget
+
+
+def sample_stroke(ctrl_mm: np.ndarray, chord_mm: float, max_segment_mm: float) -> np.ndarray:
+    """Waypoints ``(K, 2)`` along one quadratic Bézier, end points included."""
+    p0, p1, p2 = np.asarray(ctrl_mm, dtype=np.float64)
+    acc = float(np.linalg.norm(2.0 * (p0 - 2.0 * p1 + p2)))  # |B''|, constant for a quadratic
+    n_chord = int(np.ceil(np.sqrt(acc / (8.0 * chord_mm)))) if acc > 0 else 1
+    n_len = int(np.ceil(float(arc_length(ctrl_mm)) / max_segment_mm))
+    n = max(1, n_chord, n_len)
+    t = np.linspace(0.0, 1.0, n + 1)[:, None]
+    u = 1.0 - t
+    return u * u * p0 + 2.0 * u * t * p1 + t * t * p2
+
+
+def _legs(a: np.ndarray, b: np.ndarray, max_len: float) -> list[np.ndarray]:
+    d = float(np.linalg.norm(b - a))
+    n = max(1, int(np.ceil(d / max_len)))
+    return [a + (b - a) * (k / n) for k in range(1, n + 1)]
+
+
+def palette_of(painting: Painting) -> tuple[np.ndarray, list[str], list[float]]:
+    """Colour index per stroke, hex per colour and share per colour (strokes without a palette
+    index get one colour per distinct RGB)."""
+    colors = [p.hex for p in painting.palette]
+    shares = [p.share for p in painting.palette]
+    idx = painting.color.copy()
+    for i in np.nonzero(idx < 0)[0]:
+        h = rgb_to_hex(painting.rgb[i])
+        if h not in colors:
+            colors.append(h)
+            shares.append(0.0)
+        idx[i] = colors.index(h)
+    if len(idx):
+        counts = np.bincount(idx, weights=painting.lengths(), minlength=len(colors))
+        for c in range(len(colors)):
+            if shares[c] == 0.0 and counts.sum() > 0:
+                shares[c] = float(counts[c] / counts.sum())
+    return idx, colors, shares
+
+
+class _Builder:
+    """Accumulates steps and units while tracking where the brush is."""
+
+    def __init__(self, cal: Calibration, opts: CompileOptions, placement: Placement) -> None:
+        self.cal, self.opts, self.pl = cal, opts, placement
+        corners = [cal.paper.tl, cal.paper.tr, cal.paper.bl]
+        stations = [*cal.pots, cal.water, cal.towel]
+        top = max(max(s[2] + cal.rim_mm for s in stations), max(c[2] for c in corners))
+        self.safe_z = top + cal.clearance_mm
+        self.steps: list[Step] = []
+        self.units: list[Unit] = []
+        self.pos = np.asarray(cal.park, dtype=np.float64)
+        self.high = True  # the brush is at station height (not just over the paper)
+
+    def _emit(self, kind: str, p: np.ndarray, speed: float) -> None:
+        self.steps.append(Step(kind, (float(p[0]), float(p[1]), float(p[2])), speed, len(self.units)))
+        self.pos = np.asarray(p, dtype=np.float64)
+
+    def _close(self, kind: str, start: int, **kw) -> None:
+        self.units.append(Unit(kind, start, len(self.steps), **kw))
+
+    def travel(self, target: np.ndarray, high: bool, kind: str = "travel") -> None:
+        """Brush-up move: straight over the paper, or up to the safe height and across."""
+        c = self.cal
+        target = np.asarray(target, dtype=np.float64)
+        pts: list[np.ndarray] = []
+        if high or self.high:
+            z = self.safe_z
+            up = np.array([self.pos[0], self.pos[1], z])
+            over = np.array([target[0], target[1], z])
+            for a, b in ((self.pos, up), (up, over), (over, target)):
+                if np.linalg.norm(b - a) > 1e-6:
+                    pts += _legs(a, b, self.opts.travel_segment_mm)
+        else:
+            pts = _legs(self.pos, target, self.opts.travel_segment_mm)
+        for p in pts:
+            vertical = abs(p[2] - self.pos[2]) > np.hypot(*(p[:2] - self.pos[:2]))
+            self._emit(kind, p, c.vertical_deg_s if vertical else c.travel_deg_s)
+        self.high = high
+
+    def park(self) -> None:
+        s = len(self.steps)
+        self.travel(np.asarray(self.cal.park), high=True, kind="park")
+        if len(self.steps) == s:  # already parked: still a unit, so resume lands somewhere sane
+            self._emit("park", self.pos, self.cal.travel_deg_s)
+        self._close("park", s)
+
+    def prompt(self, color: int, pot: int) -> None:
+        self.park()
+        s = len(self.steps)
+        self._emit("prompt", self.pos, 0.0)
+        self._close("prompt", s, color=color, pot=pot)
+
+    def dip(self, color: int, pot: int) -> None:
+        c, s = self.cal, len(self.steps)
+        p = np.asarray(c.pots[pot], dtype=np.float64)
+        self.travel(p + [0, 0, c.rim_mm + c.clearance_mm], high=True)
+        self._emit("dip", p, c.vertical_deg_s)
+        for dx in (4.0, -4.0, 0.0):  # stir a little to load the brush evenly
+            self._emit("dip", p + [dx, 0, 0], c.vertical_deg_s)
+        self._emit("dip", p + [0, 0, c.rim_mm + c.clearance_mm], c.vertical_deg_s)
+        self._close("dip", s, color=color, pot=pot)
+
+    def clean(self, color: int) -> None:
+        c, s = self.cal, len(self.steps)
+        w = np.asarray(c.water, dtype=np.float64)
+        self.travel(w + [0, 0, c.rim_mm + c.clearance_mm], high=True)
+        self._emit("clean", w, c.vertical_deg_s)
+        for k in range(c.wiggles):
+            self._emit("clean", w + [0, 8.0 if k % 2 == 0 else -8.0, 0], c.travel_deg_s)
+        self._emit("clean", w, c.travel_deg_s)
+        self._emit("clean", w + [0, 0, c.rim_mm + c.clearance_mm], c.vertical_deg_s)
+        t = np.asarray(c.towel, dtype=np.float64)
+        self.travel(t + [0, 0, c.clearance_mm], high=True)
+        self._emit("clean", t, c.vertical_deg_s)
+        self._emit("clean", t + [c.wipe_mm, 0, 0], c.paint_deg_s)
+        self._emit("clean", t + [c.wipe_mm, 0, c.clearance_mm], c.vertical_deg_s)
+        self._close("clean", s, color=color)
+
+    def stroke(self, index: int, color: int, samples_mm: np.ndarray, length: float) -> None:
+        c, s = self.cal, len(self.steps)
+        touch = self.pl.to_robot(samples_mm)
+        press = touch - [0, 0, c.press_mm]
+        self.travel(touch[0] + [0, 0, c.clearance_mm], high=False)
+        self._emit("down", press[0], c.vertical_deg_s)
+        for p in press[1:]:
+            self._emit("paint", p, c.paint_deg_s)
+        self._emit("up", touch[-1] + [0, 0, c.clearance_mm], c.vertical_deg_s)
+        self._close("stroke", s, stroke=index, color=color, length_mm=length)
+
+
+def assign_pots(sequence: list[int], n_pots: int) -> list[tuple[int, int, bool]]:
+    """For each colour change in ``sequence``: (colour, pot, needs filling), evicting the colour
+    used again latest (Belady) when every pot is taken."""
+    pots: list[int | None] = [None] * n_pots
+    out = []
+    for i, col in enumerate(sequence):
+        if col in pots:
+            out.append((col, pots.index(col), False))
+            continue
+        if None in pots:
+            k = pots.index(None)
+        else:
+            rest = sequence[i + 1 :]
+            k = max(range(n_pots), key=lambda p: rest.index(pots[p]) if pots[p] in rest else len(rest))
+        pots[k] = col
+        out.append((col, k, True))
+    return out
+
+
+def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | None = None) -> Plan:
+    """The whole job; raises :class:`UnreachableError` listing what the arm cannot reach."""
+    opts = opts or CompileOptions()
+    budget = opts.paint_budget_mm if opts.paint_budget_mm is not None else cal.paint_budget_mm
+    placement = place(cal, painting.canvas)
+    color_idx, colors, shares = palette_of(painting)
+    mm = painting.canvas.width_mm
+    ctrl_mm = painting.ctrl * mm
+    order = group_colors(color_idx, opts.window, ctrl_mm if opts.window > 1 else None)
+    lengths = painting.lengths() * mm if len(painting) else np.zeros(0)
+
+    runs = [int(color_idx[i]) for k, i in enumerate(order)
+            if k == 0 or color_idx[i] != color_idx[order[k - 1]]]
+    changes = assign_pots(runs, len(cal.pots))
+    b = _Builder(cal, opts, placement)
+    stats: dict[str, dict[int, int]] = {"dips": {}, "cleans": {}, "strokes": {}}
+    # Ask for every pot's first paint up front, so the human mixes them in one go.
+    upfront, seen = [], set()
+    for k, (_col, pot, fill) in enumerate(changes):
+        if fill and pot not in seen:
+            upfront.append(k)
+            seen.add(pot)
+    for k in upfront:
+        b.prompt(changes[k][0], changes[k][1])
+    loaded, pot, used, run = -1, -1, 0.0, -1
+    for i in order:
+        col = int(color_idx[i])
+        if col != loaded:
+            if loaded >= 0:
+                b.clean(loaded)
+                stats["cleans"][loaded] = stats["cleans"].get(loaded, 0) + 1
+            run += 1
+            _, pot, fill = changes[run]
+            if fill and run not in upfront:
+                b.prompt(col, pot)
+            loaded, used = col, float("inf")
+        if used + lengths[i] > budget or used == float("inf"):
+            b.dip(col, pot)
+            stats["dips"][col] = stats["dips"].get(col, 0) + 1
+            used = 0.0
+        b.stroke(i, col, sample_stroke(ctrl_mm[i], opts.chord_mm, opts.max_segment_mm), float(lengths[i]))
+        stats["strokes"][col] = stats["strokes"].get(col, 0) + 1
+        used += lengths[i]
+    if loaded >= 0:
+        b.clean(loaded)
+        stats["cleans"][loaded] = stats["cleans"].get(loaded, 0) + 1
+    b.park()
+
+    tips = np.array([s.tip for s in b.steps], dtype=np.float64).reshape(-1, 3)
+    ik = kinematics.inverse(cal, tips)
+    _check_reachable(ik.ok, b, painting, cal)
+    return Plan(steps=b.steps, units=b.units, servo=ik.servo, order=order, colors=colors,
+                shares=shares, stats=stats)
+
+
+def _check_reachable(ok: np.ndarray, b: _Builder, painting: Painting, cal: Calibration) -> None:
+    if ok.all():
+        return
+    bad_strokes: list[int] = []
+    bad_places: list[str] = []
+    for k in np.nonzero(~ok)[0]:
+        u = b.units[b.steps[int(k)].unit]
+        if u.kind == "stroke":
+            sid = int(painting.ids[u.stroke])
+            if sid not in bad_strokes:
+                bad_strokes.append(sid)
+        else:
+            where = {"dip": f"pot {u.pot + 1}", "clean": "water/towel", "park": "park position",
+                     "prompt": "park position"}.get(u.kind, u.kind)
+            if where not in bad_places:
+                bad_places.append(where)
+    parts = []
+    if bad_strokes:
+        shown = ", ".join(str(s) for s in bad_strokes[:10])
+        more = f" and {len(bad_strokes) - 10} more" if len(bad_strokes) > 10 else ""
+        parts.append(f"{len(bad_strokes)} strokes (ids {shown}{more})")
+    if bad_places:
+        parts.append(", ".join(bad_places))
+    raise UnreachableError(
+        "the arm cannot reach " + "; ".join(parts)
+        + f" with this calibration (max brush tilt {cal.max_tilt_deg:.0f}°); nothing was moved"
+    )

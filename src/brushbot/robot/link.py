@@ -1,0 +1,134 @@
+"""Talking to the firmware reliably: sequence numbers, timeouts, retransmission, reset detection.
+
+Read timeouts return short data (they do not raise), so every wait runs against a deadline; a
+vanished port raises SerialException, which becomes :class:`LinkLost`. A boot banner arriving
+while a reply is awaited means the board reset: :class:`BoardReset`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import serial
+
+from brushbot.robot import protocol as P
+from brushbot.robot.errors import BoardReset, DeviceError, LinkLost
+
+#: Extra seconds allowed beyond the move's expected duration before a command is sent again.
+ACK_MARGIN_S = 1.5
+RETRIES = 6
+
+
+class Link:
+    def __init__(self, ser: serial.SerialBase, *, margin_s: float = ACK_MARGIN_S,
+                 retries: int = RETRIES, log: Callable[[str], None] | None = None) -> None:
+        self.ser = ser
+        self.port = getattr(ser, "port", "?")
+        #: 0 for the simulator (moves take no wall time), 1 for a real arm.
+        self.time_scale = float(getattr(ser, "time_scale", 1.0))
+        self.margin_s = margin_s
+        self.retries = retries
+        self.seq = 0
+        self.log = log
+        self._buf = b""
+        self.banner: P.Banner | None = None
+        self.retransmits = 0
+        self.garbage = 0
+
+    # --- low level -----------------------------------------------------------------------------
+    def _read_line(self, deadline: float) -> bytes | None:
+        while True:
+            if b"\n" in self._buf:
+                line, self._buf = self._buf.split(b"\n", 1)
+                return line
+            if time.monotonic() >= deadline:
+                return None
+            try:
+                chunk = self.ser.read(max(1, self.ser.in_waiting))
+            except (serial.SerialException, OSError) as exc:
+                raise LinkLost(f"lost the connection to {self.port} ({exc})") from None
+            self._buf += chunk
+            if len(self._buf) > 4 * P.MAX_LINE and b"\n" not in self._buf:
+                self._buf = b""  # line noise without end
+
+    def _write(self, data: bytes) -> None:
+        if self.log:
+            self.log(f"> {data.decode().strip()}")
+        try:
+            self.ser.write(data)
+        except (serial.SerialException, OSError) as exc:
+            raise LinkLost(f"lost the connection to {self.port} ({exc})") from None
+
+    # --- handshake --------------------------------------------------------------------------------
+    def handshake(self, boot_timeout_s: float = 3.0) -> P.Status:
+        """Wait for the boot banner (an Uno resets on open), else ask; check the protocol."""
+        deadline = time.monotonic() + boot_timeout_s * (self.time_scale or 0.1)
+        heard: list[bytes] = []
+        while (line := self._read_line(deadline)) is not None:
+            msg = P.decode(line)
+            if isinstance(msg, P.Banner):
+                self.banner = msg
+                break
+            heard.append(line)
+        if self.banner is None:  # no reset on open (or banner lost): ask
+            try:
+                reply = self.command("V", timeout_s=1.0 * (self.time_scale or 0.2), retries=2)
+                self.banner = P.parse_version(reply)
+            except DeviceError:
+                got = b" ".join(heard)[:40].decode("ascii", "replace")
+                raise DeviceError(
+                    f"no handshake from {self.port}: is the brushbot firmware flashed "
+                    "(make -C src/brushbot/robot/firmware upload)?" + (f" (heard {got!r})" if got else "")
+                ) from None
+        if self.banner.protocol != P.PROTOCOL_VERSION:
+            raise DeviceError(
+                f"wrong firmware on {self.port}: it speaks protocol {self.banner.protocol} "
+                f"(firmware {self.banner.firmware}), this brushbot needs protocol {P.PROTOCOL_VERSION}: "
+                "reflash with make -C src/brushbot/robot/firmware upload"
+            )
+        st = self.status()
+        self.seq = max(self.seq, st.last)  # never reuse the number of the last completed move
+        return st
+
+    # --- commands ---------------------------------------------------------------------------------
+    def command(self, op: str, *args: float | int, timeout_s: float | None = None,
+                retries: int | None = None, raw: bytes | None = None) -> P.Reply:
+        """Send one command and return its reply; resend the same line on silence."""
+        self.seq = P.next_seq(self.seq)
+        seq = self.seq
+        line = raw if raw is not None else P.encode(seq, op, *args)
+        if raw is not None:
+            line = f"{seq} ".encode() + raw
+        wait = timeout_s if timeout_s is not None else self.margin_s
+        for attempt in range((retries if retries is not None else self.retries) + 1):
+            if attempt:
+                self.retransmits += 1
+            self._write(line)
+            deadline = time.monotonic() + wait
+            while (got := self._read_line(deadline)) is not None:
+                msg = P.decode(got)
+                if self.log:
+                    self.log(f"< {got.decode('ascii', 'replace').strip()}")
+                if isinstance(msg, P.Banner):
+                    self.banner = msg
+                    raise BoardReset(f"the arm on {self.port} reset mid-command")
+                if msg is None:
+                    self.garbage += bool(got.strip()) and not got.startswith(b"#")
+                    continue
+                if msg.seq == seq:
+                    return msg
+        raise LinkLost(f"no reply from the arm on {self.port} after {self.retries + 1} tries")
+
+    def move(self, angles: tuple[float, ...] | list[float], speed: float, expected_s: float) -> P.Reply:
+        text = P.encode_move(0, angles, speed).split(b" ", 1)[1]
+        return self.command("M", raw=text, timeout_s=expected_s * self.time_scale + self.margin_s)
+
+    def status(self) -> P.Status:
+        return P.parse_status(self.command("?"))
+
+    def setup(self, watchdog_ms: int, lift: tuple[float, ...]) -> None:
+        for op, args in (("W", (int(watchdog_ms),)), ("L", tuple(float(v) for v in lift))):
+            r = self.command(op, *args)
+            if not r.ok:
+                raise DeviceError(f"the arm refused {op}: {r.text}")

@@ -1,0 +1,187 @@
+"""The firmware's behaviour in Python (mirrors firmware/main.c line for line where it matters).
+
+Moves run in virtual time: a move completes within the call that delivered it, the world being
+swept through every 20 ms frame, and the virtual clock advancing by the move's duration.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from brushbot.robot import servo
+from brushbot.robot.calibration import LIMITS
+from brushbot.robot.protocol import (
+    ERR_HELD,
+    ERR_RANGE,
+    ERR_SYNTAX,
+    ERR_TOOLONG,
+    ERR_UNKNOWN,
+    MAX_LINE,
+    PROTOCOL_VERSION,
+)
+from brushbot.robot.sim.world import World
+
+FIRMWARE_VERSION = "1.0.0"
+DEFAULT_WATCHDOG_MS = 5000
+LIFT_SPEED = 30.0
+
+
+def _cdeg(text: str) -> int:
+    """Parse ``[-]d[.dd]`` into hundredths exactly as the firmware does (no floats)."""
+    neg = text.startswith("-")
+    t = text[1:] if neg else text
+    whole, _, frac = t.partition(".")
+    if not whole.isdigit() or (frac and not frac.isdigit()) or len(frac) > 2 or len(whole) > 5:
+        raise ValueError(text)
+    v = int(whole) * 100 + int((frac + "00")[:2])
+    return -v if neg else v
+
+
+class Firmware:
+    """One boot of the board: state is lost on reset, the world is not."""
+
+    def __init__(self, world: World, emit: Callable[[str], None],
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.world, self.emit, self.clock = world, emit, clock
+        self.skew = 0.0  # virtual seconds spent moving
+        self.boot()
+
+    def now(self) -> float:
+        return self.clock() + self.skew
+
+    def boot(self) -> None:
+        self.pos = np.array(servo.BOOT_CDEG, dtype=np.int64)
+        self.last_done = 0
+        self.held = False
+        self.wd_ms = DEFAULT_WATCHDOG_MS
+        self.wd_fired = False
+        self.lift = np.zeros(6, dtype=np.int64)
+        self.last_activity = self.now()
+        self.buf = b""
+        self.emit(f"brushbot-braccio fw={FIRMWARE_VERSION} proto={PROTOCOL_VERSION}")
+
+    def reset(self, from_pose: np.ndarray | None = None) -> None:
+        """Power glitch or DTR: the servos swing from wherever they are to the boot pose."""
+        start = self.pos if from_pose is None else from_pose
+        self.world.events["resets"] += 1
+        self.world.sweep(np.stack([start, np.array(servo.BOOT_CDEG)]), complete=False)
+        self.boot()
+
+    # --- time ------------------------------------------------------------------------------
+    def tick(self) -> None:
+        """Watchdog: silent host and idle arm for ``wd_ms`` → lift the brush and hold."""
+        if self.wd_ms and not self.wd_fired and (self.now() - self.last_activity) * 1000 > self.wd_ms:
+            self.wd_fired = True
+            self.emit("# watchdog: host silent, brush up, hold")
+            target = self._clamp(self.pos + self.lift)
+            self._run(target, LIFT_SPEED)
+            self.held = True
+
+    # --- input -----------------------------------------------------------------------------
+    def receive(self, data: bytes, before_line: Callable[[bytes], bool] | None = None) -> None:
+        self.tick()
+        self.last_activity = self.now()
+        self.buf += data
+        while b"\n" in self.buf:
+            line, self.buf = self.buf.split(b"\n", 1)
+            if before_line is not None and not before_line(line):
+                continue
+            self.line(line.rstrip(b"\r"))
+        if len(self.buf) > MAX_LINE:
+            self.buf = b""
+            self.emit(f"err 0 {ERR_TOOLONG} line too long")
+
+    def line(self, raw: bytes) -> None:
+        parts = raw.decode("ascii", "replace").split()
+        if not parts:
+            return
+        if not parts[0].isdigit() or not 0 < int(parts[0]) < 65536 or len(parts) < 2:
+            self.emit(f"err 0 {ERR_SYNTAX} syntax")
+            return
+        seq, op, args = int(parts[0]), parts[1], parts[2:]
+        handler = {"V": self._v, "?": self._status, "M": self._move, "H": self._hold,
+                   "R": self._resume, "W": self._watchdog, "L": self._lift}.get(op)
+        if handler is None:
+            self.emit(f"err {seq} {ERR_UNKNOWN} unknown command")
+            return
+        try:
+            handler(seq, args)
+        except ValueError:
+            self.emit(f"err {seq} {ERR_SYNTAX} bad number")
+
+    def _v(self, seq: int, args: list[str]) -> None:
+        self.emit(f"ok {seq} brushbot-braccio fw={FIRMWARE_VERSION} proto={PROTOCOL_VERSION}")
+
+    def _status(self, seq: int, args: list[str]) -> None:
+        state = "hold" if self.held else "idle"
+        angles = " ".join(f"{int(a) // 100}.{int(a) % 100:02d}" for a in self.pos)
+        self.emit(f"ok {seq} {state} {angles} {self.last_done}")
+
+    def _hold(self, seq: int, args: list[str]) -> None:
+        self.held = True
+        self.emit(f"ok {seq}")
+
+    def _resume(self, seq: int, args: list[str]) -> None:
+        self.held = False
+        self.wd_fired = False
+        self.emit(f"ok {seq}")
+
+    def _watchdog(self, seq: int, args: list[str]) -> None:
+        if len(args) != 1 or not args[0].isdigit():
+            raise ValueError("W")
+        ms = int(args[0])
+        if ms != 0 and not 50 <= ms <= 60000:
+            self.emit(f"err {seq} {ERR_RANGE} watchdog 0 or 50..60000 ms")
+            return
+        self.wd_ms = ms
+        self.emit(f"ok {seq}")
+
+    def _lift(self, seq: int, args: list[str]) -> None:
+        if len(args) != 6:
+            raise ValueError("L")
+        v = np.array([_cdeg(a) for a in args], dtype=np.int64)
+        if np.any(np.abs(v) > 9000):
+            self.emit(f"err {seq} {ERR_RANGE} lift over 90 deg")
+            return
+        self.lift = v
+        self.emit(f"ok {seq}")
+
+    def _move(self, seq: int, args: list[str], fraction: float = 1.0) -> None:
+        if len(args) != 7:
+            raise ValueError("M")
+        target = np.array([_cdeg(a) for a in args[:6]], dtype=np.int64)
+        speed10 = _cdeg(args[6]) // 10  # tenths of °/s
+        if seq == self.last_done:
+            self.emit(f"ok {seq}")  # a retransmission: done already, do not move again
+            return
+        if self.held:
+            self.emit(f"err {seq} {ERR_HELD} held")
+            return
+        for i, (lo, hi) in enumerate(LIMITS):
+            if not lo * 100 <= target[i] <= hi * 100:
+                self.emit(f"err {seq} {ERR_RANGE} joint {i} out of range")
+                return
+        if not 10 <= speed10 <= 3600:
+            self.emit(f"err {seq} {ERR_RANGE} speed 1..360")
+            return
+        self._run(target, speed10 / 10.0, fraction)
+        if fraction >= 1.0:
+            self.last_done = seq
+            self.last_activity = self.now()
+            self.emit(f"ok {seq}")
+
+    def _clamp(self, cdeg: np.ndarray) -> np.ndarray:
+        lo = np.array([a for a, _ in LIMITS]) * 100
+        hi = np.array([b for _, b in LIMITS]) * 100
+        return np.clip(cdeg, lo, hi).astype(np.int64)
+
+    def _run(self, target: np.ndarray, speed: float, fraction: float = 1.0) -> None:
+        n = servo.move_frames(self.pos, target, speed)
+        last = max(1, int(n * fraction)) if fraction < 1.0 else n
+        frames = servo.interpolate(self.pos, target, np.arange(0, last + 1), n)
+        self.world.sweep(frames, complete=fraction >= 1.0)
+        self.pos = frames[-1]
+        self.skew += last * servo.FRAME_S

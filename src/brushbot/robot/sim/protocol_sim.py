@@ -1,0 +1,203 @@
+"""pyserial URL handler: ``serial.serial_for_url("sim://name?…")`` opens a simulated Braccio.
+
+Register with ``brushbot.robot.sim.protocol_sim.install()`` (the transport does it). Options:
+``png=PATH`` (where the sheet is saved on close; an existing PNG is painted on),
+``pots=#hex,#hex…`` (paint in each pot), ``px_per_mm``, ``brush_mm``, ``reset_on_open=0|1``
+(an Uno resets when the port opens; default 1), and the fault options of :class:`Faults`.
+Worlds live per name for the life of the process, so a test can reconnect to the same sheet.
+"""
+
+from __future__ import annotations
+
+import time
+import urllib.parse
+
+import serial
+from serial.serialutil import PortNotOpenError, SerialBase, SerialException
+
+from brushbot.robot.sim.device import Firmware
+from brushbot.robot.sim.faults import Faults
+from brushbot.robot.sim.world import World
+
+#: name → (world, faults, firmware or None, options)
+_REGISTRY: dict[str, dict] = {}
+
+
+def install() -> None:
+    if "brushbot.robot.sim" not in serial.protocol_handler_packages:
+        serial.protocol_handler_packages.append("brushbot.robot.sim")
+
+
+def register(name: str, world: World, faults: Faults | None = None, reset_on_open: bool = True) -> None:
+    """Put a prepared world behind ``sim://name`` (tests use this to inspect it afterwards)."""
+    _REGISTRY[name] = {"world": world, "faults": faults or Faults(), "fw": None, "moves": 0,
+                       "reset_on_open": reset_on_open}
+
+
+def entry(name: str) -> dict:
+    return _REGISTRY[name]
+
+
+def forget(name: str) -> None:
+    _REGISTRY.pop(name, None)
+
+
+def _world_from_query(q: dict[str, list[str]]) -> World:
+    kw: dict = {}
+    if "png" in q:
+        kw["png"] = q["png"][0]
+    if "pots" in q:
+        kw["pot_colors"] = [("#" + c.lstrip("#")) for c in q["pots"][0].split(",") if c]
+    for k in ("px_per_mm", "brush_mm", "capacity_mm"):
+        if k in q:
+            kw[k] = float(q[k][0])
+    return World(**kw)
+
+
+class Serial(SerialBase):
+    """A port whose far end is :class:`Firmware` moving a :class:`World` in virtual time."""
+
+    #: The arm moves in virtual time: the host need not wait for moves to finish.
+    time_scale = 0.0
+
+    def open(self) -> None:
+        if self.is_open:
+            raise SerialException("Port is already open.")
+        if self._port is None:
+            raise SerialException("Port must be configured before it can be used.")
+        parts = urllib.parse.urlsplit(self._port)
+        if parts.scheme != "sim":
+            raise SerialException(f"expected sim://name?options, got {self._port!r}")
+        q = urllib.parse.parse_qs(parts.query)
+        name = parts.netloc or parts.path.strip("/") or "default"
+        if name not in _REGISTRY:
+            register(name, _world_from_query(q), Faults.from_query(q),
+                     reset_on_open=q.get("reset_on_open", ["1"])[0] != "0")
+        self.entry = _REGISTRY[name]
+        self.name = name
+        self._out = bytearray()
+        self._pending: list[tuple[float, bytes]] = []
+        self._dead = False
+        fw: Firmware | None = self.entry["fw"]
+        if fw is None:
+            self.entry["fw"] = Firmware(self.entry["world"], self._emit)
+        else:
+            fw.emit = self._emit
+            if self.entry["reset_on_open"]:
+                fw.reset()
+        self.is_open = True
+
+    def close(self) -> None:
+        if self.is_open:
+            self.is_open = False
+            self.entry["world"].save()
+        super().close()
+
+    def _reconfigure_port(self) -> None:
+        pass
+
+    # --- the far end ---------------------------------------------------------------------------
+    def _emit(self, text: str) -> None:
+        """A line from the firmware, passed through the fault injector."""
+        f: Faults = self.entry["faults"]
+        line = text.encode("ascii") + b"\n"
+        is_reply = text.startswith(("ok ", "err "))
+        if is_reply and f.hit(f.drop):
+            return
+        if is_reply and f.hit(f.garbage):
+            line = f.corrupt(line[:-1]) + b"\n"
+        if f.hit(f.noise):
+            self._out += f.corrupt(b"noise!!") + b"\n"
+        if is_reply and f.hit(f.latency):
+            self._pending.append((time.monotonic() + f.latency_s, line))
+            return
+        self._out += line
+
+    def _before_line(self, line: bytes) -> bool:
+        """Decide the fate of one command line before the firmware sees it."""
+        f: Faults = self.entry["faults"]
+        if f.hit(f.drop_cmd):
+            return False
+        parts = line.split()
+        fw: Firmware = self.entry["fw"]
+        if len(parts) >= 2 and parts[1] == b"M" and parts[0].isdigit() and int(parts[0]) != fw.last_done \
+                and not fw.held:
+            self.entry["moves"] += 1
+            n = self.entry["moves"]
+            if n in f.reset:
+                try:
+                    fw._move(int(parts[0]), [a.decode() for a in parts[2:]], fraction=0.5)
+                except ValueError:
+                    pass
+                fw.reset()
+                return False
+            if n in f.disconnect:
+                fw.line(line.rstrip(b"\r"))
+                self._pull_cable()
+                return False
+        return True
+
+    def _pull_cable(self) -> None:
+        self._dead = True
+        self._out.clear()
+        self._pending.clear()
+        self.entry["world"].events["disconnects"] += 1
+        self.entry["fw"].emit = lambda text: None  # nobody is listening any more
+
+    def _check(self) -> None:
+        if not self.is_open:
+            raise PortNotOpenError()
+        if self._dead:
+            raise SerialException("device reports readiness to read but returned no data "
+                                  "(device disconnected or multiple access on port?)")
+
+    def _release(self) -> None:
+        now = time.monotonic()
+        due = [p for p in self._pending if p[0] <= now]
+        self._pending = [p for p in self._pending if p[0] > now]
+        for _, line in due:
+            self._out += line
+
+    # --- pyserial API ---------------------------------------------------------------------------
+    @property
+    def in_waiting(self) -> int:
+        self._check()
+        self._release()
+        return len(self._out)
+
+    def read(self, size: int = 1) -> bytes:
+        self._check()
+        deadline = time.monotonic() + (self._timeout if self._timeout is not None else 3600.0)
+        while True:
+            self._release()
+            self.entry["fw"].tick()
+            if self._out or time.monotonic() >= deadline:
+                break
+            time.sleep(min(0.002, max(0.0, deadline - time.monotonic())))
+        data = bytes(self._out[:size])
+        del self._out[:size]
+        return data
+
+    def write(self, data: bytes) -> int:
+        self._check()
+        self.entry["fw"].receive(bytes(data), self._before_line)
+        return len(data)
+
+    def reset_input_buffer(self) -> None:
+        self._check()
+        self._out.clear()
+
+    def reset_output_buffer(self) -> None:
+        self._check()
+
+    def flush(self) -> None:
+        self._check()
+
+    def _update_dtr_state(self) -> None:
+        pass
+
+    def _update_rts_state(self) -> None:
+        pass
+
+    def _update_break_state(self) -> None:
+        pass

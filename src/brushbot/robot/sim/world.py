@@ -1,0 +1,171 @@
+"""The physical side of the simulator: an arm whose tip paints what it touches on a sheet.
+
+The world outlives connections (a reset or an unplugged cable does not wipe the paper), keeps the
+true calibration the arm was built with, and logs what happened so tests can check it: every move
+made while touching the sheet, dips, water dunks, towel wipes, dry strokes and smears.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from brushbot.core.brush import Canvas
+from brushbot.robot import kinematics, servo
+from brushbot.robot.calibration import Calibration
+from brushbot.robot.placement import place
+
+#: Tip within this height of a surface counts as touching it (bristles bend).
+TOUCH_MM = 0.3
+#: How close (horizontally) the tip must come to a pot, jar or towel to use it.
+STATION_RADIUS_MM = 20.0
+#: Simulated tip positions are taken at most this far apart in joint space.
+SUBSTEP_DEG = 0.05
+DEFAULT_POT_COLORS = ("#d62728", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2",
+                      "#7f7f7f", "#bcbd22", "#17becf")
+
+
+def _hex_rgb(h: str) -> tuple[int, int, int]:
+    h = h.lstrip("#")
+    return int(h[0:2], 16), int(h[2:4], 16), int(h[4:6], 16)
+
+
+@dataclass
+class PaintMove:
+    """A stretch of one move during which the brush touched the sheet (canvas-sheet mm)."""
+
+    start: np.ndarray
+    end: np.ndarray
+    complete: bool  # the whole move touched and ran to its end
+    loaded: bool  # the brush carried paint
+
+
+@dataclass
+class World:
+    cal: Calibration = field(default_factory=Calibration)
+    brush_mm: float = 10.0
+    px_per_mm: float = 2.0
+    pot_colors: list[str] = field(default_factory=lambda: list(DEFAULT_POT_COLORS))
+    #: Painted length a full brush lasts (mm); longer and the brush runs dry.
+    capacity_mm: float = 400.0
+    png: Path | None = None
+
+    def __post_init__(self) -> None:
+        p = self.cal.paper
+        self.sheet = place(self.cal, Canvas(width_mm=p.width_mm, aspect=p.height_mm / p.width_mm))
+        w = int(round(p.width_mm * self.px_per_mm))
+        h = int(round(p.height_mm * self.px_per_mm))
+        self.image = np.full((h, w, 3), 255, np.uint8)
+        if self.png is not None and Path(self.png).exists():
+            old = cv2.imread(str(self.png), cv2.IMREAD_COLOR)
+            if old is not None and old.shape == self.image.shape:
+                self.image = cv2.cvtColor(old, cv2.COLOR_BGR2RGB)
+        self.paint: str | None = None  # colour on the brush
+        self.left_mm = 0.0  # paint left on the brush
+        self.moves: list[PaintMove] = []
+        self.events: dict[str, int] = {"dips": 0, "dunks": 0, "wipes": 0, "dry_mm": 0, "smears": 0,
+                                       "resets": 0, "disconnects": 0}
+        self.dips_per_pot: dict[int, int] = {}
+        self._station: str | None = None
+
+    # --- physics ---------------------------------------------------------------------------
+    def tip(self, cdeg: np.ndarray) -> np.ndarray:
+        """Tip positions for commanded centidegrees, through the servos' tick quantisation."""
+        deg = servo.ticks_to_deg(servo.cdeg_to_ticks(cdeg))
+        return kinematics.forward(self.cal, deg)
+
+    def sweep(self, path_cdeg: np.ndarray, complete: bool = True) -> None:
+        """The arm passed through these poses (frames of a move); paint and use stations."""
+        path = np.asarray(path_cdeg, dtype=np.int64)
+        if len(path) >= 2:  # densify: the servos move continuously between frames
+            step = np.abs(np.diff(path, axis=0)).max(axis=1) / 100.0
+            n = np.maximum(1, np.ceil(step / SUBSTEP_DEG)).astype(int)
+            pieces = [path[:1]]
+            for i in range(len(path) - 1):
+                f = (np.arange(1, n[i] + 1) / n[i])[:, None]
+                pieces.append(np.round(path[i] + (path[i + 1] - path[i]) * f).astype(np.int64))
+            path = np.concatenate(pieces)
+        tips = self.tip(path)
+        height = self.sheet.height_above(tips)
+        uv = self.sheet.to_canvas(tips)
+        p = self.cal.paper
+        on_sheet = (uv[:, 0] >= 0) & (uv[:, 0] <= p.width_mm) & (uv[:, 1] >= 0) & (uv[:, 1] <= p.height_mm)
+        touch = on_sheet & (height <= TOUCH_MM)
+        self.events["smears"] += int(np.any(height < -5.0))  # driven into the table
+        self._stations(tips)
+        if touch.any():
+            self._paint(uv, touch, complete)
+
+    def _stations(self, tips: np.ndarray) -> None:
+        c = self.cal
+        places = [(f"pot{i}", v) for i, v in enumerate(c.pots)] + [("water", c.water), ("towel", c.towel)]
+        for name, v in places:
+            v = np.asarray(v)
+            near = (np.hypot(*(tips[:, :2] - v[:2]).T) <= STATION_RADIUS_MM) & (tips[:, 2] <= v[2] + 2.0)
+            if near.any():
+                if name != self._station:
+                    self._use(name)
+                self._station = name
+                return
+        if tips[-1, 2] > max(v[2] for _, v in places) + 5.0:
+            self._station = None
+
+    def _use(self, name: str) -> None:
+        if name.startswith("pot"):
+            i = int(name[3:])
+            self.paint = self.pot_colors[i % len(self.pot_colors)]
+            self.left_mm = self.capacity_mm
+            self.events["dips"] += 1
+            self.dips_per_pot[i] = self.dips_per_pot.get(i, 0) + 1
+        elif name == "water":
+            self.paint, self.left_mm = None, 0.0
+            self.events["dunks"] += 1
+        else:
+            self.events["wipes"] += 1
+
+    def _paint(self, uv: np.ndarray, touch: np.ndarray, complete: bool) -> None:
+        idx = np.nonzero(touch)[0]
+        seg = uv[idx]
+        length = float(np.linalg.norm(np.diff(seg, axis=0), axis=1).sum()) if len(seg) > 1 else 0.0
+        loaded = self.paint is not None and self.left_mm > 0
+        self.moves.append(PaintMove(seg[0].copy(), seg[-1].copy(), complete and bool(touch[-1])
+                                    and bool(touch.all()), loaded))
+        if not loaded:
+            self.events["dry_mm"] += int(round(length))
+            return
+        self.left_mm -= length
+        color = _hex_rgb(self.paint)  # type: ignore[arg-type]
+        shift = 4
+        scale = self.px_per_mm * (1 << shift)
+        r = int(round(self.brush_mm / 2 * scale))
+        pts = np.round(seg * scale - 0.5 * (1 << shift)).astype(np.int64)
+        keep = np.concatenate([[True], np.any(np.diff(pts, axis=0) != 0, axis=1)])
+        for x, y in pts[keep]:
+            cv2.circle(self.image, (int(x), int(y)), r, color, -1, cv2.LINE_8, shift)
+        for (x0, y0), (x1, y1) in zip(pts[keep][:-1], pts[keep][1:], strict=True):
+            cv2.line(self.image, (int(x0), int(y0)), (int(x1), int(y1)), color,
+                     max(1, int(round(self.brush_mm * self.px_per_mm))), cv2.LINE_8, shift)
+
+    # --- output ----------------------------------------------------------------------------
+    def canvas_image(self, canvas: Canvas) -> np.ndarray:
+        """The part of the sheet a centred canvas of this size covers (RGB)."""
+        p = self.cal.paper
+        x0 = (p.width_mm - canvas.width_mm) / 2 * self.px_per_mm
+        y0 = (p.height_mm - canvas.height_mm) / 2 * self.px_per_mm
+        w = int(round(canvas.width_mm * self.px_per_mm))
+        h = int(round(canvas.height_mm * self.px_per_mm))
+        xi, yi = int(round(x0)), int(round(y0))
+        return self.image[yi : yi + h, xi : xi + w].copy()
+
+    def save(self, path: str | Path | None = None) -> Path | None:
+        target = Path(path) if path is not None else self.png
+        if target is None:
+            return None
+        from brushbot.core.atomic import atomic_path
+
+        with atomic_path(target) as tmp:
+            cv2.imwrite(str(tmp), cv2.cvtColor(self.image, cv2.COLOR_RGB2BGR))
+        return target
