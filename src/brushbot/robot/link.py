@@ -33,6 +33,7 @@ class Link:
         self.log = log
         self._buf = b""
         self.banner: P.Banner | None = None
+        self.boot_status: P.Status | None = None
         self.retransmits = 0
         self.garbage = 0
 
@@ -87,7 +88,7 @@ class Link:
                 f"(firmware {self.banner.firmware}), this brushbot needs protocol {P.PROTOCOL_VERSION}: "
                 "reflash with make -C src/brushbot/robot/firmware upload"
             )
-        st = self.status()
+        st = self.boot_status = self.status()
         self.seq = max(self.seq, st.last)  # never reuse the number of the last completed move
         return st
 
@@ -97,9 +98,7 @@ class Link:
         """Send one command and return its reply; resend the same line on silence."""
         self.seq = P.next_seq(self.seq)
         seq = self.seq
-        line = raw if raw is not None else P.encode(seq, op, *args)
-        if raw is not None:
-            line = f"{seq} ".encode() + raw
+        line = f"{seq} ".encode() + raw if raw is not None else P.encode(seq, op, *args)
         wait = timeout_s if timeout_s is not None else self.margin_s
         for attempt in range((retries if retries is not None else self.retries) + 1):
             if attempt:

@@ -191,7 +191,8 @@ class Serial(SerialBase):
         self._check()
 
     def flush(self) -> None:
-        self._check()
+        if self.is_open:
+            self._check()
 
     def _update_dtr_state(self) -> None:
         pass

@@ -1,0 +1,89 @@
+"""The job journal: enough to resume a job exactly where the arm last confirmed a move.
+
+Written atomically (temp file + rename) so a crash never leaves half a journal. It pins the
+strokes file and the calibration by SHA-256: resuming against either changed would paint a
+different picture on top of the half-finished one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from brushbot.core.atomic import write_text
+from brushbot.robot.errors import JobError
+
+FORMAT = "brushbot.robot-job"
+VERSION = 1
+
+
+def state_dir() -> Path:
+    """``$BRUSHBOT_STATE_DIR``, else ``$XDG_STATE_HOME/brushbot``, else ``~/.local/state/brushbot``."""
+    if os.environ.get("BRUSHBOT_STATE_DIR"):
+        return Path(os.environ["BRUSHBOT_STATE_DIR"])
+    base = os.environ.get("XDG_STATE_HOME") or str(Path.home() / ".local" / "state")
+    return Path(base) / "brushbot"
+
+
+def default_path() -> Path:
+    return state_dir() / "robot-job.json"
+
+
+def file_sha256(path: str | Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+@dataclass
+class Journal:
+    strokes_path: str
+    strokes_sha256: str
+    calibration_path: str | None
+    calibration_sha256: str
+    port: str
+    options: dict[str, Any]
+    total_steps: int
+    done: int = 0  #: steps the arm acknowledged, in plan order
+    state: str = "running"  #: running | paused | fault | done
+    skipped: list[int] = field(default_factory=list)  #: stroke ids skipped at the pause menu
+    paint: dict[str, Any] = field(default_factory=lambda: {"color": -1, "pot": -1, "used_mm": 0.0})
+    faults: int = 0
+    inflight: dict[str, int] | None = None  #: the move whose reply was lost at the last fault
+    message: str = ""
+    updated: float = 0.0
+    path: str = ""
+
+    def save(self) -> None:
+        self.updated = time.time()
+        doc = {"format": FORMAT, "version": VERSION, **{k: v for k, v in asdict(self).items() if k != "path"}}
+        write_text(self.path, json.dumps(doc, indent=1) + "\n")
+
+    @classmethod
+    def load(cls, path: str | Path | None = None) -> Journal:
+        p = Path(path) if path is not None else default_path()
+        if not p.exists():
+            raise JobError(f"no saved robot job at {p}: start one with `brushbot robot run STROKES --port P`")
+        try:
+            doc = json.loads(p.read_text("utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise JobError(f"{p}: unreadable job journal ({exc})") from None
+        if doc.get("format") != FORMAT or doc.get("version") != VERSION:
+            raise JobError(f"{p}: not a brushbot robot job journal of version {VERSION}")
+        doc = {k: v for k, v in doc.items() if k not in ("format", "version")}
+        try:
+            return cls(**doc, path=str(p))
+        except TypeError as exc:
+            raise JobError(f"{p}: malformed job journal ({exc})") from None
+
+    def check_unchanged(self, strokes_sha: str, calibration_sha: str) -> None:
+        """Refuse to resume over a changed plan or setup (say which one changed)."""
+        if strokes_sha != self.strokes_sha256:
+            raise JobError(f"{self.strokes_path} changed since the job started; refusing to resume "
+                           "(start a new job with `brushbot robot run`)")
+        if calibration_sha != self.calibration_sha256:
+            raise JobError("the calibration changed since the job started; refusing to resume "
+                           "(restore it, or start a new job with `brushbot robot run`)")
