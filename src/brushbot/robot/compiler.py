@@ -22,6 +22,8 @@ from brushbot.robot.placement import Placement, place
 from brushbot.robot.plan import Plan, Step, Unit
 
 Vec3 = tuple[float, float, float]
+#: Horizontal run of the diagonal climb from the paper to the safe height (and of the descent).
+DIAGONAL_MM = 40.0
 
 
 @dataclass(frozen=True)
@@ -93,14 +95,22 @@ class _Builder:
         self.units.append(Unit(kind, start, len(self.steps), **kw))
 
     def travel(self, target: np.ndarray, high: bool, kind: str = "travel") -> None:
-        """Brush-up move: straight over the paper, or up to the safe height and across."""
+        """Brush-up move. ``high``: the target is a station, reached from straight above.
+
+        Leaving or approaching a station goes via the safe height; over the paper the rise and
+        descent are diagonal (near the base the arm cannot lift straight up to the safe height).
+        """
         c = self.cal
         target = np.asarray(target, dtype=np.float64)
         pts: list[np.ndarray] = []
         if high or self.high:
             z = self.safe_z
-            up = np.array([self.pos[0], self.pos[1], z])
-            over = np.array([target[0], target[1], z])
+            flat = target[:2] - self.pos[:2]
+            dist = float(np.linalg.norm(flat))
+            h = flat / dist if dist > 1e-9 else np.zeros(2)
+            off = min(DIAGONAL_MM, dist / 3)
+            up = np.array([*(self.pos[:2] + (0.0 if self.high else off) * h), z])
+            over = np.array([*(target[:2] - (0.0 if high else off) * h), z])
             for a, b in ((self.pos, up), (up, over), (over, target)):
                 if np.linalg.norm(b - a) > 1e-6:
                     pts += _legs(a, b, self.opts.travel_segment_mm)

@@ -93,6 +93,13 @@ class Serial(SerialBase):
             self.entry["world"].save()
         super().close()
 
+    def fill_pot(self, pot: int, hex_color: str) -> None:
+        """The simulated human mixes a paint and puts it in a pot (called by the mixing prompt)."""
+        colors = self.entry["world"].pot_colors
+        while len(colors) <= pot:
+            colors.append("#000000")
+        colors[pot] = hex_color
+
     def _reconfigure_port(self) -> None:
         pass
 

@@ -1,0 +1,267 @@
+"""`brushbot robot …`: paint a strokes plan with a TinkerKit Braccio (or the sim:// simulator)."""
+
+from __future__ import annotations
+
+import signal
+import sys
+from pathlib import Path
+from types import FrameType
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+from rich.table import Table
+
+from brushbot.robot import calibration as calib
+from brushbot.robot.compiler import CompileOptions
+from brushbot.robot.errors import DeviceError
+from brushbot.robot.job import Job, connect, prepare, reopen
+from brushbot.robot.runner import Paused, Runner
+
+robot_app = typer.Typer(help="Paint with a TinkerKit Braccio robot arm (or the simulator: --port sim://).",
+                        no_args_is_help=True)
+console = Console(highlight=False)
+RESUME_HINT = "resume with: brushbot robot resume"
+
+
+def register(app: typer.Typer) -> None:
+    app.add_typer(robot_app, name="robot")
+
+
+def _fmt_time(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 3600}h{s // 60 % 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+
+
+def _swatch(hex_color: str) -> str:
+    return f"[on {hex_color}]      [/]"
+
+
+# --- ports ---------------------------------------------------------------------------------------
+@robot_app.command("ports")
+def ports_cmd() -> None:
+    """List serial ports, with VID:PID and a hint where the board looks like an Arduino."""
+    from brushbot.robot.transport import ports
+
+    found = ports()
+    if not found:
+        console.print("no serial ports found (is the arm plugged in? the simulator is --port sim://)")
+        return
+    t = Table("port", "VID:PID", "description", "hint")
+    for p in found:
+        t.add_row(p.device, p.vid_pid, p.description, p.hint)
+    console.print(t)
+
+
+# --- estimate ----------------------------------------------------------------------------------
+def _options(group: int, budget: float | None) -> CompileOptions:
+    if group < 1:
+        raise typer.BadParameter("--group must be at least 1")
+    return CompileOptions(window=group, paint_budget_mm=budget)
+
+
+def _estimate_table(job: Job) -> Table:
+    e, plan = job.est, job.plan
+    t = Table("colour", "", "share", "strokes", "dips", "cleans", title="per colour")
+    for c in sorted(e.strokes_per_color):
+        t.add_row(plan.colors[c], _swatch(plan.colors[c]), f"{plan.shares[c]:.0%}",
+                  str(e.strokes_per_color[c]), str(e.dips.get(c, 0)), str(e.cleans.get(c, 0)))
+    return t
+
+
+def _preflight(job: Job, port: str) -> None:
+    e, p, cal = job.est, job.painting, job.cal
+    t = Table(show_header=False, title="preflight")
+    t.add_row("strokes", f"{e.strokes} ({e.paint_mm / 1000:.1f} m of paint)")
+    t.add_row("canvas", f"{p.canvas.width_mm:.0f} × {p.canvas.height_mm:.0f} mm on a "
+              f"{cal.paper.width_mm:.0f} × {cal.paper.height_mm:.0f} mm sheet")
+    t.add_row("colours / pots", f"{len(e.strokes_per_color)} / {len(cal.pots)}")
+    t.add_row("dips / cleans", f"{sum(e.dips.values())} / {sum(e.cleans.values())}")
+    pace = e.strokes / max(e.total_s / 60, 1e-9)
+    t.add_row("estimated time", f"{_fmt_time(e.total_s)} ({pace:.1f} strokes/min)")
+    t.add_row("port", port)
+    t.add_row("calibration", str(calib.default_path()) if job.calibrated else
+              "[yellow]built-in defaults (run `brushbot robot calibrate`)[/]")
+    t.add_row("all points reachable", "yes")
+    console.print(t)
+
+
+@robot_app.command("estimate")
+def estimate_cmd(
+    strokes: Path = typer.Argument(..., help="strokes.json to paint."),
+    calibration: Path | None = typer.Option(None, "--calibration", help="Calibration JSON (default: saved)."),
+    group: int = typer.Option(1, "--group", help="Reorder by colour within windows of N strokes."),
+    budget: float | None = typer.Option(None, "--budget", help="Paint budget in mm between dips."),
+) -> None:
+    """Time, dips and cleans per colour for a plan, without touching the arm."""
+    job = prepare(strokes, calibration, "-", _options(group, budget), journal_path="/dev/null")
+    _preflight(job, "-")
+    console.print(_estimate_table(job))
+
+
+# --- run / resume ------------------------------------------------------------------------------
+class ConsoleUI:
+    """Prompts, progress and the Ctrl-C pause menu on the terminal."""
+
+    def __init__(self, job: Job, link_serial: object, progress: Progress, task: int) -> None:
+        self.job, self.bar, self.task = job, progress, task
+        self.fill = getattr(link_serial, "fill_pot", None)  # the simulator's "human" fills pots
+        self.interrupted = False
+
+    def ask_mix(self, color: int, hex_color: str, share: float, pot: int) -> None:
+        self.bar.stop()
+        console.print(f"\n{_swatch(hex_color)}  colour {color + 1}: [bold]{hex_color}[/] "
+                      f"({share:.0%} of the painting)")
+        typer.prompt(f"Mix this paint and put it in pot {pot + 1}, then press Enter",
+                     default="", show_default=False, prompt_suffix=" ")
+        if self.fill is not None:
+            self.fill(pot, hex_color)
+        self.bar.start()
+
+    def progress(self, done: int, total: int, strokes_done: int, strokes_total: int, eta_s: float) -> None:
+        self.bar.update(self.task, completed=strokes_done, total=strokes_total,
+                             eta=_fmt_time(eta_s))
+
+    def pause_requested(self) -> bool:
+        return self.interrupted
+
+    def pause_menu(self) -> str:
+        self.interrupted = False
+        self.bar.stop()
+        console.print("\n[bold]paused[/] (brush up)")
+        choice = ""
+        while choice not in ("c", "r", "s", "p"):
+            choice = typer.prompt("[c]ontinue, [r]e-dip, [s]kip next stroke, [p]ark and quit",
+                                  default="c").strip().lower()[:1]
+        self.bar.start()
+        return {"c": "continue", "r": "redip", "s": "skip", "p": "park"}[choice]
+
+    def note(self, text: str) -> None:
+        console.print(text)
+
+
+def _execute(job: Job, port: str, resume: bool) -> None:
+    link = connect(port)
+    progress = Progress(TextColumn("painting"), BarColumn(), MofNCompleteColumn(),
+                        TextColumn("strokes · ETA {task.fields[eta]}"), console=console,
+                        transient=False)
+    task = progress.add_task("paint", total=job.est.strokes, eta=_fmt_time(job.est.total_s))
+    ui = ConsoleUI(job, link.ser, progress, task)
+
+    def on_sigint(signum: int, frame: FrameType | None) -> None:
+        if ui.interrupted:  # second Ctrl-C: stop now (the journal is saved on the way out)
+            raise KeyboardInterrupt
+        ui.interrupted = True
+
+    old = signal.signal(signal.SIGINT, on_sigint) if _main_thread() else None
+    job.journal.port = port
+    runner = Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, ui, job.est.step_s)
+    try:
+        with progress:
+            result = runner.run(resume=resume)
+    except Paused:
+        console.print(f"parked. {RESUME_HINT}")
+        return
+    except DeviceError as exc:
+        raise DeviceError(f"{exc}; progress saved ({runner._strokes_done()} of {job.est.strokes} "
+                          f"strokes) — fix it, then {RESUME_HINT}") from None
+    except KeyboardInterrupt:
+        job.journal.state = "paused"
+        job.journal.save()
+        raise DeviceError(f"stopped by Ctrl-C; progress saved — {RESUME_HINT}") from None
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGINT, old)
+        try:
+            link.ser.close()
+        except Exception:  # noqa: BLE001 - closing a vanished port must not hide the real error
+            pass
+    console.print(f"done: {result.strokes_done} strokes painted "
+                  f"({result.retransmits} retransmissions, {result.recoveries} recoveries)")
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+@robot_app.command("run")
+def run_cmd(
+    strokes: Path = typer.Argument(..., help="strokes.json to paint."),
+    port: str = typer.Option(None, "--port", help="Serial port or URL (e.g. /dev/ttyACM0, sim://?png=out.png)."),
+    calibration: Path | None = typer.Option(None, "--calibration", help="Calibration JSON (default: saved)."),
+    group: int = typer.Option(1, "--group", help="Reorder by colour within windows of N strokes."),
+    budget: float | None = typer.Option(None, "--budget", help="Paint budget in mm between dips."),
+    dry_run: bool = typer.Option(False, "--dry-run", help="Compile and show the preflight; move nothing."),
+) -> None:
+    """Paint a plan: preflight, mixing prompts, progress; Ctrl-C pauses at the next brush-up."""
+    if port is None and not dry_run:
+        raise typer.BadParameter("--port is required (see `brushbot robot ports`)", param_hint="--port")
+    job = prepare(strokes, calibration, port or "-", _options(group, budget))
+    _preflight(job, port or "-")
+    console.print(_estimate_table(job))
+    if dry_run:
+        console.print("dry run: nothing moved")
+        return
+    job.journal.save()
+    _execute(job, port, resume=False)
+
+
+@robot_app.command("resume")
+def resume_cmd(
+    port: str | None = typer.Option(None, "--port", help="Port to use (default: the job's)."),
+) -> None:
+    """Go on with the saved job where the arm last confirmed a move."""
+    job = reopen()
+    j = job.journal
+    if j.state == "done":
+        console.print("the saved job is already finished")
+        return
+    done = sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= j.done)
+    console.print(f"resuming {j.strokes_path}: {done} of {job.est.strokes} strokes done")
+    _execute(job, port or j.port, resume=True)
+
+
+# --- calibrate ---------------------------------------------------------------------------------
+@robot_app.command("calibrate")
+def calibrate_cmd(
+    port: str = typer.Option(..., "--port", help="Serial port or URL of the arm."),
+    calibration: Path | None = typer.Option(None, "--calibration", help="File to update (default: saved)."),
+) -> None:
+    """Jog the brush with keys and mark paper corners, pots, water, towel and park position."""
+    from brushbot.robot.calibrate import HELP, Calibrator, test_pattern
+
+    cal = calib.load(calibration)
+    link = connect(port)
+    try:
+        c = Calibrator(cal, link)
+        console.print(HELP)
+        console.print(c.where())
+        while not c.done:
+            key = typer.getchar() if sys.stdin.isatty() else (sys.stdin.read(1) or "Q")
+            console.print(c.key(key))
+            if c.pattern:
+                c.pattern = False
+                _paint_pattern(c.cal, link, test_pattern(c.cal.paper))
+    finally:
+        link.ser.close()
+    if c.save:
+        console.print(f"saved {calib.save(c.cal, calibration)}")
+
+
+def _paint_pattern(cal: calib.Calibration, link: object, ctrl_mm: np.ndarray) -> None:
+    from brushbot.core.brush import Brush, Canvas
+    from brushbot.core.painting import Painting
+    from brushbot.robot.compiler import compile_plan
+    from brushbot.robot.estimate import step_times
+
+    w, h = cal.paper.width_mm, cal.paper.height_mm
+    p = Painting.from_arrays(Canvas(w, h / w), Brush(width=2.0 / w, max_length=100.0 / w),
+                             ctrl_mm / w, np.zeros((len(ctrl_mm), 3)), color=np.zeros(len(ctrl_mm), int))
+    plan = compile_plan(p, cal)
+    times = step_times(plan)
+    for k, s in enumerate(plan.steps):
+        if s.kind != "prompt":
+            link.move(tuple(plan.servo[k]), s.speed, float(times[k]))  # type: ignore[attr-defined]
