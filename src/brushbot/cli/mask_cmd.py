@@ -1,0 +1,46 @@
+"""`brushbot mask`: see which parts of a photo the content-masked losses weight most."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import typer
+from PIL import Image
+from rich.console import Console
+
+from brushbot.core.atomic import atomic_path
+from brushbot.core.image_io import load_image, save_png
+
+console = Console(highlight=False)
+
+
+def mask_command(
+    photo: Path = typer.Argument(..., help="The photo to mask."),
+    output: Path = typer.Option(..., "-o", "--output", help="PNG to write: the mask over the photo."),
+    mask: Path | None = typer.Option(None, "--mask", help="Show this user-painted mask (white = important) "
+                                     "instead of computing one."),
+    width: int = typer.Option(128, "--width", min=8, max=4096,
+                              help="Canvas width in pixels the mask is made for (the painter's canvas)."),
+    raw: Path | None = typer.Option(None, "--raw", help="Also write the mask itself as a grey PNG at the "
+                                    "canvas size, reusable with --mask."),
+) -> None:
+    """Write the content mask (VGG-16 layer 17, as in the paper) laid over the photo as a heat map."""
+    from brushbot.perception.content_mask import content_mask, load_mask_image
+    from brushbot.perception.mask_view import mask_size, mask_to_uint8, overlay
+
+    image = load_image(photo)
+    size = mask_size(image.shape[:2], width)
+    m = load_mask_image(mask, size) if mask is not None else content_mask(image, size)
+    save_png(output, overlay(image, m))
+    console.print(f"wrote {output} ({'your mask' if mask else 'content mask'} over {photo.name}, "
+                  f"canvas {size[1]}×{size[0]} px; mean weight {float(np.mean(m)):.2f}, "
+                  f"{float(np.mean(m > 0.5)):.0%} of the canvas above 0.5)")
+    if raw is not None:
+        with atomic_path(raw, suffix=".png") as tmp:
+            Image.fromarray(mask_to_uint8(m)).save(tmp, format="PNG")
+        console.print(f"wrote {raw} (grey mask, use with --mask)")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("mask")(mask_command)

@@ -1,0 +1,53 @@
+"""`brushbot mask` end to end: overlay written, raw mask reusable with --mask."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import typer
+from PIL import Image
+from typer.testing import CliRunner
+
+from brushbot.cli import mask_cmd
+from brushbot.perception.mask_view import overlay
+
+EXAMPLES = Path(__file__).parents[1] / "examples"
+
+
+def _app() -> typer.Typer:
+    app = typer.Typer()
+
+    @app.callback()
+    def _root() -> None:
+        """test root"""
+
+    mask_cmd.register(app)
+    return app
+
+
+def test_mask_command_writes_overlay_and_reusable_raw_mask(tmp_path: Path) -> None:
+    runner = CliRunner()
+    out, raw = tmp_path / "view.png", tmp_path / "raw.png"
+    res = runner.invoke(_app(), ["mask", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out),
+                                 "--raw", str(raw), "--width", "64"])
+    assert res.exit_code == 0, res.output
+    view = np.asarray(Image.open(out))
+    assert view.shape == (300, 256, 3)  # the photo's size
+    grey = np.asarray(Image.open(raw))
+    assert grey.shape == (75, 64) and grey.min() == 0 and grey.max() == 255
+    # Feeding the raw mask back shows the same mask.
+    again = tmp_path / "again.png"
+    res = runner.invoke(_app(), ["mask", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(again),
+                                 "--mask", str(raw), "--width", "64"])
+    assert res.exit_code == 0, res.output
+    diff = np.abs(np.asarray(Image.open(again)).astype(int) - view.astype(int))
+    assert diff.mean() < 2.0
+
+
+def test_overlay_shows_the_mask() -> None:
+    photo = np.full((40, 40, 3), 0.5, np.float32)
+    mask = np.zeros((10, 10), np.float32)
+    mask[:, 5:] = 1.0
+    view = overlay(photo, mask).astype(int)
+    assert view[:, 30:].sum() > view[:, :10].sum() + 40 * 10 * 100  # hot half is brighter
