@@ -57,7 +57,6 @@ class Firmware:
         self.last_done = 0
         self.held = False
         self.wd_ms = DEFAULT_WATCHDOG_MS
-        self.wd_fired = False
         self.lift = np.zeros(6, dtype=np.int64)
         self.last_activity = self.now()
         self.buf = b""
@@ -72,13 +71,12 @@ class Firmware:
 
     # --- time ------------------------------------------------------------------------------
     def tick(self) -> None:
-        """Watchdog: silent host and idle arm for ``wd_ms`` → lift the brush and hold."""
-        if self.wd_ms and not self.wd_fired and (self.now() - self.last_activity) * 1000 > self.wd_ms:
-            self.wd_fired = True
+        """Watchdog: silent host and idle, unheld arm for ``wd_ms`` → lift the brush and hold."""
+        if self.wd_ms and not self.held and (self.now() - self.last_activity) * 1000 > self.wd_ms:
             self.emit("# watchdog: host silent, brush up, hold")
             target = self._clamp(self.pos + self.lift)
-            self._run(target, LIFT_SPEED)
             self.held = True
+            self._run(target, LIFT_SPEED)
 
     # --- input -----------------------------------------------------------------------------
     def receive(self, data: bytes, before_line: Callable[[bytes], bool] | None = None) -> None:
@@ -126,7 +124,6 @@ class Firmware:
 
     def _resume(self, seq: int, args: list[str]) -> None:
         self.held = False
-        self.wd_fired = False
         self.emit(f"ok {seq}")
 
     def _watchdog(self, seq: int, args: list[str]) -> None:

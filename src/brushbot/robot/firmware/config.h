@@ -1,0 +1,31 @@
+/* brushbot Braccio firmware: pins, versions and limits shared by every file. */
+#ifndef BB_CONFIG_H
+#define BB_CONFIG_H
+
+#include <stdint.h>
+
+#define FW_VERSION "1.0.0"
+#define PROTO_VERSION "1"
+
+#define NSERVO 6
+/* Timer1 at F_CPU/8: one tick is 0.5 us; a servo frame is 20 ms. */
+#define FRAME_TICKS 40000u
+#define FRAME_MS 20u
+
+/* Error codes (mirrored in brushbot/robot/protocol.py). */
+#define ERR_SYNTAX 1
+#define ERR_UNKNOWN 2
+#define ERR_RANGE 3
+#define ERR_HELD 4
+#define ERR_BUSY 5
+#define ERR_TOOLONG 6
+
+#define MAX_LINE 96
+#define DEFAULT_WATCHDOG_MS 5000u
+#define LIFT_SPEED10 300 /* tenths of deg/s for the watchdog's brush lift */
+
+/* Joint limits in centidegrees: base, shoulder, elbow, wrist, wrist rotation, gripper. */
+extern const int16_t joint_lo[NSERVO];
+extern const int16_t joint_hi[NSERVO];
+
+#endif
