@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brushbot.core.geometry import arc_length
 from brushbot.core.painting import Painting, rgb_to_hex
 from brushbot.robot import kinematics
 from brushbot.robot.calibration import Calibration
@@ -40,7 +39,8 @@ def sample_stroke(ctrl_mm: np.ndarray, chord_mm: float, max_segment_mm: float) -
     p0, p1, p2 = np.asarray(ctrl_mm, dtype=np.float64)
     acc = float(np.linalg.norm(2.0 * (p0 - 2.0 * p1 + p2)))  # |B''|, constant for a quadratic
     n_chord = int(np.ceil(np.sqrt(acc / (8.0 * chord_mm)))) if acc > 0 else 1
-    n_len = int(np.ceil(float(arc_length(ctrl_mm)) / max_segment_mm))
+    speed = 2.0 * max(float(np.linalg.norm(p1 - p0)), float(np.linalg.norm(p2 - p1)))  # max |B'|
+    n_len = int(np.ceil(speed / max_segment_mm))
     n = max(1, n_chord, n_len)
     t = np.linspace(0.0, 1.0, n + 1)[:, None]
     u = 1.0 - t
