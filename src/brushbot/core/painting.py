@@ -45,6 +45,7 @@ class Stroke:
     ctrl: np.ndarray  # (3, 2) P0, P1, P2
     rgb: np.ndarray  # (3,) in [0, 1]
     color: int  # palette index, -1 when the painting has no palette
+    width: float  # brush width, canvas units
 
 
 @dataclass
@@ -59,6 +60,14 @@ class Painting:
     ids: np.ndarray  # (N,) int64 stable ids
     palette: list[PaletteColor] = field(default_factory=list)
     meta: dict[str, Any] = field(default_factory=dict)
+    widths: np.ndarray | None = None  # (N,) brush width per stroke, canvas units
+
+    def __post_init__(self) -> None:
+        # Tiles paint with a finer brush; strokes without their own width use the painting's.
+        if self.widths is None:
+            self.widths = np.full(len(self.ctrl), self.brush.width, dtype=np.float64)
+        else:
+            self.widths = np.asarray(self.widths, dtype=np.float64).reshape(len(self.ctrl))
 
     @classmethod
     def from_arrays(
@@ -71,6 +80,7 @@ class Painting:
         color: np.ndarray | None = None,
         palette: list[PaletteColor] | None = None,
         meta: dict[str, Any] | None = None,
+        widths: np.ndarray | None = None,
     ) -> "Painting":
         """Build a painting, enforcing the brush's length limit by shortening over-long curves."""
         ctrl = np.asarray(ctrl, dtype=np.float64).reshape(-1, 3, 2)
@@ -86,6 +96,7 @@ class Painting:
             ids=np.arange(n, dtype=np.int64),
             palette=list(palette or []),
             meta=dict(meta or {}),
+            widths=widths,
         )
 
     def __len__(self) -> int:
@@ -93,13 +104,13 @@ class Painting:
 
     def __iter__(self) -> Iterator[Stroke]:
         for i in range(len(self)):
-            yield Stroke(int(self.ids[i]), self.ctrl[i], self.rgb[i], int(self.color[i]))
+            yield Stroke(int(self.ids[i]), self.ctrl[i], self.rgb[i], int(self.color[i]), float(self.widths[i]))
 
     def head(self, n: int) -> "Painting":
         """The first ``n`` strokes (the painting as it looks after ``n`` strokes)."""
         return Painting(
             self.canvas, self.brush, self.ctrl[:n], self.rgb[:n], self.color[:n], self.ids[:n],
-            self.palette, self.meta,
+            self.palette, self.meta, self.widths[:n],
         )
 
     def lengths(self) -> np.ndarray:
@@ -111,5 +122,5 @@ class Painting:
         index = np.asarray(index, dtype=np.int64)
         return Painting(
             self.canvas, self.brush, self.ctrl, colors[index] if len(index) else self.rgb[:0],
-            index, self.ids, list(palette), self.meta,
+            index, self.ids, list(palette), self.meta, self.widths,
         )

@@ -36,6 +36,8 @@ def to_dict(painting: Painting) -> dict[str, Any]:
     strokes = []
     for s in painting:
         item: dict[str, Any] = {"id": s.id, "points": np.round(s.ctrl * mm, 4).tolist()}
+        if abs(s.width - painting.brush.width) > 1e-9:
+            item["width_mm"] = round(s.width * mm, 4)
         if s.color >= 0:
             item["color"] = s.color
         else:
@@ -151,12 +153,14 @@ def from_dict(doc: Any) -> Painting:
         [palette[s["color"]].rgb if "color" in s else hex_to_rgb(s["hex"]) for s in strokes],
         dtype=np.float64,
     ).reshape(n, 3)
+    widths = np.array([s.get("width_mm", doc["brush"]["width_mm"]) for s in strokes], dtype=np.float64) / mm
     meta = dict(doc.get("meta", {}))
     if "px" in c:
         meta["px"] = list(c["px"])
     return Painting(
         canvas=canvas, brush=brush, ctrl=ctrl, rgb=rgb, color=color,
         ids=np.array([s["id"] for s in strokes], dtype=np.int64), palette=palette, meta=meta,
+        widths=widths,
     )
 
 

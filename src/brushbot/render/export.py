@@ -37,7 +37,7 @@ def supersampling(width_px: int) -> int:
 
 
 def draw_strokes(
-    canvas: np.ndarray, ctrl: np.ndarray, rgb: np.ndarray, radius: float, width_px: int,
+    canvas: np.ndarray, ctrl: np.ndarray, rgb: np.ndarray, radius: float | np.ndarray, width_px: int,
 ) -> np.ndarray:
     """Draw strokes (canvas units) onto a uint8 RGB canvas in place and return it."""
     if len(ctrl) == 0:
@@ -53,7 +53,7 @@ def draw_strokes(
 
 
 def _draw(
-    canvas: np.ndarray, ctrl: np.ndarray, rgb: np.ndarray, radius: float, width_px: int,
+    canvas: np.ndarray, ctrl: np.ndarray, rgb: np.ndarray, radius: float | np.ndarray, width_px: int,
     line_type: int,
 ) -> np.ndarray:
     n_samples = samples_for(width_px, float(np.max(np.ptp(ctrl, axis=1))) + 1e-6)
@@ -61,13 +61,14 @@ def _draw(
     # OpenCV pixel centres are at integer coordinates; ours at +0.5.
     pts = bezier_points(ctrl, t) * width_px - 0.5  # (N, T, 2)
     spread = AA_SPREAD_PX if line_type == cv2.LINE_AA else 0.0
-    r = max(radius * width_px - spread, 0.25)
-    r_fixed = int(round(r * _ONE))
+    r = np.maximum(np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(ctrl),)) * width_px - spread, 0.25)
+    r_fixed = np.round(r * _ONE).astype(np.int64)
     colors = np.clip(np.asarray(rgb) * 255.0 + 0.5, 0, 255).astype(np.int32)
     fixed = np.round(pts * _ONE).astype(np.int64)
     d = np.diff(pts, axis=1)
     norm = np.linalg.norm(d, axis=-1, keepdims=True)
-    nrm = np.where(norm > 1e-9, np.stack([-d[..., 1], d[..., 0]], -1) / np.maximum(norm, 1e-9), 0.0) * r
+    nrm = np.where(norm > 1e-9, np.stack([-d[..., 1], d[..., 0]], -1) / np.maximum(norm, 1e-9), 0.0)
+    nrm = nrm * r[:, None, None]
     left = np.round((pts[:, :-1] + nrm) * _ONE).astype(np.int64)
     right = np.round((pts[:, :-1] - nrm) * _ONE).astype(np.int64)
     left2 = np.round((pts[:, 1:] + nrm) * _ONE).astype(np.int64)
@@ -75,7 +76,7 @@ def _draw(
     for i in range(len(ctrl)):
         color = tuple(int(c) for c in colors[i])
         for j in range(n_samples + 1):
-            cv2.circle(canvas, (int(fixed[i, j, 0]), int(fixed[i, j, 1])), r_fixed, color, -1,
+            cv2.circle(canvas, (int(fixed[i, j, 0]), int(fixed[i, j, 1])), int(r_fixed[i]), color, -1,
                        line_type, SHIFT)
         for j in range(n_samples):
             quad = np.array([left[i, j], left2[i, j], right2[i, j], right[i, j]], dtype=np.int32)
@@ -93,7 +94,7 @@ def render_painting(painting: Painting, width_px: int, upto: int | None = None) 
     """The painting (first ``upto`` strokes) as uint8 RGB ``(H, W, 3)``."""
     n = len(painting) if upto is None else upto
     canvas = blank_canvas(painting, width_px)
-    return draw_strokes(canvas, painting.ctrl[:n], painting.rgb[:n], painting.brush.radius, width_px)
+    return draw_strokes(canvas, painting.ctrl[:n], painting.rgb[:n], painting.widths[:n] / 2, width_px)
 
 
 def render_frames(painting: Painting, width_px: int, counts: list[int]) -> list[np.ndarray]:
@@ -101,7 +102,7 @@ def render_frames(painting: Painting, width_px: int, counts: list[int]) -> list[
     canvas = blank_canvas(painting, width_px)
     frames, done = [], 0
     for c in counts:
-        draw_strokes(canvas, painting.ctrl[done:c], painting.rgb[done:c], painting.brush.radius, width_px)
+        draw_strokes(canvas, painting.ctrl[done:c], painting.rgb[done:c], painting.widths[done:c] / 2, width_px)
         done = c
         frames.append(canvas.copy())
     return frames

@@ -1,0 +1,88 @@
+"""`brushbot paint`: photo → strokes.json + painting.png (+ GIF, SVG)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import typer
+from rich.table import Table
+
+from brushbot.cli.ui import console, out, progress_bar
+
+
+def paint(
+    photo: Path = typer.Argument(..., help="The photo to paint."),
+    output: Path = typer.Option(None, "-o", "--output", help="Output folder [default: <photo>-painting]."),
+    strokes: int = typer.Option(200, "--strokes", "-n", min=0, help="Strokes on the whole canvas."),
+    tiles: int = typer.Option(None, "--tiles", "-t", min=1,
+                              help="Tiles across the width for a finer pass (1 = none) [default: 4 for policy, 1 for search]."),
+    tile_strokes: int = typer.Option(100, "--tile-strokes", min=0, help="Strokes per tile."),
+    colors: int = typer.Option(10, "--colors", "-k", min=0, max=64, help="Palette size (0 = continuous colour)."),
+    planner: str = typer.Option("policy", "--planner", help="policy (trained painter) or search (no training)."),
+    policy: str = typer.Option("cm-l1", "--policy", help="Bundled policy name or a policy .pt file."),
+    reward: str = typer.Option("l2", "--reward", help="Loss for the search planner: l2, l1, cm-l2, cm-l1."),
+    mask: Path = typer.Option(None, "--mask", help="Your own content mask image (white = important)."),
+    size: int = typer.Option(512, "--size", min=32, max=4096, help="Working width of the photo in pixels."),
+    width_mm: float = typer.Option(200.0, "--width-mm", min=1.0, help="Physical canvas width."),
+    gif: bool = typer.Option(False, "--gif", help="Also write painting.gif (the stroke sequence)."),
+    svg: bool = typer.Option(False, "--svg", help="Also write painting.svg (one layer per colour)."),
+    png_width: int = typer.Option(1024, "--png-width", min=16, max=8192, help="Width of painting.png."),
+    seed: int = typer.Option(0, "--seed", help="Random seed (search planner, palette)."),
+) -> None:
+    """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
+    from brushbot.core import strokes_file
+    from brushbot.core.image_io import save_png
+    from brushbot.painter import PaintOptions, paint_image, source_meta
+    from brushbot.planners.registry import make_planner
+    from brushbot.planners.masking import mask_function, user_mask
+    from brushbot.render.export import render_painting
+    from brushbot.render.gif import write_gif
+    from brushbot.render.svg import to_svg
+    from brushbot.core.atomic import write_text
+
+    plan = make_planner(planner, reward=reward, policy=policy, seed=seed)
+    tiles = tiles if tiles is not None else (4 if planner == "policy" else 1)
+    opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
+                        width_mm=width_mm, seed=seed)
+    reward_name = getattr(plan, "reward", reward)
+    mask_fn = mask_function(reward_name)
+    # A user mask is read at the working size; its aspect is that of the photo.
+    from brushbot.core.image_io import load_image
+
+    image = load_image(photo)
+    h0, w0 = image.shape[:2]
+    own_mask = user_mask(mask, (max(1, round(size * h0 / w0)), size)) if mask is not None else None
+    folder = output or photo.with_name(f"{photo.stem}-painting")
+    with progress_bar(f"painting {photo.name}") as update:
+        result = paint_image(image, plan, opts, mask_fn=mask_fn, mask=own_mask, progress=update,
+                             meta={**source_meta(photo), "reward": reward_name,
+                                   "policy": getattr(plan, "policy_name", None), "command": "brushbot paint"})
+    p = result.painting
+    folder.mkdir(parents=True, exist_ok=True)
+    strokes_file.save(p, folder / "strokes.json")
+    save_png(folder / "painting.png", render_painting(p, png_width))
+    written = ["strokes.json", "painting.png"]
+    if gif:
+        write_gif(p, folder / "painting.gif")
+        written.append("painting.gif")
+    if svg:
+        write_text(folder / "painting.svg", to_svg(p))
+        written.append("painting.svg")
+    h, w = result.target.shape[:2]
+    final = render_painting(p, w).astype(np.float32) / 255.0
+    mse = float(np.mean((final - result.target) ** 2))
+    table = Table(title=f"brushbot paint → {folder}", show_header=False)
+    table.add_row("planner", f"{plan.name}" + (f" ({reward_name})" if reward_name else ""))
+    table.add_row("strokes", f"{len(p)} ({opts.strokes} whole + {opts.tile_strokes} × tiles)" if tiles > 1 else str(len(p)))
+    table.add_row("colours", str(len(p.palette)) if p.palette else "continuous")
+    table.add_row("canvas", f"{p.canvas.width_mm:.0f} × {p.canvas.height_mm:.0f} mm")
+    table.add_row("seconds", f"{result.seconds:.2f}")
+    table.add_row("MSE", f"{mse:.5f}")
+    table.add_row("files", ", ".join(written))
+    out.print(table)
+    console.print(f"[green]wrote[/] {folder}")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("paint")(paint)

@@ -1,0 +1,63 @@
+"""From the actor's numbers in [0, 1] to strokes that a real brush can make.
+
+Six numbers per stroke: the start point (x0, y0), the end point as an offset within reach of the
+length limit (dx, dy), and the bend of the middle control point (u, v) relative to the chord.
+Curves that still come out longer than the limit are shortened along their own path (de
+Casteljau split), differentiably, so the learner optimises exactly what gets painted.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+
+from brushbot.core.brush import Brush
+
+STROKE_PARAMS = 6
+
+
+def _arc_cumulative(ctrl: torch.Tensor, samples: int = 16) -> tuple[torch.Tensor, torch.Tensor]:
+    t = torch.linspace(0.0, 1.0, samples + 1, dtype=ctrl.dtype, device=ctrl.device)
+    tt = t[:, None]
+    u = 1.0 - tt
+    pts = u * u * ctrl[..., 0:1, :] + 2 * u * tt * ctrl[..., 1:2, :] + tt * tt * ctrl[..., 2:3, :]
+    seg = (pts[..., 1:, :] - pts[..., :-1, :]).norm(dim=-1)
+    cum = torch.cat([torch.zeros_like(seg[..., :1]), seg.cumsum(-1)], dim=-1)
+    return t, cum
+
+
+def shorten(ctrl: torch.Tensor, max_length: float) -> torch.Tensor:
+    """Torch twin of :func:`brushbot.core.geometry.shorten` for ``(..., 3, 2)`` control points."""
+    t, cum = _arc_cumulative(ctrl)
+    with torch.no_grad():
+        total = cum[..., -1]
+        # parameter where the cumulative length reaches max_length (piecewise-linear inverse)
+        j = torch.searchsorted(cum.detach().contiguous(), torch.full_like(total, max_length)[..., None])
+        j = j.clamp(1, t.numel() - 1)
+        c0 = cum.gather(-1, j - 1)
+        c1 = cum.gather(-1, j)
+        frac = ((max_length - c0) / (c1 - c0).clamp_min(1e-9)).clamp(0, 1)
+        ts = (t[j - 1] + frac * (t[j] - t[j - 1])).squeeze(-1)
+        ts = torch.where(total > max_length, ts, torch.ones_like(ts))
+    ts = ts[..., None]
+    p0, p1, p2 = ctrl[..., 0, :], ctrl[..., 1, :], ctrl[..., 2, :]
+    q1 = p0 + ts * (p1 - p0)
+    r1 = p1 + ts * (p2 - p1)
+    end = q1 + ts * (r1 - q1)
+    return torch.stack([p0, q1, end], dim=-2)
+
+
+def decode(action: torch.Tensor, brush: Brush, aspect: float = 1.0) -> torch.Tensor:
+    """``(..., 6)`` in [0, 1] → control points ``(..., 3, 2)`` in canvas units, within the limits."""
+    reach = brush.max_length / math.sqrt(2.0)
+    p0 = torch.stack([action[..., 0], action[..., 1] * aspect], dim=-1)
+    off = (action[..., 2:4] - 0.5) * (2.0 * reach)
+    p2 = p0 + off
+    hi = torch.tensor([1.0, aspect], dtype=action.dtype, device=action.device)
+    p2 = torch.minimum(torch.maximum(p2, torch.zeros_like(p2)), hi)
+    chord = p2 - p0
+    normal = torch.stack([-chord[..., 1], chord[..., 0]], dim=-1)
+    mid = (p0 + p2) / 2.0 + (action[..., 4:5] - 0.5) * chord + (action[..., 5:6] - 0.5) * normal
+    ctrl = torch.stack([p0, mid, p2], dim=-2)
+    return shorten(ctrl, brush.max_length)

@@ -1,0 +1,285 @@
+"""Model-based DDPG for painting (after LearningToPaint), readable top to bottom.
+
+The critic estimates the value of what follows a transition, V(c_t, c_{t+1}, y, t+1); the actor
+maximises r(s, a) + V(s, trans(s, a)) with the gradient flowing through the differentiable
+renderer, the reward and the critic. Target networks with soft updates, a bounded replay buffer,
+explicit seeding: given the seed and device a run is reproducible, also across --resume.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import torch
+import torch.nn.functional as F
+
+from brushbot.core.brush import Brush
+from brushbot.learning.env import EnvSpec, Objective, critic_input, observe, transition
+from brushbot.learning.networks import Actor, Critic
+from brushbot.learning.replay import ReplayBuffer
+from brushbot.learning.rollout import rollout
+from brushbot.objectives.discriminator import Discriminator, discriminator_step
+from brushbot.objectives.losses import mse
+from brushbot.render.raster import blank
+
+
+@dataclass
+class TrainConfig:
+    reward: str = "cm-l1"
+    """Loss the reward is built on: gan, l2, l1, cm-l2, cm-l1."""
+    seed: int = 0
+    """Seeds every random choice (images, noise, minibatches)."""
+    canvas_size: int = 64
+    """Resolution the environment paints at during training."""
+    obs_size: int = 64
+    """Resolution of the actor's and critic's observations."""
+    strokes_per_step: int = 5
+    """Strokes in one action bundle (LearningToPaint: 5)."""
+    max_steps: int = 40
+    """Bundles per episode: 40 × 5 = 200 strokes."""
+    envs: int = 32
+    """Paintings advanced in parallel."""
+    batch: int = 32
+    """Minibatch size of an update."""
+    updates_per_step: int = 1
+    """Gradient updates per environment step."""
+    buffer: int = 20_000
+    """Replay capacity (transitions)."""
+    warmup: int = 2_000
+    """Transitions collected before learning starts."""
+    gamma: float = 0.95 ** 5
+    """Discount per bundle (LearningToPaint: 0.95⁵)."""
+    tau: float = 0.001
+    """Soft update rate of the target networks."""
+    lr_actor: float = 3e-4
+    lr_critic: float = 1e-3
+    reward_scale: float = 100.0
+    """Pixel losses are ~1e-2 per image; scaling keeps critic targets near 1."""
+    noise: float = 0.03
+    """Std of exploration noise on actions."""
+    width: int = 16
+    """Base channel count of the networks."""
+    val_every: int = 500
+    """Updates between validations."""
+    val_images: int = 64
+    """Validation images (rendered at 128²)."""
+    checkpoint_every: int = 1_000
+    """Updates between checkpoints."""
+    device: str = "cpu"
+    brush: Brush = field(default_factory=Brush)
+
+    @property
+    def spec(self) -> EnvSpec:
+        return EnvSpec(self.brush, self.strokes_per_step, self.max_steps, self.obs_size)
+
+
+def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
+    with torch.no_grad():
+        for tp, sp in zip(target.parameters(), source.parameters(), strict=True):
+            tp.lerp_(sp, tau)
+        for tb, sb in zip(target.buffers(), source.buffers(), strict=True):
+            tb.copy_(sb)
+
+
+class Trainer:
+    """Holds the whole training state; :meth:`train` runs until a deadline or an update count."""
+
+    def __init__(self, cfg: TrainConfig, images: torch.Tensor, masks: torch.Tensor | None,
+                 val_images: torch.Tensor) -> None:
+        self.cfg = cfg
+        dev = torch.device(cfg.device)
+        torch.manual_seed(cfg.seed)
+        self.gen = torch.Generator().manual_seed(cfg.seed)
+        self.images = images  # uint8 (N, 3, S, S) at canvas_size
+        self.masks = masks  # float (N, 1, S, S) or None
+        self.val = val_images  # float (V, 3, 128, 128)
+        self.spec = cfg.spec
+        self.actor = Actor(cfg.strokes_per_step, cfg.width, cfg.obs_size).to(dev)
+        self.critic = Critic(cfg.width, cfg.obs_size).to(dev)
+        self.actor_t = copy.deepcopy(self.actor)
+        self.critic_t = copy.deepcopy(self.critic)
+        self.opt_a = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor)
+        self.opt_c = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr_critic)
+        self.disc = Discriminator().to(dev) if cfg.reward == "gan" else None
+        self.opt_d = (torch.optim.Adam(self.disc.parameters(), lr=3e-4, betas=(0.5, 0.999))
+                      if self.disc is not None else None)
+        self.objective = Objective(cfg.reward, self.disc)
+        self.buffer = ReplayBuffer(cfg.buffer, cfg.canvas_size, cfg.strokes_per_step, 6)
+        self.updates = 0
+        self.env_steps = 0
+        self.elapsed = 0.0
+        self.history: list[dict] = []
+        self._reset_envs()
+
+    # --- environment -------------------------------------------------------------------------
+    def _reset_envs(self) -> None:
+        c = self.cfg
+        self.env_target = torch.randint(len(self.images), (c.envs,), generator=self.gen)
+        self.env_canvas = blank(c.envs, c.canvas_size, c.canvas_size)
+        self.env_t = 0
+
+    def _targets(self, idx: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        y = self.images[idx].float() / 255
+        m = self.masks[idx] if self.masks is not None else None
+        return y, m
+
+    def _scaled_reward(self, c0, c1, y, m) -> torch.Tensor:
+        return self.objective.reward(c0, c1, y, m) * self.cfg.reward_scale
+
+    @torch.no_grad()
+    def collect(self) -> None:
+        """Advance every parallel painting by one bundle with exploration noise."""
+        c = self.cfg
+        y, _ = self._targets(self.env_target)
+        step = torch.full((c.envs,), self.env_t)
+        self.actor.eval()
+        a = self.actor(observe(self.env_canvas, y, step, self.spec))
+        self.actor.train()
+        a = (a + c.noise * torch.randn(a.shape, generator=self.gen)).clamp(0, 1)
+        new = transition(self.env_canvas, y, a, self.spec)
+        self.buffer.add(self.env_canvas, new, self.env_target, step, a)
+        self.env_canvas = new
+        self.env_t += 1
+        self.env_steps += c.envs
+        if self.env_t >= c.max_steps:
+            self._reset_envs()
+
+    # --- learning ----------------------------------------------------------------------------
+    def update(self) -> dict[str, float]:
+        c = self.cfg
+        c0, c1, idx, t, a = self.buffer.sample(c.batch, self.gen)
+        y, m = self._targets(idx)
+        with torch.no_grad():  # critic target: γ · (r' + V'(s', π'(s'))) unless the episode ended
+            a1 = self.actor_t(observe(c1, y, t + 1, self.spec))
+            c2 = transition(c1, y, a1, self.spec)
+            q_next = self.critic_t(critic_input(c1, c2, y, t + 2, self.spec)) + self._scaled_reward(c1, c2, y, m)
+            done = (t + 1 >= c.max_steps).float()
+            target_v = c.gamma * (1.0 - done) * q_next
+        v = self.critic(critic_input(c0, c1, y, t + 1, self.spec))
+        critic_loss = F.mse_loss(v, target_v)
+        self.opt_c.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.opt_c.step()
+
+        # actor: maximise r(s, π(s)) + V(s, trans(s, π(s))) through renderer, reward and critic
+        a_pi = self.actor(observe(c0, y, t, self.spec))
+        c1_pi = transition(c0, y, a_pi, self.spec)
+        r_pi = self._scaled_reward(c0, c1_pi, y, m)
+        q_pi = r_pi + self.critic(critic_input(c0, c1_pi, y, t + 1, self.spec))
+        actor_loss = -q_pi.mean()
+        self.opt_a.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.opt_a.step()
+
+        soft_update(self.actor_t, self.actor, c.tau)
+        soft_update(self.critic_t, self.critic, c.tau)
+        d_loss = 0.0
+        if self.disc is not None and self.opt_d is not None:
+            d_loss = discriminator_step(self.disc, self.opt_d, c1, y, self.gen)
+        self.updates += 1
+        self._schedule()
+        return {"critic_loss": float(critic_loss.detach()), "actor_q": float(q_pi.detach().mean()),
+                "reward": float(r_pi.detach().mean()) / c.reward_scale, "d_loss": d_loss}
+
+    def _schedule(self) -> None:
+        """LearningToPaint's step schedule, in fractions of the run: ÷3 at 50 %, ÷10 at 80 %."""
+        frac = self.progress_fraction
+        scale = 1.0 if frac < 0.5 else (1 / 3 if frac < 0.8 else 0.1)
+        for g in self.opt_a.param_groups:
+            g["lr"] = self.cfg.lr_actor * scale
+        for g in self.opt_c.param_groups:
+            g["lr"] = self.cfg.lr_critic * scale
+
+    progress_fraction: float = 0.0
+
+    @torch.no_grad()
+    def validate(self, strokes: tuple[int, ...] = (10, 30, 100, 200)) -> dict[str, float]:
+        """Plain MSE of the greedy policy on validation targets at 128² after N strokes."""
+        k = self.cfg.strokes_per_step
+        want = {-(-n // k): n for n in strokes}
+        out: dict[str, float] = {}
+
+        def record(step: int, canvas: torch.Tensor) -> None:
+            if step in want:
+                out[f"val_mse_{want[step]}"] = float(mse(canvas, self.val).mean())
+
+        rollout(self.actor, self.val, self.spec, steps=max(want), on_step=record)
+        return out
+
+    # --- the loop ----------------------------------------------------------------------------
+    def train(self, seconds: float | None = None, max_updates: int | None = None,
+              on_log: Callable[[dict], None] | None = None,
+              on_checkpoint: Callable[["Trainer"], None] | None = None,
+              stop: Callable[[], bool] | None = None) -> None:
+        c = self.cfg
+        start = time.perf_counter() - self.elapsed
+        budget_s = seconds
+        while True:
+            self.elapsed = time.perf_counter() - start
+            if budget_s is not None:
+                self.progress_fraction = min(1.0, self.elapsed / budget_s)
+            elif max_updates:
+                self.progress_fraction = min(1.0, self.updates / max_updates)
+            if (budget_s is not None and self.elapsed >= budget_s) or (
+                    max_updates is not None and self.updates >= max_updates) or (stop and stop()):
+                break
+            self.collect()
+            if len(self.buffer) < min(c.warmup, c.buffer):
+                continue
+            for _ in range(c.updates_per_step):
+                stats = self.update()
+                if self.updates % c.val_every == 0:
+                    stats.update(self.validate())
+                    stats.update(updates=self.updates, env_steps=self.env_steps,
+                                 seconds=round(time.perf_counter() - start, 1))
+                    self.history.append(stats)
+                    if on_log:
+                        on_log(stats)
+                elif on_log and self.updates % 20 == 0:
+                    on_log({**stats, "updates": self.updates, "env_steps": self.env_steps,
+                            "seconds": time.perf_counter() - start, "partial": True})
+                if on_checkpoint and self.updates % c.checkpoint_every == 0:
+                    self.elapsed = time.perf_counter() - start
+                    on_checkpoint(self)
+        self.elapsed = time.perf_counter() - start
+
+    # --- checkpoints -------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        state = {
+            "config": {k: v for k, v in asdict(self.cfg).items() if k != "brush"},
+            "brush": asdict(self.cfg.brush),
+            "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+            "actor_t": self.actor_t.state_dict(), "critic_t": self.critic_t.state_dict(),
+            "opt_a": self.opt_a.state_dict(), "opt_c": self.opt_c.state_dict(),
+            "buffer": self.buffer.state_dict(), "updates": self.updates, "env_steps": self.env_steps,
+            "elapsed": self.elapsed, "history": self.history, "gen": self.gen.get_state(),
+            "torch_rng": torch.get_rng_state(), "env_target": self.env_target,
+            "env_canvas": self.env_canvas, "env_t": self.env_t,
+        }
+        if self.disc is not None and self.opt_d is not None:
+            state["disc"] = self.disc.state_dict()
+            state["opt_d"] = self.opt_d.state_dict()
+        return state
+
+    def load_state_dict(self, state: dict, weights_only: bool = False) -> None:
+        """Restore a run; ``weights_only`` starts a fresh run (new reward) from its networks."""
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.actor_t.load_state_dict(state["actor_t"])
+        self.critic_t.load_state_dict(state["critic_t"])
+        if weights_only:
+            return
+        self.opt_a.load_state_dict(state["opt_a"])
+        self.opt_c.load_state_dict(state["opt_c"])
+        self.buffer.load_state_dict(state["buffer"])
+        self.updates, self.env_steps = state["updates"], state["env_steps"]
+        self.elapsed, self.history = state["elapsed"], list(state["history"])
+        self.gen.set_state(state["gen"])
+        torch.set_rng_state(state["torch_rng"])
+        self.env_target, self.env_canvas, self.env_t = state["env_target"], state["env_canvas"], state["env_t"]
+        if self.disc is not None and "disc" in state and self.opt_d is not None:
+            self.disc.load_state_dict(state["disc"])
+            self.opt_d.load_state_dict(state["opt_d"])

@@ -1,0 +1,59 @@
+"""Saving and loading trained policies (the actor only, with what is needed to run it)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from brushbot.core.atomic import atomic_path
+from brushbot.core.brush import Brush
+from brushbot.core.errors import FormatError, InputError
+from brushbot.learning.env import EnvSpec
+from brushbot.learning.networks import Actor
+
+FORMAT = "brushbot.policy"
+VERSION = 1
+
+
+def save_policy(path: str | Path, actor: Actor, spec: EnvSpec, width: int, reward: str,
+                meta: dict[str, Any] | None = None) -> None:
+    doc = {
+        "format": FORMAT, "version": VERSION, "reward": reward,
+        "actor": {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()},
+        "arch": {"strokes": spec.strokes_per_step, "width": width, "obs_size": spec.obs_size},
+        "spec": {"max_steps": spec.max_steps, "brush_width": spec.brush.width,
+                 "brush_max_length": spec.brush.max_length},
+        "meta": dict(meta or {}),
+    }
+    with atomic_path(path, suffix=".pt") as tmp:
+        torch.save(doc, tmp)
+
+
+class LoadedPolicy:
+    """A ready-to-run actor and its environment spec."""
+
+    def __init__(self, actor: Actor, spec: EnvSpec, reward: str, meta: dict[str, Any]) -> None:
+        self.actor, self.spec, self.reward, self.meta = actor, spec, reward, meta
+
+
+def load_policy(path: str | Path) -> LoadedPolicy:
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"no such policy file: {p}")
+    try:
+        doc = torch.load(p, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types for corrupt files
+        raise FormatError(f"{p} is not a readable brushbot policy ({type(exc).__name__})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise FormatError(f"{p} is not a brushbot policy file")
+    if doc.get("version") != VERSION:
+        raise FormatError(f"{p}: policy version {doc.get('version')} is not supported (expected {VERSION})")
+    arch, sp = doc["arch"], doc["spec"]
+    actor = Actor(arch["strokes"], arch["width"], arch["obs_size"])
+    actor.load_state_dict(doc["actor"])
+    actor.eval()
+    spec = EnvSpec(Brush(sp["brush_width"], sp["brush_max_length"]), arch["strokes"], sp["max_steps"],
+                   arch["obs_size"])
+    return LoadedPolicy(actor, spec, doc["reward"], doc.get("meta", {}))

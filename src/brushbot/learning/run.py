@@ -1,0 +1,122 @@
+"""A training run on disk: data, masks, checkpoints, CSV log, curves and the exported policy.
+
+Everything lives in one run folder (outside the repository for long runs): ``checkpoint.pt``
+(full state, written atomically), ``log.csv``, ``curves.png`` and ``policy.pt`` (the actor alone).
+"""
+
+from __future__ import annotations
+
+import csv
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import torch
+
+from brushbot import __version__
+from brushbot.core.atomic import atomic_path
+from brushbot.core.errors import InputError
+from brushbot.learning.data import load_folder
+from brushbot.learning.ddpg import TrainConfig, Trainer
+from brushbot.learning.policy_file import save_policy
+from brushbot.objectives.losses import uses_mask
+
+LOG_FIELDS = ["updates", "env_steps", "seconds", "reward", "critic_loss", "actor_q", "d_loss",
+              "val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"]
+
+
+def dataset_masks(images_u8: torch.Tensor, progress: Callable[[int, int], None] | None = None) -> torch.Tensor:
+    """Content masks for every training image, computed once (and cached by the perception layer)."""
+    from brushbot.perception.content_mask import content_masks
+
+    out = torch.empty(len(images_u8), 1, images_u8.shape[-2], images_u8.shape[-1])
+    step = 64
+    for i in range(0, len(images_u8), step):
+        out[i : i + step] = content_masks(images_u8[i : i + step].float() / 255)
+        if progress:
+            progress(min(i + step, len(images_u8)), len(images_u8))
+    return out
+
+
+class Run:
+    """Set up (or resume) a run folder and drive its trainer."""
+
+    def __init__(self, cfg: TrainConfig, data: str | Path, val: str | Path, out: str | Path,
+                 resume: bool = False, init_from: str | Path | None = None, limit: int | None = None,
+                 val_limit: int | None = None, status: Callable[[str, int, int], None] | None = None) -> None:
+        self.out = Path(out)
+        self.ckpt = self.out / "checkpoint.pt"
+        if resume and not self.ckpt.exists():
+            raise InputError(f"nothing to resume: {self.ckpt} does not exist")
+        state = torch.load(self.ckpt, map_location="cpu", weights_only=False) if resume else None
+        if state is not None:
+            saved = state["config"]
+            for k, v in saved.items():
+                setattr(cfg, k, v)
+        self.cfg = cfg
+        torch.manual_seed(cfg.seed)
+        say = status or (lambda *_: None)
+        say("loading images", 0, 1)
+        images = load_folder(data, cfg.canvas_size, limit=limit,
+                             progress=lambda i, n: say("loading images", i, n))
+        val_u8 = load_folder(val, 128, limit=val_limit or cfg.val_images,
+                             progress=lambda i, n: say("loading validation images", i, n))
+        masks = None
+        if uses_mask(cfg.reward):
+            masks = dataset_masks(images, progress=lambda i, n: say("content masks", i, n))
+        self.trainer = Trainer(cfg, images, masks, val_u8.float() / 255)
+        if state is not None:
+            self.trainer.load_state_dict(state)
+        elif init_from is not None:
+            self._init_from(Path(init_from))
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.started = time.time()
+
+    def _init_from(self, path: Path) -> None:
+        doc = torch.load(path, map_location="cpu", weights_only=False)
+        if doc.get("format") == "brushbot.policy":
+            self.trainer.actor.load_state_dict(doc["actor"])
+            self.trainer.actor_t.load_state_dict(doc["actor"])
+        else:
+            self.trainer.load_state_dict(doc, weights_only=True)
+
+    # --- files -------------------------------------------------------------------------------
+    def checkpoint(self, trainer: Trainer | None = None) -> None:
+        t = trainer or self.trainer
+        with atomic_path(self.ckpt, suffix=".pt") as tmp:
+            torch.save(t.state_dict(), tmp)
+        self.export_policy()
+        self.write_log()
+
+    def export_policy(self) -> None:
+        t = self.trainer
+        last = t.history[-1] if t.history else {}
+        meta = {"updates": t.updates, "env_steps": t.env_steps, "train_seconds": round(t.elapsed, 1),
+                "machine": f"{platform.machine()} {platform.processor() or ''} {torch.get_num_threads()} threads".strip(),
+                "brushbot": __version__, "seed": self.cfg.seed,
+                **{k: v for k, v in last.items() if k.startswith("val_mse")}}
+        save_policy(self.out / "policy.pt", t.actor, t.spec, self.cfg.width, self.cfg.reward, meta)
+
+    def write_log(self) -> None:
+        with atomic_path(self.out / "log.csv", suffix=".csv") as tmp:
+            with open(tmp, "w", newline="") as fh:
+                w = csv.DictWriter(fh, fieldnames=LOG_FIELDS, extrasaction="ignore")
+                w.writeheader()
+                for row in self.trainer.history:
+                    w.writerow(row)
+        try:
+            from brushbot.learning.curves import plot_curves
+
+            plot_curves(self.trainer.history, self.out / "curves.png", title=f"{self.cfg.reward} training")
+        except ImportError:
+            pass
+
+    def train(self, minutes: float | None, max_updates: int | None = None, on_log=None,
+              stop: Callable[[], bool] | None = None) -> None:
+        seconds = None if minutes is None else minutes * 60.0
+        try:
+            self.trainer.train(seconds=seconds, max_updates=max_updates, on_log=on_log,
+                               on_checkpoint=self.checkpoint, stop=stop)
+        finally:  # also on Ctrl-C: never lose the work done
+            self.checkpoint()

@@ -1,0 +1,71 @@
+"""The paper's pixel losses, optionally weighted by a content mask.
+
+Every loss maps canvases and targets ``(B, 3, H, W)`` (and an optional mask ``(B, 1, H, W)`` in
+[0, 1]) to one number per sample ``(B,)``, so rewards are per sample (the CML code broadcast a
+``(B,)`` loss against ``(B, 1)`` and mixed samples up).
+
+- ``l2``: (c − y)²
+- ``l1``: L1* = min(|c − y|, λ), λ = 0.2 — clipping stops one big error from dominating
+- ``cm-l2`` / ``cm-l1``: the same, times the normalised content mask of the target
+- ``gan``: 1 − D(c, y) with a WGAN-GP discriminator (see :mod:`brushbot.objectives.discriminator`)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import torch
+
+#: L1* clipping threshold used by the CML code.
+L1_CLIP = 0.2
+
+PIXEL_LOSSES = ("l2", "l1", "cm-l2", "cm-l1")
+ALL_LOSSES = PIXEL_LOSSES + ("gan",)
+
+
+def pixel_error(name: str, canvas: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Per-pixel error map of the base loss (``l2`` or ``l1``), same shape as the inputs."""
+    base = name.removeprefix("cm-")
+    diff = canvas - target
+    if base == "l2":
+        return diff * diff
+    if base == "l1":
+        return diff.abs().clamp(max=L1_CLIP)
+    raise ValueError(f"unknown pixel loss {name!r}; choose from {', '.join(PIXEL_LOSSES)}")
+
+
+def uses_mask(name: str) -> bool:
+    return name.startswith("cm-")
+
+
+def weighted_mean(err: torch.Tensor, weight: torch.Tensor | None) -> torch.Tensor:
+    """Mean over channels and pixels of ``err · weight`` per sample.
+
+    The mask is *not* renormalised to mean 1: the paper multiplies by the min–max normalised
+    mask, so a masked loss is smaller in scale; rewards are differences, so only scale changes.
+    """
+    if weight is not None:
+        err = err * weight
+    return err.flatten(1).mean(dim=1)
+
+
+def image_loss(
+    name: str, canvas: torch.Tensor, target: torch.Tensor, mask: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """Loss per sample ``(B,)`` for one of :data:`PIXEL_LOSSES`."""
+    if uses_mask(name) and mask is None:
+        raise ValueError(f"loss {name!r} needs a content mask")
+    return weighted_mean(pixel_error(name, canvas, target), mask if uses_mask(name) else None)
+
+
+def mse(canvas: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Plain MSE per sample: the yardstick every planner is compared with."""
+    return (canvas - target).pow(2).flatten(1).mean(dim=1)
+
+
+LossFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor | None], torch.Tensor]
+
+
+def reward(loss_before: torch.Tensor, loss_after: torch.Tensor) -> torch.Tensor:
+    """r = L(c_t, y) − L(c_{t+1}, y), per sample."""
+    return loss_before - loss_after

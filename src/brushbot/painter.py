@@ -1,0 +1,86 @@
+"""The paint job: photo → strokes plan, independent of any user interface.
+
+Loads and sizes the photo, runs a planner over the whole canvas and its tiles, snaps every stroke
+to a k-colour palette (what a person can actually mix), and returns a :class:`Painting` with the
+provenance the strokes.json format records.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from brushbot import __version__
+from brushbot.core.brush import Brush, Canvas
+from brushbot.core.image_io import load_image, resize_to_width
+from brushbot.core.painting import Painting
+from brushbot.core.palette import extract_palette, nearest
+from brushbot.planners.base import Planner, Progress
+from brushbot.planners.tiling import plan_tiled
+
+
+@dataclass
+class PaintOptions:
+    strokes: int = 200
+    """Strokes on the whole canvas."""
+    tiles: int = 4
+    """Tiles across the width for the finer pass (1 = no tiling)."""
+    tile_strokes: int = 100
+    """Strokes per tile."""
+    colors: int = 10
+    """Palette size (0 keeps continuous colours)."""
+    size: int = 512
+    """Working width of the photo in pixels."""
+    width_mm: float = 200.0
+    seed: int = 0
+    brush: Brush = field(default_factory=Brush)
+
+
+@dataclass
+class PaintResult:
+    painting: Painting
+    target: np.ndarray  # the working image (RGB float)
+    seconds: float
+
+
+def sha256_of(path: str | Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *, mask_fn=None,
+                mask: np.ndarray | None = None, progress: Progress | None = None,
+                meta: dict[str, Any] | None = None) -> PaintResult:
+    """Plan a painting of an RGB float image (``mask``: the user's own content mask)."""
+    start = time.perf_counter()
+    target = resize_to_width(image, opts.size)
+    h, w = target.shape[:2]
+    canvas = Canvas(width_mm=opts.width_mm, aspect=h / w)
+    strokes = plan_tiled(planner, target, opts.brush, opts.strokes, opts.tile_strokes, opts.tiles,
+                         mask_fn=mask_fn, mask=mask, progress=progress)
+    info = {"planner": planner.name, "seed": opts.seed, "brushbot": __version__, "px": [w, h],
+            "strokes_whole": opts.strokes, "tiles": opts.tiles, "strokes_per_tile": opts.tile_strokes,
+            **(meta or {})}
+    painting = Painting.from_arrays(canvas, opts.brush, strokes.ctrl, strokes.rgb, widths=strokes.widths,
+                                    meta=info)
+    if opts.colors > 0:
+        palette = extract_palette(target, opts.colors, seed=opts.seed)
+        painting = painting.with_palette(palette, nearest(painting.rgb, palette))
+    return PaintResult(painting, target, time.perf_counter() - start)
+
+
+def source_meta(path: str | Path) -> dict[str, str]:
+    return {"source": Path(path).name, "source_sha256": sha256_of(path)}
+
+
+def paint_file(path: str | Path, planner: Planner, opts: PaintOptions, **kw) -> PaintResult:
+    meta = {**source_meta(path), **kw.pop("meta", {})}
+    return paint_image(load_image(path), planner, opts, meta=meta, **kw)

@@ -1,0 +1,34 @@
+"""What every planner provides: strokes for a batch of square-pixel target canvases."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import torch
+
+from brushbot.core.brush import Brush
+
+#: ``progress(done, total)`` in strokes.
+Progress = Callable[[int, int], None]
+
+
+@dataclass
+class Plan:
+    """Strokes for a batch: control points ``(B, N, 3, 2)`` in canvas units, colours ``(B, N, 3)``."""
+
+    ctrl: torch.Tensor
+    rgb: torch.Tensor
+    canvas: torch.Tensor  # (B, 3, H, W) the planner's own final render
+
+
+class Planner(Protocol):
+    name: str
+
+    def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
+             masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
+             progress: Progress | None = None) -> Plan:
+        """Paint ``targets`` ``(B, 3, H, W)`` (width = 1 canvas unit) with ``strokes`` strokes each,
+        starting from ``canvas`` (white when None)."""
+        ...

@@ -1,0 +1,20 @@
+"""Planner names the user can pick, and how to build each."""
+
+from __future__ import annotations
+
+from brushbot.core.errors import InputError
+from brushbot.planners.base import Planner
+
+PLANNERS = ("policy", "search")
+
+
+def make_planner(name: str, *, reward: str = "l2", policy: str | None = None, seed: int = 0) -> Planner:
+    if name == "search":
+        from brushbot.planners.search import SearchPlanner
+
+        return SearchPlanner(loss=reward if reward != "gan" else "l2", seed=seed)
+    if name == "policy":
+        from brushbot.planners.policy import PolicyPlanner
+
+        return PolicyPlanner.from_name(policy or "cm-l1")
+    raise InputError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")

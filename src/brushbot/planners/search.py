@@ -1,0 +1,156 @@
+"""Greedy search planner: each stroke is the best of many candidates for the loss decrease now.
+
+Needs no training. Per stroke: draw candidate start points where the error is largest, give them
+random directions, lengths and bends, score them all in one batch (only the pixels each covers,
+with the best opaque colour in closed form), then refine the best few by a few rounds of batched
+random mutation. The whole batch of canvases (e.g. all tiles) is planned together.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+from brushbot.core.brush import Brush
+from brushbot.objectives.losses import pixel_error
+from brushbot.planners.base import Plan, Progress
+from brushbot.render.fitted import best_colour
+from brushbot.render.raster import SEGMENTS, alpha_patches, blank, patch_index, patch_size, to_pixels
+
+
+@dataclass
+class SearchPlanner:
+    loss: str = "l2"
+    candidates: int = 192
+    """Random candidates per stroke."""
+    rounds: int = 3
+    """Refinement rounds over the best candidates."""
+    keep: int = 4
+    """Candidates kept for refinement."""
+    children: int = 16
+    """Mutations per kept candidate per round."""
+    screen_scale: int = 1
+    """Screen random candidates on a canvas this many times coarser (faster, but measured worse: 0.0119 vs 0.0107 MSE at 200 strokes with 2)."""
+    seed: int = 0
+    segments: int = SEGMENTS
+    name: str = "search"
+
+    def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
+             masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
+             progress: Progress | None = None) -> Plan:
+        gen = torch.Generator().manual_seed(self.seed)
+        b, _, h, w = targets.shape
+        canvas = blank(b, h, w) if canvas is None else canvas.clone()
+        weight = masks if masks is not None and self.loss.startswith("cm-") else None
+        ctrls, cols = [], []
+        with torch.no_grad():
+            for i in range(strokes):
+                ctrl, col = self._one_stroke(canvas, targets, weight, brush, gen)
+                canvas = self._paint(canvas, ctrl, col, brush)
+                ctrls.append(ctrl)
+                cols.append(col)
+                if progress:
+                    progress(i + 1, strokes)
+        if not ctrls:
+            return Plan(targets.new_zeros(b, 0, 3, 2), targets.new_zeros(b, 0, 3), canvas)
+        return Plan(torch.stack(ctrls, 1), torch.stack(cols, 1), canvas)
+
+    # --- candidates --------------------------------------------------------------------------
+    def _random(self, err: torch.Tensor, n: int, brush: Brush, gen: torch.Generator,
+                aspect: float) -> torch.Tensor:
+        """``(B, n, 3, 2)`` strokes starting where the error map ``(B, H·W)`` is large."""
+        b, hw = err.shape
+        h = round(math.sqrt(hw * aspect)) if aspect != 1 else int(math.isqrt(hw))
+        w = hw // h
+        prob = err + 1e-8
+        pix = torch.multinomial(prob, n, replacement=True, generator=gen)  # (B, n)
+        jitter = torch.rand(b, n, 2, generator=gen)
+        start = torch.stack([(pix % w).float(), (pix // w).float()], -1)
+        start = (start + jitter) / w  # canvas units
+        angle = torch.rand(b, n, generator=gen) * (2 * math.pi)
+        length = brush.max_length * (0.1 + 0.9 * torch.rand(b, n, generator=gen))
+        d = torch.stack([angle.cos(), angle.sin()], -1) * length[..., None]
+        p0 = start - d / 2
+        p2 = start + d / 2
+        bend = torch.randn(b, n, 1, generator=gen) * 0.25
+        normal = torch.stack([-d[..., 1], d[..., 0]], -1)
+        p1 = start + bend * normal
+        return self._clip(torch.stack([p0, p1, p2], -2), brush, aspect)
+
+    @staticmethod
+    def _clip(ctrl: torch.Tensor, brush: Brush, aspect: float) -> torch.Tensor:
+        from brushbot.learning.actions import shorten
+
+        hi = torch.tensor([1.0, aspect])
+        ctrl = torch.minimum(torch.maximum(ctrl, torch.zeros(2)), hi)
+        return shorten(ctrl, brush.max_length)
+
+    def _mutate(self, ctrl: torch.Tensor, scale: float, brush: Brush, gen: torch.Generator,
+                aspect: float) -> torch.Tensor:
+        noise = torch.randn(ctrl.shape, generator=gen) * (scale * brush.max_length)
+        return self._clip(ctrl + noise, brush, aspect)
+
+    # --- scoring -----------------------------------------------------------------------------
+    def _score(self, ctrl: torch.Tensor, canvas: torch.Tensor, target: torch.Tensor,
+               weight: torch.Tensor | None, brush: Brush) -> tuple[torch.Tensor, torch.Tensor]:
+        """Loss decrease ``(B, n)`` of each candidate alone and its best colour ``(B, n, 3)``."""
+        b, n = ctrl.shape[:2]
+        _, _, h, w = canvas.shape
+        alpha, origin = alpha_patches(to_pixels(ctrl.reshape(b * n, 3, 2), w), brush.radius * w,
+                                      patch_size(brush, w), h, w, self.segments)
+        ph, pw = alpha.shape[-2:]
+        p = ph * pw
+        idx = patch_index(origin, ph, pw, w).view(b, n * p)
+        flat_c = canvas.reshape(b, 3, h * w)
+        flat_y = target.reshape(b, 3, h * w)
+        ids3 = idx[:, None, :].expand(b, 3, n * p)
+        old = flat_c.gather(2, ids3).view(b, 3, n, p).transpose(1, 2).reshape(b * n, 3, p)
+        goal = flat_y.gather(2, ids3).view(b, 3, n, p).transpose(1, 2).reshape(b * n, 3, p)
+        a = alpha.view(b * n, 1, p)
+        col = best_colour(a, old, goal)
+        new = old + (col[..., None] - old) * a
+        gain = (pixel_error(self.loss, old, goal) - pixel_error(self.loss, new, goal)).sum(1)  # (b·n, p)
+        if weight is not None:
+            wt = weight.reshape(b, 1, h * w).gather(2, idx[:, None, :]).view(b * n, p)
+            gain = gain * wt
+        return gain.sum(-1).view(b, n), col.view(b, n, 3)
+
+    def _one_stroke(self, canvas: torch.Tensor, target: torch.Tensor, weight: torch.Tensor | None,
+                    brush: Brush, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+        b, _, h, w = canvas.shape
+        aspect = h / w
+        err = pixel_error(self.loss, canvas, target).sum(1)
+        if weight is not None:
+            err = err * weight[:, 0]
+        cand = self._random(err.reshape(b, h * w), self.candidates, brush, gen, aspect)
+        f = self.screen_scale if min(h, w) >= 32 * self.screen_scale else 1
+        if f > 1:
+            pool = torch.nn.functional.avg_pool2d
+            gain, _ = self._score(cand, pool(canvas, f), pool(target, f),
+                                  None if weight is None else pool(weight, f), brush)
+        else:
+            gain, _ = self._score(cand, canvas, target, weight, brush)
+        top = gain.topk(min(self.keep, gain.shape[1]), dim=1)
+        best = cand.gather(1, top.indices[..., None, None].expand(-1, -1, 3, 2))
+        best_gain = top.values
+        scale = 0.08
+        for _ in range(self.rounds):
+            kids = self._mutate(best.repeat_interleave(self.children, dim=1), scale, brush, gen, aspect)
+            pool = torch.cat([best, kids], 1)
+            g, _ = self._score(kids, canvas, target, weight, brush)
+            allg = torch.cat([best_gain, g], 1)
+            top = allg.topk(best.shape[1], dim=1)
+            best = pool.gather(1, top.indices[..., None, None].expand(-1, -1, 3, 2))
+            best_gain = top.values
+            scale *= 0.5
+        winner = best[:, :1]
+        _, col = self._score(winner, canvas, target, weight, brush)
+        return winner[:, 0], col[:, 0]
+
+    @staticmethod
+    def _paint(canvas: torch.Tensor, ctrl: torch.Tensor, col: torch.Tensor, brush: Brush) -> torch.Tensor:
+        from brushbot.render.raster import composite
+
+        return composite(canvas, ctrl[:, None], col[:, None], brush)

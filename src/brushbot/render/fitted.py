@@ -1,0 +1,60 @@
+"""Compositing strokes whose colour is chosen in closed form: the best opaque paint for the
+pixels the stroke covers.
+
+For a stroke with coverage α over canvas c and target y, painting colour k gives
+c' = c + α(k − c). The squared error Σ w·(c' − y)² is minimised by
+k* = Σ w·α·(y − c(1 − α)) / Σ w·α² (per channel), clipped to [0, 1]. Planners then only have to
+choose *where* to paint, which is what decides the human-like order anyway.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from brushbot.core.brush import Brush
+from brushbot.render.raster import SEGMENTS, alpha_patches, patch_index, patch_size, to_pixels
+
+
+def best_colour(alpha: torch.Tensor, old: torch.Tensor, goal: torch.Tensor,
+                weight: torch.Tensor | None = None) -> torch.Tensor:
+    """Closed-form colour ``(N, 3)`` for flattened patches: alpha ``(N, 1, P)``, old/goal ``(N, 3, P)``."""
+    a = alpha if weight is None else alpha * weight
+    num = (a * (goal - old * (1.0 - alpha))).sum(-1)
+    den = (a * alpha).sum(-1).clamp_min(1e-6)
+    return (num / den).clamp(0.0, 1.0)
+
+
+def composite_fitted(
+    canvas: torch.Tensor, ctrl: torch.Tensor, target: torch.Tensor, brush: Brush,
+    weight: torch.Tensor | None = None, segments: int = SEGMENTS,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Paint ``ctrl`` ``(B, K, 3, 2)`` onto ``canvas`` in order, each with its best colour.
+
+    ``weight`` ``(B, 1, H, W)`` weights the colour fit (a content mask); returns the new canvases
+    and the colours used ``(B, K, 3)``. Differentiable with respect to the control points.
+    """
+    b, _, h, w = canvas.shape
+    k = ctrl.shape[1]
+    if k == 0:
+        return canvas, canvas.new_zeros(b, 0, 3)
+    alpha, origin = alpha_patches(to_pixels(ctrl.reshape(b * k, 3, 2), w), brush.radius * w,
+                                  patch_size(brush, w), h, w, segments)
+    ph, pw = alpha.shape[-2:]
+    n = ph * pw
+    idx = patch_index(origin, ph, pw, w).view(b, k, 1, n)
+    alpha = alpha.view(b, k, 1, n)
+    flat = canvas.reshape(b, 3, h * w)
+    goal_flat = target.reshape(b, 3, h * w)
+    w_flat = None if weight is None else weight.reshape(b, 1, h * w)
+    colours = []
+    for i in range(k):
+        ids1 = idx[:, i]
+        ids = ids1.expand(b, 3, n)
+        a = alpha[:, i]
+        old = flat.gather(2, ids)
+        goal = goal_flat.gather(2, ids)
+        wt = None if w_flat is None else w_flat.gather(2, ids1)
+        col = best_colour(a, old, goal, wt)
+        colours.append(col)
+        flat = flat.scatter(2, ids, old + (col[..., None] - old) * a)
+    return flat.view(b, 3, h, w), torch.stack(colours, dim=1)
