@@ -62,8 +62,9 @@ class Link:
             raise LinkLost(f"lost the connection to {self.port} ({exc})") from None
 
     # --- handshake --------------------------------------------------------------------------------
-    def handshake(self, boot_timeout_s: float = 3.0) -> P.Status:
-        """Wait for the boot banner (an Uno resets on open), else ask; check the protocol."""
+    def handshake(self, boot_timeout_s: float = 5.0) -> P.Status:
+        """Wait for the boot banner (an Uno resets on open: bootloader + soft start ≈ 3 s), else
+        ask; check the protocol."""
         deadline = time.monotonic() + boot_timeout_s * (self.time_scale or 0.1)
         heard: list[bytes] = []
         while (line := self._read_line(deadline)) is not None:
@@ -74,7 +75,8 @@ class Link:
             heard.append(line)
         if self.banner is None:  # no reset on open (or banner lost): ask
             try:
-                reply = self.command("V", timeout_s=1.0 * (self.time_scale or 0.2), retries=2)
+                reply = self.command("V", timeout_s=min(1.0, boot_timeout_s / 3) * (self.time_scale or 0.2),
+                                     retries=2)
                 self.banner = P.parse_version(reply)
             except DeviceError:
                 got = b" ".join(heard)[:40].decode("ascii", "replace")
