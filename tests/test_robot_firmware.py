@@ -1,0 +1,159 @@
+"""The real firmware ELF, built with avr-gcc and run in simavr through a small harness.
+
+Skipped cleanly where avr-gcc, simavr or its headers are missing. Every read has a deadline, so a
+hung simulation fails the test instead of hanging the suite.
+"""
+
+from __future__ import annotations
+
+import os
+import selectors
+import shutil
+import subprocess
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from brushbot.robot import protocol as P
+from brushbot.robot import servo
+
+FW = Path(__file__).resolve().parents[1] / "src" / "brushbot" / "robot" / "firmware"
+
+
+def _build() -> Path:
+    if not shutil.which("avr-gcc") or not shutil.which("make"):
+        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
+    if not Path("/usr/include/simavr/sim_avr.h").exists():
+        pytest.skip("simavr headers not installed (apt-get install simavr libsimavr-dev)")
+    r = subprocess.run(["make", "-s", "-C", str(FW), "all", "harness"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return FW / "build"
+
+
+class Board:
+    def __init__(self, build: Path) -> None:
+        self.p = subprocess.Popen([str(build / "harness"), str(build / "brushbot-braccio.elf")],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+        self.sel = selectors.DefaultSelector()
+        self.sel.register(self.p.stdout, selectors.EVENT_READ)  # type: ignore[arg-type]
+        self.buf = b""
+
+    def line(self, timeout: float = 10.0) -> str:
+        deadline = time.monotonic() + timeout
+        while b"\n" not in self.buf:
+            left = deadline - time.monotonic()
+            if left <= 0 or not self.sel.select(left):
+                raise AssertionError(f"no line from the firmware within {timeout} s")
+            chunk = os.read(self.p.stdout.fileno(), 4096)  # type: ignore[union-attr]
+            if not chunk:
+                raise AssertionError("harness exited")
+            self.buf += chunk
+        line, self.buf = self.buf.split(b"\n", 1)
+        return line.decode()
+
+    def send(self, text: str) -> None:
+        self.p.stdin.write(text.encode() + b"\n")  # type: ignore[union-attr]
+        self.p.stdin.flush()  # type: ignore[union-attr]
+
+    def ask(self, text: str) -> str:
+        self.send(text)
+        return self.line()
+
+    def banner(self) -> P.Banner:
+        while True:
+            msg = P.decode(self.line().encode())
+            if isinstance(msg, P.Banner):
+                return msg
+
+    def close(self) -> None:
+        self.p.kill()
+        self.p.wait()
+
+
+@pytest.fixture(scope="module")
+def board() -> Iterator[Board]:
+    b = Board(_build())
+    yield b
+    b.close()
+
+
+def test_firmware_size_fits_an_uno() -> None:
+    build = _build()
+    r = subprocess.run(["avr-size", str(build / "brushbot-braccio.elf")], capture_output=True, text=True)
+    text, data, bss = (int(v) for v in r.stdout.splitlines()[1].split()[:3])
+    assert text + data < 32256 - 512  # flash minus the Optiboot bootloader
+    assert data + bss < 2048 - 256  # SRAM, leaving room for the stack
+
+
+def test_boot_banner_soft_start_version_and_status(board: Board) -> None:
+    b = board.banner()
+    assert b.protocol == P.PROTOCOL_VERSION
+    level, edges = board.ask("!pin12").split()[1:]
+    assert level == "1" and int(edges) > 100  # pin 12 was ramped, then left high
+    assert board.ask("1 V") == f"ok 1 brushbot-braccio fw={b.firmware} proto={P.PROTOCOL_VERSION}"
+    st = P.parse_status(P.decode(board.ask("2 ?").encode()))  # type: ignore[arg-type]
+    assert st.state == "idle" and st.last == 0
+    assert st.angles == tuple(c / 100 for c in servo.BOOT_CDEG)
+
+
+def test_moves_pulses_dedup_and_errors(board: Board) -> None:
+    target = [1000, 2000, 6000, 12000, 17000, 7300]
+    line = P.encode_move(10, [c / 100 for c in target], 300.0).decode().strip()
+    assert board.ask(line) == "ok 10"
+    assert board.ask(line) == "ok 10"  # retransmission: acknowledged, not repeated
+    time.sleep(0.3)  # let a few 20 ms frames pass so the pins carry the new widths
+    widths = [int(v) for v in board.ask("!pulses").split()[1:]]
+    expected = servo.cdeg_to_ticks(target).tolist()
+    assert all(abs(w - e) <= 1 for w, e in zip(widths, expected, strict=True)), (widths, expected)
+    st = P.parse_status(P.decode(board.ask("11 ?").encode()))  # type: ignore[arg-type]
+    assert st.last == 10 and st.angles == tuple(c / 100 for c in target)
+    assert board.ask("12 M 90 5 60 60 90 73 100").startswith(f"err 12 {P.ERR_RANGE} ")
+    assert board.ask("13 M 90 60 60 60 90 73 0.5").startswith(f"err 13 {P.ERR_RANGE} ")
+    assert board.ask("14 M 90 60 6x 60 90 73 100").startswith(f"err 14 {P.ERR_SYNTAX} ")
+    assert board.ask("15 Z").startswith(f"err 15 {P.ERR_UNKNOWN} ")
+    assert board.ask("hello").startswith(f"err 0 {P.ERR_SYNTAX} ")
+    assert board.ask("16 " + "9" * 120).startswith(f"err 0 {P.ERR_TOOLONG} ")
+
+
+def test_synchronised_move_takes_the_expected_frames(board: Board) -> None:
+    start = P.parse_status(P.decode(board.ask("20 ?").encode()))  # type: ignore[arg-type]
+    board.send("21 M 90 90 90 90 90 73 60")
+    seen = []
+    while True:
+        board.send("22 ?")
+        msg = P.decode(board.line().encode())
+        if isinstance(msg, P.Reply) and msg.seq == 21:
+            assert board.line().startswith("ok 22 idle")  # the status asked just before
+            break
+        seen.append(P.parse_status(msg))  # type: ignore[arg-type]
+        time.sleep(0.02)
+    moving = [s for s in seen if s.state == "move"]
+    assert moving, "status answers while the arm moves"
+    # all joints advance together: at every sample each joint is the same fraction of the way
+    a0 = [c / 100 for c in (int(round(v * 100)) for v in start.angles)]
+    for s in moving:
+        fr = [(s.angles[i] - a0[i]) / (90 - a0[i]) for i in range(5) if abs(90 - a0[i]) > 20]
+        assert max(fr) - min(fr) < 0.03
+
+
+def test_watchdog_lifts_and_holds_until_resumed(board: Board) -> None:
+    assert board.ask("30 M 90 60 60 60 90 73 300") == "ok 30"
+    assert board.ask("31 L 0 10 0 0 0 0") == "ok 31"
+    assert board.ask("32 W 100") == "ok 32"
+    assert board.line().startswith("# watchdog")
+    time.sleep(0.5)
+    st = P.parse_status(P.decode(board.ask("33 ?").encode()))  # type: ignore[arg-type]
+    assert st.state == "hold" and st.angles[1] == 70.0  # lifted once, not again
+    assert board.ask("34 M 90 60 60 60 90 73 300") == f"err 34 {P.ERR_HELD} held"
+    assert board.ask("35 W 0") == "ok 35"
+    assert board.ask("36 R") == "ok 36"
+    assert board.ask("37 M 90 60 60 60 90 73 300") == "ok 37"
+
+
+def test_reset_sends_the_banner_again(board: Board) -> None:
+    board.send("!reset")
+    assert board.banner().protocol == P.PROTOCOL_VERSION
+    st = P.parse_status(P.decode(board.ask("1 ?").encode()))  # type: ignore[arg-type]
+    assert st.last == 0
