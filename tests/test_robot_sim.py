@@ -259,9 +259,11 @@ def test_clear_errors_for_ports(monkeypatch: pytest.MonkeyPatch) -> None:
     protocol_sim.forget("old")
 
 
-def test_guarded_cli_prints_one_line_and_exit_code_4(capsys: pytest.CaptureFixture[str]) -> None:
+def test_guarded_cli_prints_one_line_and_exit_codes(env: Path, capsys: pytest.CaptureFixture[str]) -> None:
     errors = pytest.importorskip("brushbot.cli.errors", reason="CLI shell not importable here")
-    code = errors.run_guarded(_app(), ["robot", "run", "x.json", "--port", "/dev/ttyNOPE"])
-    # the strokes file is missing, so input error (2) comes first; then a bad port with a real file
-    assert code == 2
+    assert errors.run_guarded(_app(), ["robot", "run", "missing.json", "--port", "sim://x"]) == 2
     assert capsys.readouterr().err.startswith("brushbot: error: no such file")
+    assert errors.run_guarded(_app(), ["robot", "run", str(env), "--port", "/dev/ttyNOPE"]) == 4
+    err = capsys.readouterr().err
+    assert err == ("brushbot: error: no such port: /dev/ttyNOPE "
+                   "(run `brushbot robot ports` to list connected boards)\n")
