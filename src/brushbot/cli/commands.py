@@ -11,6 +11,7 @@ COMMAND_MODULES = [
     "palette_cmd",
     "render_cmd",
     "mask_cmd",
+    "evaluate_cmd",
     "robot_cmd",
 ]
 

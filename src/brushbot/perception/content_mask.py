@@ -39,7 +39,7 @@ def bf16_is_native() -> bool:
         return False
 
 
-def _use_bf16(precision: Precision, device: torch.device) -> bool:
+def use_bf16(precision: Precision, device: torch.device) -> bool:
     if precision == "auto":
         return device.type == "cpu" and bf16_is_native()
     return precision == "bfloat16"
@@ -75,7 +75,7 @@ def feature_mean(images: torch.Tensor, precision: Precision = "auto",
     if (wh, ww) != (h, w):
         x = F.interpolate(x, size=(wh, ww), mode="bilinear", align_corners=False, antialias=wh < h)
     x = x.clamp(0.0, 1.0).contiguous(memory_format=torch.channels_last)
-    if _use_bf16(precision, images.device):
+    if use_bf16(precision, images.device):
         with torch.autocast(images.device.type, dtype=torch.bfloat16):
             feats = net(x)
     else:
