@@ -32,7 +32,7 @@ from brushbot.robot.transport import describe_open_error, open_port
 def example(n: int = 36, seed: int = 3) -> Painting:
     rng = np.random.default_rng(seed)
     p0 = rng.uniform(0.08, 0.92, (n, 1, 2))
-    ctrl = np.concatenate([p0, p0 + rng.normal(0, 0.12, (n, 2, 2))], 1).clip(0.03, 0.97)
+    ctrl = np.concatenate([p0, p0 + rng.normal(0, 0.12, (n, 2, 2))], 1).clip(0.0, 1.0)  # edges too
     pal = [PaletteColor(tuple(rng.random(3)), 0.25) for _ in range(4)]
     col = rng.integers(0, 4, n)
     return Painting.from_arrays(Canvas(200.0, 1.0), Brush(), ctrl, np.array([pal[c].rgb for c in col]),
@@ -96,7 +96,7 @@ def run_until_done(strokes: Path, name: str, max_runs: int = 20) -> tuple[int, o
 def iou(world: World, painting: Painting) -> float:
     img = world.canvas_image(painting.canvas)
     ref = render_painting(painting, img.shape[1])
-    a, b = img.min(axis=2) < 200, ref.min(axis=2) < 200
+    a, b = img.min(axis=2) < 250, ref.min(axis=2) < 250  # paint vs the white sheet
     return float((a & b).sum() / (a | b).sum())
 
 

@@ -23,6 +23,8 @@ from brushbot.robot.plan import Plan, Step, Unit
 Vec3 = tuple[float, float, float]
 #: Horizontal run of the diagonal climb from the paper to the safe height (and of the descent).
 DIAGONAL_MM = 40.0
+#: Brush-up waypoints keep this far inside the reachable radii.
+REACH_MARGIN_MM = 4.0
 
 
 @dataclass(frozen=True)
@@ -86,6 +88,7 @@ class _Builder:
         self.units: list[Unit] = []
         self.pos = np.asarray(cal.park, dtype=np.float64)
         self.high = True  # the brush is at station height (not just over the paper)
+        self._reach = _reach_table(cal)
 
     def _emit(self, kind: str, p: np.ndarray, speed: float) -> None:
         self.steps.append(Step(kind, (float(p[0]), float(p[1]), float(p[2])), speed, len(self.units)))
@@ -116,10 +119,23 @@ class _Builder:
                     pts += _legs(a, b, self.opts.travel_segment_mm)
         else:
             pts = _legs(self.pos, target, self.opts.travel_segment_mm)
+        pts = [self._inside(p) for p in pts[:-1]] + pts[-1:]
         for p in pts:
             vertical = abs(p[2] - self.pos[2]) > np.hypot(*(p[:2] - self.pos[:2]))
             self._emit(kind, p, c.vertical_deg_s if vertical else c.travel_deg_s)
         self.high = high
+
+    def _inside(self, p: np.ndarray) -> np.ndarray:
+        """Push a brush-up waypoint radially into the arm's reach (near the base the reachable
+        radius grows with height, so a straight leg there can leave the workspace)."""
+        zs, lo, hi = self._reach
+        r = float(np.hypot(p[0], p[1]))
+        rmin = float(np.interp(p[2], zs, lo)) + REACH_MARGIN_MM
+        rmax = float(np.interp(p[2], zs, hi)) - REACH_MARGIN_MM
+        if r < 1e-6 or rmin > rmax:
+            return p
+        want = min(max(r, rmin), rmax)
+        return np.array([p[0] * want / r, p[1] * want / r, p[2]]) if want != r else p
 
     def park(self) -> None:
         s = len(self.steps)
@@ -170,6 +186,24 @@ class _Builder:
             self._emit("paint", p, c.paint_deg_s)
         self._emit("up", touch[-1] + [0, 0, c.clearance_mm], c.vertical_deg_s)
         self._close("stroke", s, stroke=index, color=color, length_mm=length)
+
+
+_REACH_CACHE: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _reach_table(cal: Calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Smallest and largest reachable radius per height (the base's yaw does not change reach);
+    heights the arm cannot reach at all get an empty range (lo > hi)."""
+    key = cal.sha256()
+    if key not in _REACH_CACHE:
+        zs = np.arange(-20.0, 200.0, 5.0)
+        rs = np.arange(0.0, 480.0, 3.0)
+        r, z = (a.ravel() for a in np.meshgrid(rs, zs))
+        ok = kinematics.inverse(cal, np.stack([r, 0 * r, z], 1)).ok.reshape(len(zs), -1)
+        lo = np.array([rs[o].min() if o.any() else 1e9 for o in ok])
+        hi = np.array([rs[o].max() if o.any() else -1e9 for o in ok])
+        _REACH_CACHE[key] = (zs, lo, hi)
+    return _REACH_CACHE[key]
 
 
 def assign_pots(sequence: list[int], n_pots: int) -> list[tuple[int, int, bool]]:

@@ -91,8 +91,9 @@ class World:
         tips = self.tip(path)
         height = self.sheet.height_above(tips)
         uv = self.sheet.to_canvas(tips)
-        p = self.cal.paper
-        on_sheet = (uv[:, 0] >= 0) & (uv[:, 0] <= p.width_mm) & (uv[:, 1] >= 0) & (uv[:, 1] <= p.height_mm)
+        p, m = self.cal.paper, self.brush_mm / 2  # a brush centred on the edge still touches
+        on_sheet = ((uv[:, 0] >= -m) & (uv[:, 0] <= p.width_mm + m)
+                    & (uv[:, 1] >= -m) & (uv[:, 1] <= p.height_mm + m))
         touch = on_sheet & (height <= TOUCH_MM)
         self.events["smears"] += int(np.any(height < -5.0))  # driven into the table
         self._stations(tips)
