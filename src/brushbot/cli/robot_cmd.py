@@ -15,7 +15,7 @@ from rich.table import Table
 
 from brushbot.robot import calibration as calib
 from brushbot.robot.compiler import CompileOptions
-from brushbot.robot.errors import DeviceError
+from brushbot.robot.errors import DeviceError, UnreachableError
 from brushbot.robot.job import Job, connect, prepare, reopen
 from brushbot.robot.runner import Paused, Runner
 
@@ -231,7 +231,7 @@ def calibrate_cmd(
     calibration: Path | None = typer.Option(None, "--calibration", help="File to update (default: saved)."),
 ) -> None:
     """Jog the brush with keys and mark paper corners, pots, water, towel and park position."""
-    from brushbot.robot.calibrate import HELP, Calibrator, test_pattern
+    from brushbot.robot.calibrate import HELP, Calibrator, pattern_strokes
 
     cal = calib.load(calibration)
     link = connect(port)
@@ -244,7 +244,11 @@ def calibrate_cmd(
             console.print(c.key(key))
             if c.pattern:
                 c.pattern = False
-                _paint_pattern(c.cal, link, test_pattern(c.cal.paper))
+                try:
+                    _paint_pattern(c.cal, link, pattern_strokes(c.cal.paper))
+                except UnreachableError as exc:  # keep the marks made so far
+                    console.print(f"[red]{exc}[/]")
+                c.goto(c.tip)
     finally:
         link.ser.close()
     if c.save:

@@ -83,7 +83,7 @@ class Calibrator:
         return HELP
 
 
-def test_pattern(paper: Paper) -> np.ndarray:
+def pattern_strokes(paper: Paper) -> np.ndarray:
     """Straight strokes (N, 3, 2) in canvas mm for a canvas the size of the sheet."""
     w, h = paper.width_mm, paper.height_mm
     m = 10.0

@@ -1,0 +1,50 @@
+"""Calibration jogging without a terminal: keys move the simulated arm and mark positions."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from brushbot.robot import calibration as calib
+from brushbot.robot import kinematics
+from brushbot.robot.calibrate import Calibrator, pattern_strokes
+from brushbot.robot.job import connect
+from brushbot.robot.sim import protocol_sim
+from brushbot.robot.sim.world import World
+
+
+def test_jog_and_mark_then_save(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("BRUSHBOT_CONFIG_DIR", str(tmp_path))
+    protocol_sim.register("cal", World())
+    link = connect("sim://cal")
+    c = Calibrator(calib.Calibration(), link)
+    start = c.tip.copy()
+    for k in "ww]aff[":  # +2 steps x at 5 mm, step 20 mm, +y 20 mm, down 2 × 20 mm, back to 5 mm
+        c.key(k)
+    assert np.allclose(c.tip, start + [10.0, 20.0, -40.0])
+    st = link.status()
+    assert np.linalg.norm(kinematics.forward(c.cal, np.asarray(st.angles)) - c.tip) < 0.5  # the arm is there
+    assert "marked paper corner tl" in c.key("t")
+    assert c.cal.paper.tl == tuple(float(round(v, 2)) for v in c.tip)
+    c.key("2")
+    c.key("W")
+    assert c.cal.pots[1] == c.cal.paper.tl and c.cal.water == c.cal.paper.tl
+    assert c.key("f" * 1) and c.key("?").startswith("w/s")
+    far = Calibrator(calib.Calibration(), link)
+    far.step_i = 4
+    msgs = [far.key("w") for _ in range(20)]
+    assert any(m.startswith("unreachable") for m in msgs)  # refuses, instead of moving blindly
+    c.key("q")
+    assert c.done and c.save
+    path = calib.save(c.cal)
+    assert calib.load() == c.cal and path == calib.default_path()
+    link.ser.close()
+    protocol_sim.forget("cal")
+
+
+def test_pattern_strokes_respect_the_length_limit() -> None:
+    pat = pattern_strokes(calib.Paper())
+    lengths = np.linalg.norm(pat[:, 2] - pat[:, 0], axis=1)
+    assert len(pat) >= 6 and lengths.max() <= 100.0
