@@ -1,13 +1,14 @@
 """Actor and critic: small convolutional networks sized for two CPU cores.
 
-LearningToPaint used ResNet-18s at 128²; here both networks see a 64² observation and have about
-0.5 M parameters, which keeps a training update at a few tens of milliseconds on a laptop CPU
+LearningToPaint used ResNet-18s at 128²; here both networks see a 64² observation and have well
+under 1 M parameters, which keeps a training update at a few tens of milliseconds on a laptop CPU
 while still seeing each stroke (3 px wide at 64²).
 """
 
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 
@@ -31,23 +32,90 @@ def _trunk(in_ch: int, width: int, norm: bool) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+#: The actor picks stroke locations on a grid of this many cells per side (4 px cells at 64²).
+GRID = 16
+#: A chosen cell suppresses its neighbours within this many cells, so a bundle spreads out.
+SUPPRESS = 2
+#: How far (in cells) the learned offset can move a stroke's start from its cell's centre.
+REACH_CELLS = 3.0
+
+
+def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = SUPPRESS) -> torch.Tensor:
+    """Top-``k`` cells of an error map ``(B, 1, H, W)`` with non-maximum suppression → ``(B, k)``
+    flat cell indices. Not differentiable (and needs not be: the learned offsets are)."""
+    e = F.adaptive_avg_pool2d(error, grid)[:, 0]  # (B, g, g)
+    b = e.shape[0]
+    ys = torch.arange(grid, device=e.device).view(1, grid, 1)
+    xs = torch.arange(grid, device=e.device).view(1, 1, grid)
+    picks = []
+    e = e.clone()
+    for _ in range(k):
+        flat = e.reshape(b, -1).argmax(dim=1)
+        picks.append(flat)
+        cy, cx = (flat // grid).view(b, 1, 1), (flat % grid).view(b, 1, 1)
+        near = ((ys - cy).abs() <= suppress) & ((xs - cx).abs() <= suppress)
+        e = e.masked_fill(near, -1.0)
+    return torch.stack(picks, dim=1)
+
+
 class Actor(nn.Module):
-    """Observation (canvas, target, step, coords: 9 × 64²) → ``strokes × 6`` numbers in [0, 1]."""
+    """Observation (canvas, target, step, coords[, mask]: 9–10 × 64²) → ``strokes × 6`` in [0, 1].
+
+    Where to paint is the hard part to learn from scratch on a CPU budget (a plain CNN regressor
+    first learns one fixed set of strokes for every canvas). So the actor is structured: each
+    stroke of the bundle starts in one of the grid cells with the largest remaining error
+    (weighted by the content mask when the policy has one), and the network learns, from the
+    features at that cell and of the whole picture, the exact start (an offset of up to
+    ±``REACH_CELLS`` cells), direction, length and bend. The output is the same 6-number action as
+    a plain actor's, so environment, critic and replay are unchanged.
+    """
 
     def __init__(self, strokes: int = 5, width: int = 16, obs_size: int = 64, in_ch: int = 9) -> None:
         super().__init__()
-        self.strokes, self.obs_size = strokes, obs_size
-        self.trunk = _trunk(in_ch, width, norm=True)
-        feat = width * 8 * (obs_size // 16) ** 2
-        self.head = nn.Sequential(nn.Flatten(), nn.Linear(feat, 256), nn.LeakyReLU(0.2, inplace=True),
-                                  nn.Linear(256, strokes * 6))
-
+        self.strokes, self.obs_size, self.in_ch = strokes, obs_size, in_ch
+        self.local = nn.Sequential(
+            nn.Conv2d(in_ch, width, 4, stride=2, padding=1), nn.GroupNorm(8, width), nn.LeakyReLU(0.2, inplace=True),
+            nn.Conv2d(width, width * 2, 4, stride=2, padding=1), nn.GroupNorm(8, width * 2),
+            nn.LeakyReLU(0.2, inplace=True),
+            nn.Conv2d(width * 2, width * 2, 3, padding=1), nn.LeakyReLU(0.2, inplace=True),
+        )  # (B, 2w, obs/4, obs/4): one feature vector per grid cell at 64²
+        self.context = nn.Sequential(
+            nn.Conv2d(width * 2, width * 4, 4, stride=2, padding=1), nn.LeakyReLU(0.2, inplace=True),
+            nn.Conv2d(width * 4, width * 8, 4, stride=2, padding=1), nn.LeakyReLU(0.2, inplace=True),
+            nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(width * 8, 128), nn.LeakyReLU(0.2, inplace=True),
+        )
+        self.head = nn.Sequential(nn.Linear(width * 2 * 9 + 128 + strokes, 192), nn.LeakyReLU(0.2, inplace=True),
+                                  nn.Linear(192, 6))
         self.to(memory_format=torch.channels_last)
 
+    def error_map(self, obs: torch.Tensor) -> torch.Tensor:
+        err = (obs[:, 0:3] - obs[:, 3:6]).abs().mean(1, keepdim=True)
+        if self.in_ch > 9:
+            err = err * (0.05 + obs[:, 9:10])  # content mask channel
+        return err
+
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        obs = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
-        out = torch.sigmoid(self.head(self.trunk(obs)))
-        return out.view(obs.shape[0], self.strokes, 6)
+        b = obs.shape[0]
+        k = self.strokes
+        cells = select_cells(self.error_map(obs), k)  # (B, k)
+        x = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
+        feat = self.local(x)
+        g = feat.shape[-1]
+        ctx = self.context(feat)  # (B, 128)
+        # 3×3 neighbourhood of features around each chosen cell
+        padded = F.pad(feat, (1, 1, 1, 1))
+        patches = F.unfold(padded, 3).view(b, -1, g * g)  # (B, 2w·9, g²)
+        if g != GRID:
+            raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
+        local = patches.gather(2, cells[:, None, :].expand(-1, patches.shape[1], -1)).transpose(1, 2)  # (B,k,·)
+        slot = torch.eye(k, device=obs.device).expand(b, k, k)
+        raw = torch.sigmoid(self.head(torch.cat([local, ctx[:, None].expand(b, k, -1), slot], -1)))
+        cy = (cells // g).float()
+        cx = (cells % g).float()
+        x0 = ((cx + 0.5) + (raw[..., 0] - 0.5) * 2 * REACH_CELLS) / g
+        y0 = ((cy + 0.5) + (raw[..., 1] - 0.5) * 2 * REACH_CELLS) / g
+        start = torch.stack([x0, y0], -1).clamp(0.0, 1.0)
+        return torch.cat([start, raw[..., 2:]], -1)
 
 
 class Critic(nn.Module):

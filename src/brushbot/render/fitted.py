@@ -1,10 +1,10 @@
 """Compositing strokes whose colour is chosen in closed form: the best opaque paint for the
 pixels the stroke covers.
 
-For a stroke with coverage α over canvas c and target y, painting colour k gives
-c' = c + α(k − c). The squared error Σ w·(c' − y)² is minimised by
-k* = Σ w·α·(y − c(1 − α)) / Σ w·α² (per channel), clipped to [0, 1]. Planners then only have to
-choose *where* to paint, which is what decides the human-like order anyway.
+The colour is the coverage-weighted mean of the target under the stroke, k = Σ α·y / Σ α. (The
+exact least-squares colour Σ α(y − c(1 − α)) / Σ α² over-corrects for the soft anti-aliased edge
+and comes out darker or lighter than the paint really needed; a real brush has no soft edge.)
+Planners then only have to choose *where* to paint, which is what decides the human-like order.
 """
 
 from __future__ import annotations
@@ -17,11 +17,14 @@ from brushbot.render.raster import SEGMENTS, alpha_patches, patch_index, patch_s
 
 def best_colour(alpha: torch.Tensor, old: torch.Tensor, goal: torch.Tensor,
                 weight: torch.Tensor | None = None) -> torch.Tensor:
-    """Closed-form colour ``(N, 3)`` for flattened patches: alpha ``(N, 1, P)``, old/goal ``(N, 3, P)``."""
+    """Colour ``(N, 3)`` for flattened patches: alpha ``(N, 1, P)``, goal ``(N, 3, P)``.
+
+    ``old`` (the canvas under the stroke) is ignored by the weighted mean but kept in the
+    signature so a fit that accounts for the canvas can replace it.
+    """
+    del old
     a = alpha if weight is None else alpha * weight
-    num = (a * (goal - old * (1.0 - alpha))).sum(-1)
-    den = (a * alpha).sum(-1).clamp_min(1e-6)
-    return (num / den).clamp(0.0, 1.0)
+    return ((a * goal).sum(-1) / a.sum(-1).clamp_min(1e-6)).clamp(0.0, 1.0)
 
 
 def composite_fitted(

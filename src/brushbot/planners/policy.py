@@ -1,0 +1,91 @@
+"""Policy planner: a trained painting agent chooses the strokes (fast: no search at paint time)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import torch
+import torch.nn.functional as F
+
+from brushbot.core.brush import Brush
+from brushbot.core.errors import InputError
+from brushbot.learning.policy_file import LoadedPolicy, load_policy
+from brushbot.learning.rollout import rollout
+from brushbot.planners.base import Plan, Progress
+from brushbot.render.raster import blank
+
+#: Names of the policies shipped in weights/policies/.
+BUNDLED = ("cm-l1", "l1", "l2", "cm-l2", "gan")
+
+
+def policy_path(name: str) -> Path:
+    """A bundled policy by name, or a path to a policy file."""
+    p = Path(name)
+    if p.suffix == ".pt" or p.exists():
+        if not p.is_file():
+            raise InputError(f"no such policy file: {p}")
+        return p
+    if name not in BUNDLED:
+        raise InputError(f"unknown policy {name!r}; bundled: {', '.join(BUNDLED)} (or give a .pt file)")
+    from brushbot.perception.weights_path import weights_file
+
+    return weights_file(f"policies/{name}.pt")
+
+
+@dataclass
+class PolicyPlanner:
+    policy: LoadedPolicy
+    policy_name: str
+    name: str = field(default="policy")
+
+    @classmethod
+    def from_name(cls, name: str) -> "PolicyPlanner":
+        return cls(load_policy(policy_path(name)), name)
+
+    @property
+    def reward(self) -> str:
+        return self.policy.reward
+
+    def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
+             masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
+             progress: Progress | None = None) -> Plan:
+        """Paint a batch (e.g. all tiles at once). Non-square targets are padded square with
+        white paper; strokes that land only on the padding are dropped."""
+        del masks  # the policy learned where the content is; it needs no mask at paint time
+        spec = self.policy.spec
+        b, _, h, w = targets.shape
+        side = max(h, w)
+        start = blank(b, h, w) if canvas is None else canvas
+        if h != w:
+            pad = (0, side - w, 0, side - h)
+            targets = F.pad(targets, pad, value=1.0)
+            start = F.pad(start, pad, value=1.0)
+        k = spec.strokes_per_step
+        steps = -(-strokes // k)
+
+        def on_step(i: int, _canvas: torch.Tensor) -> None:
+            if progress:
+                progress(min(i * k, strokes), strokes)
+
+        with torch.inference_mode():
+            ctrl, rgb, final = rollout(self.policy.actor, targets, spec, steps=steps, canvas=start,
+                                       on_step=on_step)
+        ctrl, rgb = ctrl[:, :strokes], rgb[:, :strokes]
+        scale = side / w  # policy canvas units → this canvas's units (width = 1)
+        ctrl = ctrl * scale
+        if h != w:
+            ctrl, rgb = _drop_outside(ctrl, rgb, h / w)
+            final = final[..., :h, :w]
+        return Plan(ctrl, rgb, final)
+
+
+def _drop_outside(ctrl: torch.Tensor, rgb: torch.Tensor, aspect: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """Drop strokes with no control point on the canvas (they were painted on the white padding)
+    and clip the rest to the canvas. Only one painting is ever padded (the whole pass; tiles are
+    square), so a batch of one keeps its own stroke count."""
+    hi = torch.tensor([1.0, aspect], dtype=ctrl.dtype)
+    if ctrl.shape[0] == 1:
+        keep = ((ctrl[0] >= 0) & (ctrl[0] <= hi)).all(-1).any(-1)
+        ctrl, rgb = ctrl[:, keep], rgb[:, keep]
+    return torch.minimum(torch.maximum(ctrl, torch.zeros(2, dtype=ctrl.dtype)), hi), rgb

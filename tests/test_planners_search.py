@@ -1,0 +1,43 @@
+import numpy as np
+import torch
+
+from brushbot.core.brush import Brush
+from brushbot.objectives.losses import mse
+from brushbot.planners.search import SearchPlanner
+
+
+def blob_target(size=48):
+    t = torch.ones(1, 3, size, size)
+    t[:, :, size // 4 : size // 2, size // 4 : 3 * size // 4] = torch.tensor([0.8, 0.2, 0.1]).view(1, 3, 1, 1)
+    return t
+
+
+def test_each_stroke_lowers_the_loss_and_respects_the_brush():
+    brush = Brush()
+    target = blob_target()
+    planner = SearchPlanner(loss="l2", candidates=48, rounds=2, seed=1)
+    plan = planner.plan(target, 6, brush)
+    assert plan.ctrl.shape == (1, 6, 3, 2)
+    before = mse(torch.ones_like(target), target).item()
+    after = mse(plan.canvas, target).item()
+    assert after < 0.5 * before
+    from brushbot.core.geometry import arc_length
+
+    assert (arc_length(plan.ctrl[0].numpy()) <= brush.max_length + 1e-3).all()
+
+
+def test_batches_are_planned_together_and_the_seed_decides():
+    target = torch.cat([blob_target(), 1 - blob_target()])
+    a = SearchPlanner(candidates=32, rounds=1, seed=5).plan(target, 3, Brush())
+    b = SearchPlanner(candidates=32, rounds=1, seed=5).plan(target, 3, Brush())
+    assert a.ctrl.shape == (2, 3, 3, 2)
+    assert torch.equal(a.ctrl, b.ctrl)
+
+
+def test_content_mask_steers_the_strokes():
+    target = torch.ones(1, 3, 48, 48) * 0.2
+    mask = torch.zeros(1, 1, 48, 48)
+    mask[..., :, 30:] = 1.0  # only the right part matters
+    plan = SearchPlanner(loss="cm-l2", candidates=48, rounds=1).plan(target, 3, Brush(), masks=mask)
+    xs = plan.ctrl[0, :, :, 0].mean(-1).numpy()
+    assert (xs > 30 / 48 - 0.1).all()

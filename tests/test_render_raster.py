@@ -1,0 +1,75 @@
+import numpy as np
+import torch
+
+from brushbot.core.brush import Brush, Canvas
+from brushbot.core.painting import Painting
+from brushbot.render.export import render_painting
+from brushbot.render.fitted import composite_fitted
+from brushbot.render.raster import blank, composite
+
+
+def random_strokes(n, seed=0):
+    rng = np.random.default_rng(seed)
+    start = rng.random((n, 1, 2)) * 0.8 + 0.1
+    return np.clip(start + (rng.random((n, 3, 2)) - 0.5) * 0.5, 0, 1)
+
+
+def test_differentiable_and_export_rasters_agree_on_random_strokes():
+    brush = Brush()
+    ious = []
+    for i, ctrl in enumerate(random_strokes(40, seed=3)):
+        p = Painting.from_arrays(Canvas(), brush, ctrl[None], np.zeros((1, 3)))
+        a = render_painting(p, 128)[..., 0] < 128
+        t = torch.tensor(p.ctrl, dtype=torch.float32)[None]
+        c = composite(blank(1, 128, 128), t, torch.zeros(1, 1, 3), brush)[0, 0].numpy() < 0.5
+        ious.append((a & c).sum() / max(1, (a | c).sum()))
+    assert np.mean(ious) >= 0.97
+    assert np.min(ious) >= 0.9
+
+
+def test_a_horizontal_stroke_covers_the_brush_width():
+    brush = Brush()
+    ctrl = torch.tensor([[[[0.3, 0.505], [0.5, 0.505], [0.7, 0.505]]]])  # centre on a pixel centre
+    c = composite(blank(1, 100, 100), ctrl, torch.zeros(1, 1, 3), brush)[0, 0]
+    column = (c[:, 50] < 0.5).sum().item()
+    assert column == 5  # 5 % of 100 px
+    assert c[50, 25] == 1.0 and c[50, 75] == 1.0  # caps stop at ±radius beyond the ends
+
+
+def test_gradients_reach_control_points_and_colour():
+    brush = Brush()
+    ctrl = torch.tensor(random_strokes(4), dtype=torch.float32)[None].requires_grad_()
+    rgb = torch.rand(1, 4, 3, requires_grad=True)
+    target = torch.rand(1, 3, 64, 64)
+    loss = ((composite(blank(1, 64, 64), ctrl, rgb, brush) - target) ** 2).mean()
+    loss.backward()
+    assert ctrl.grad.abs().sum() > 0 and rgb.grad.abs().sum() > 0
+
+
+def test_later_strokes_cover_earlier_ones():
+    brush = Brush()
+    line = torch.tensor([[0.2, 0.5], [0.5, 0.5], [0.8, 0.5]])
+    ctrl = torch.stack([line, line])[None]
+    rgb = torch.tensor([[[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]])
+    c = composite(blank(1, 64, 64), ctrl, rgb, brush)
+    assert torch.allclose(c[0, :, 32, 32], torch.tensor([0.0, 0.0, 1.0]))
+
+
+def test_fitted_colour_is_the_target_colour_under_the_stroke():
+    brush = Brush()
+    target = torch.zeros(1, 3, 64, 64)
+    target[:, 1] = 0.6
+    ctrl = torch.tensor([[[[0.3, 0.5], [0.5, 0.5], [0.7, 0.5]]]])
+    canvas, rgb = composite_fitted(blank(1, 64, 64), ctrl, target, brush)
+    assert torch.allclose(rgb[0, 0], torch.tensor([0.0, 0.6, 0.0]), atol=1e-4)
+    assert torch.allclose(canvas[0, :, 32, 32], torch.tensor([0.0, 0.6, 0.0]), atol=1e-4)
+
+
+def test_export_any_resolution_and_per_stroke_width():
+    p = Painting.from_arrays(Canvas(aspect=0.5), Brush(), random_strokes(10), np.random.rand(10, 3))
+    img = render_painting(p, 300)
+    assert img.shape == (150, 300, 3) and img.dtype == np.uint8
+    thin = Painting.from_arrays(Canvas(), Brush(), np.array([[[0.2, 0.50125], [0.5, 0.50125], [0.8, 0.50125]]]),
+                                np.zeros((1, 3)), widths=np.array([0.0125]))
+    col = (render_painting(thin, 400)[:, 200, 0] < 128).sum()
+    assert col == 5

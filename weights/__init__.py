@@ -1,0 +1,1 @@
+"""Bundled weights (this folder is the package brushbot._weights inside wheels)."""
