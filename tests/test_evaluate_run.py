@@ -56,9 +56,21 @@ def faces_and_noise() -> tuple[torch.Tensor, list[str]]:
 def test_schedule() -> None:
     steps = checkpoints(750)
     assert steps[0] == 0 and steps[-1] == 750
-    assert {10, 30, 100, 200, 750} <= set(steps) and 5 in steps and 290 in steps and 325 in steps
+    assert {10, 30, 100, 200, 750} <= set(steps) and {5, 45, 190, 225, 350} <= set(steps)
+    assert len(steps) == 39 and 55 not in steps
     assert checkpoints(7, every=3) == [0, 3, 6, 7]
     assert checkpoints(12, every=1) == list(range(13))
+
+
+def test_in_place_replay_equals_composite() -> None:
+    from brushbot.evaluate.replay import paint_in_place
+
+    targets, _ = faces_and_noise()
+    plan = RandomPlanner(seed=3).plan(targets, 30, Brush())
+    canvas = blank(3, 128, 128).contiguous()
+    paint_in_place(canvas, plan.ctrl[:, :13], plan.rgb[:, :13], Brush())
+    paint_in_place(canvas, plan.ctrl[:, 13:], plan.rgb[:, 13:], Brush())
+    assert torch.equal(canvas, composite(blank(3, 128, 128), plan.ctrl, plan.rgb, Brush()))
 
 
 def test_replayed_strokes_match_the_planner_and_curves_are_sane() -> None:

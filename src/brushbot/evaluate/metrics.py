@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 
 import torch
-import torch.nn.functional as F
 
 #: SSIM constants of Wang et al. 2004 for data in [0, 1].
 _C1, _C2 = 0.01**2, 0.03**2
@@ -37,21 +36,30 @@ def _gaussian(size: int = 11, sigma: float = 1.5) -> torch.Tensor:
     return g / g.sum()
 
 
+def _band(g: torch.Tensor, size: int) -> torch.Tensor:
+    """The 'valid' 1-D convolution with ``g`` over ``size`` samples as a ``(size−n+1, size)`` matrix."""
+    n = len(g)
+    m = torch.zeros(size - n + 1, size, dtype=g.dtype)
+    for k in range(n):
+        m.diagonal(k).copy_(g[k].expand(size - n + 1))
+    return m
+
+
+def _blur_valid(x: torch.Tensor, g: torch.Tensor) -> torch.Tensor:
+    """Separable 'valid' Gaussian blur over the last two dims as two matrix products (``Gy·x·Gxᵀ``):
+    a GEMM is far faster on the CPU than ``conv2d`` with 1×11 single-channel kernels."""
+    h, w = x.shape[-2:]
+    gy, gx = _band(g, h).to(x), _band(g, w).to(x)
+    return gy @ (x @ gx.T)
+
+
 def ssim(canvas: torch.Tensor, target: torch.Tensor, window: int = 11, sigma: float = 1.5) -> torch.Tensor:
     """Mean SSIM per image (Gaussian 11×11, σ = 1.5, per channel, 'valid' region), as in Wang et al.
     and scikit-image's ``structural_similarity(gaussian_weights=True, use_sample_covariance=False)``."""
-    c = canvas.shape[1]
-    g = _gaussian(window, sigma).to(canvas)
-    kx = g.view(1, 1, 1, -1).expand(c, 1, 1, window)
-    ky = g.view(1, 1, -1, 1).expand(c, 1, window, 1)
-
-    def blur(x: torch.Tensor) -> torch.Tensor:
-        return F.conv2d(F.conv2d(x, kx, groups=c), ky, groups=c)
-
-    mu_x, mu_y = blur(canvas), blur(target)
-    sxx = blur(canvas * canvas) - mu_x**2
-    syy = blur(target * target) - mu_y**2
-    sxy = blur(canvas * target) - mu_x * mu_y
+    g = _gaussian(window, sigma)
+    stack = torch.stack([canvas, target, canvas * canvas, target * target, canvas * target])
+    mu_x, mu_y, xx, yy, xy = _blur_valid(stack, g)
+    sxx, syy, sxy = xx - mu_x**2, yy - mu_y**2, xy - mu_x * mu_y
     s = ((2 * mu_x * mu_y + _C1) * (2 * sxy + _C2)) / ((mu_x**2 + mu_y**2 + _C1) * (sxx + syy + _C2))
     return s.flatten(1).mean(1)
 

@@ -17,11 +17,12 @@ import torch
 
 from brushbot.core.brush import Brush
 from brushbot.evaluate import feature_distance, metrics
+from brushbot.evaluate.replay import paint_in_place
 from brushbot.evaluate.schedule import GRID_STROKES, checkpoints
 from brushbot.perception.content_mask import content_masks
 from brushbot.perception.mtcnn import MTCNN, MTCNNConfig
 from brushbot.planners.base import Planner
-from brushbot.render.raster import blank, composite
+from brushbot.render.raster import blank
 
 #: ``progress(planner_name, images_done, images_total)``.
 Progress = Callable[[str, int, int], None]
@@ -102,12 +103,11 @@ def evaluate(planners: dict[str, Planner], targets: torch.Tensor, names: list[st
             res.paint_seconds[name] = res.paint_seconds.get(name, 0.0) + time.perf_counter() - t0
             t0 = time.perf_counter()
             ctrl, rgb = plan.ctrl.float(), plan.rgb.float()
-            canvas = blank(b, *tgt.shape[-2:])
+            canvas = blank(b, *tgt.shape[-2:]).contiguous()
             done, snaps = 0, []
             for k, c in enumerate(steps):
                 c_eff = min(c, ctrl.shape[1])  # a planner may stop early: its canvas stays as is
-                with torch.no_grad():
-                    canvas = composite(canvas, ctrl[:, done:c_eff], rgb[:, done:c_eff], cfg.brush)
+                paint_in_place(canvas, ctrl[:, done:c_eff], rgb[:, done:c_eff], cfg.brush)
                 done = c_eff
                 for m, v in _score(canvas, tgt, masks, detector).items():
                     per[name][m][lo : lo + b, k] = v
