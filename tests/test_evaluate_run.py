@@ -124,7 +124,7 @@ def test_evaluate_command_end_to_end_with_the_search_planner(tmp_path: Path) -> 
     res = CliRunner().invoke(_app(), [
         "evaluate", "--images", str(images), "-o", str(out), "--policies", "search:l2,search:cm-l1",
         "--limit", "2", "--strokes", "12", "--every", "4", "--size", "64", "--grid-samples", "1",
-        "--search-candidates", "16", "--search-rounds", "0"])
+        "--search-candidates", "16", "--search-rounds", "0", "--haar"])
     assert res.exit_code == 0, res.output
     with open(out / "evaluation.csv") as fh:
         rows = list(csv.DictReader(fh))
@@ -134,10 +134,16 @@ def test_evaluate_command_end_to_end_with_the_search_planner(tmp_path: Path) -> 
     assert first[-1] < first[0]  # the search planner does reduce the error
     summary = json.loads((out / "summary.json").read_text())
     assert summary["images"] == 2 and "not comparable" in summary["feature_distance_label"]
+    assert {float(r["haar_face"]) for r in rows} <= {0.0, 1.0}
+    assert len(summary["curves"]["search:l2"]["haar_within"]) == 5
     for name in ("face_detection.png", "errors.png"):
         assert Image.open(out / name).size[0] > 300
     assert len(list((out / "grids").glob("*.png"))) == 1
     assert "search:cm-l1" in res.output
+    from brushbot.evaluate.report import markdown
+
+    md = markdown(summary)
+    assert "| search:l2 |" in md and "≤ 10" in md and "not comparable" in md
 
 
 def test_unknown_policy_is_a_clear_error() -> None:

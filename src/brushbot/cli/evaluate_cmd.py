@@ -30,6 +30,8 @@ def evaluate_command(
     batch: int = typer.Option(50, "--batch", min=1, help="Targets painted together."),
     grid_samples: int = typer.Option(8, "--grid-samples", min=0, help="Images that get a stroke grid."),
     seed: int = typer.Option(0, "--seed", help="Seed for planners that draw random numbers."),
+    haar: bool = typer.Option(False, "--haar", help="Also record OpenCV's Haar cascade (a second opinion; "
+                              "slower: ~30 ms per canvas)."),
     search_candidates: int = typer.Option(192, "--search-candidates", min=1, hidden=True),
     search_rounds: int = typer.Option(3, "--search-rounds", min=0, hidden=True),
 ) -> None:
@@ -52,7 +54,7 @@ def evaluate_command(
     paths = list_images(images, limit)
     targets = load_targets(paths, size)
     cfg = EvalConfig(strokes=strokes, every=every, threshold=threshold, batch=batch,
-                     grid_samples=grid_samples)
+                     grid_samples=grid_samples, haar=haar)
     console.print(f"evaluating {len(names)} planner(s) on {len(paths)} images from {images}, "
                   f"{strokes} strokes")
     with Progress(TextColumn("{task.description:>10}"), BarColumn(), MofNCompleteColumn(),

@@ -12,7 +12,7 @@ import numpy as np
 
 from brushbot.core.atomic import atomic_open, atomic_path, write_text
 from brushbot.evaluate.feature_distance import LABEL as FEATURE_LABEL
-from brushbot.evaluate.runner import METRICS, EvalResult, grid_strokes
+from brushbot.evaluate.runner import HAAR, EvalResult, grid_strokes, metric_names
 from brushbot.evaluate.summary import face_within, mean_curve, summarise
 
 
@@ -20,11 +20,12 @@ def write_csv(result: EvalResult, path: Path) -> None:
     """One row per planner × image × checkpoint."""
     with atomic_open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(["planner", "image", "strokes", *METRICS])
+        names = metric_names(result.config)
+        w.writerow(["planner", "image", "strokes", *names])
         for p, curves in result.curves.items():
             for i, name in enumerate(result.names):
                 for k, s in enumerate(result.steps):
-                    w.writerow([p, name, s, *(f"{curves[m][i, k]:.6g}" for m in METRICS)])
+                    w.writerow([p, name, s, *(f"{curves[m][i, k]:.6g}" for m in names)])
 
 
 def write_summary(result: EvalResult, path: Path, command: str = "") -> None:
@@ -38,7 +39,9 @@ def write_summary(result: EvalResult, path: Path, command: str = "") -> None:
         "feature_distance_label": FEATURE_LABEL,
         "planners": [asdict(r) for r in summarise(result)],
         "curves": {p: {"face_within": face_within(result, p).round(6).tolist(),
-                       **{m: mean_curve(result, p, m).round(6).tolist() for m in METRICS}}
+                       **({"haar_within": face_within(result, p, HAAR).round(6).tolist()}
+                          if result.config.haar else {}),
+                       **{m: mean_curve(result, p, m).round(6).tolist() for m in metric_names(result.config)}}
                    for p in result.curves},
         "paint_seconds": result.paint_seconds,
         "score_seconds": result.score_seconds,

@@ -28,7 +28,11 @@ def plot_face_detection(result: EvalResult, path: Path) -> None:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
     for p in result.curves:
-        ax.plot(result.steps, face_within(result, p), label=p)
+        label = f"{p} (MTCNN)" if result.config.haar else p
+        (line,) = ax.plot(result.steps, face_within(result, p), label=label)
+        if result.config.haar:
+            ax.plot(result.steps, face_within(result, p, "haar_face"), ls="--", color=line.get_color(),
+                    label=f"{p} (Haar)")
     ax.set_xlabel("strokes")
     ax.set_ylabel(f"paintings with a face (MTCNN p > {result.config.threshold:g})")
     ax.set_ylim(0, 1.02)

@@ -20,6 +20,7 @@ from brushbot.evaluate import feature_distance, metrics
 from brushbot.evaluate.replay import paint_in_place
 from brushbot.evaluate.schedule import GRID_STROKES, checkpoints
 from brushbot.perception.content_mask import content_masks
+from brushbot.perception.haar import HaarFaceDetector
 from brushbot.perception.mtcnn import MTCNN, MTCNNConfig
 from brushbot.planners.base import Planner
 from brushbot.render.raster import blank
@@ -27,6 +28,8 @@ from brushbot.render.raster import blank
 #: ``progress(planner_name, images_done, images_total)``.
 Progress = Callable[[str, int, int], None]
 METRICS = ("mse", "psnr", "ssim", "cm_mse", "face_prob")
+#: With ``EvalConfig(haar=True)``: 1.0 where OpenCV's Haar cascade finds a face, else 0.0.
+HAAR = "haar_face"
 
 
 @dataclass(frozen=True)
@@ -37,6 +40,7 @@ class EvalConfig:
     grid_samples: int = 8  #: how many of the first images get a stroke grid
     threshold: float = 0.5  #: MTCNN probability above which a face counts
     batch: int = 50  #: targets painted together
+    haar: bool = False  #: also run the Haar cascade (a second opinion; ~30 ms per canvas)
     brush: Brush = field(default_factory=Brush)
 
 
@@ -64,15 +68,22 @@ def _uint8(x: torch.Tensor) -> np.ndarray:
     return (x.clamp(0, 1).permute(0, 2, 3, 1).cpu().numpy() * 255.0 + 0.5).astype(np.uint8)
 
 
-def _score(canvas: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, detector: MTCNN
-           ) -> dict[str, np.ndarray]:
-    return {
+def metric_names(cfg: EvalConfig) -> tuple[str, ...]:
+    return (*METRICS, HAAR) if cfg.haar else METRICS
+
+
+def _score(canvas: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, detector: MTCNN,
+           haar: HaarFaceDetector | None) -> dict[str, np.ndarray]:
+    out = {
         "mse": metrics.mse(canvas, target).numpy(),
         "psnr": metrics.psnr(canvas, target).numpy(),
         "ssim": metrics.ssim(canvas, target).numpy(),
         "cm_mse": metrics.weighted_mse(canvas, target, mask).numpy(),
         "face_prob": detector.face_probs(canvas),
     }
+    if haar is not None:
+        out[HAAR] = haar.face_probs(canvas)
+    return out
 
 
 def evaluate(planners: dict[str, Planner], targets: torch.Tensor, names: list[str],
@@ -82,9 +93,10 @@ def evaluate(planners: dict[str, Planner], targets: torch.Tensor, names: list[st
     steps = checkpoints(cfg.strokes, cfg.every, cfg.grid_strokes)
     grid_cols = [steps.index(n) for n in grid_strokes(cfg)]
     detector = MTCNN(MTCNNConfig(threshold=cfg.threshold))  # the paper: canvases seen at 128 px
+    haar = HaarFaceDetector() if cfg.haar else None
     res = EvalResult(names=list(names), steps=steps, config=cfg)
     n = len(targets)
-    per = {p: {m: np.zeros((n, len(steps))) for m in METRICS} for p in planners}
+    per = {p: {m: np.zeros((n, len(steps))) for m in metric_names(cfg)} for p in planners}
     grids: dict[str, list[np.ndarray]] = {p: [] for p in planners}
     finals: dict[str, list[np.ndarray]] = {p: [] for p in planners}
     target_feats = []
@@ -109,7 +121,7 @@ def evaluate(planners: dict[str, Planner], targets: torch.Tensor, names: list[st
                 c_eff = min(c, ctrl.shape[1])  # a planner may stop early: its canvas stays as is
                 paint_in_place(canvas, ctrl[:, done:c_eff], rgb[:, done:c_eff], cfg.brush)
                 done = c_eff
-                for m, v in _score(canvas, tgt, masks, detector).items():
+                for m, v in _score(canvas, tgt, masks, detector, haar).items():
                     per[name][m][lo : lo + b, k] = v
                 if k in grid_cols:
                     snaps.append(_uint8(canvas))

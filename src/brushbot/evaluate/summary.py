@@ -12,10 +12,12 @@ from brushbot.evaluate.runner import EvalResult
 FACE_BUDGETS = (50, 100, 200)
 
 
-def face_within(result: EvalResult, planner: str) -> np.ndarray:
+def face_within(result: EvalResult, planner: str, metric: str = "face_prob") -> np.ndarray:
     """Share of paintings with a face detected at some checkpoint ≤ N, for each checkpoint N
-    (the paper's Fig. 11; with sparse checkpoints a face seen only between two is missed)."""
-    seen = result.curves[planner]["face_prob"] > result.config.threshold  # (images, checkpoints)
+    (the paper's Fig. 11; with sparse checkpoints a face seen only between two is missed).
+    ``metric="haar_face"`` gives the same curve for the Haar cascade."""
+    threshold = result.config.threshold if metric == "face_prob" else 0.5
+    seen = result.curves[planner][metric] > threshold  # (images, checkpoints)
     return np.logical_or.accumulate(seen, axis=1).mean(axis=0)
 
 
