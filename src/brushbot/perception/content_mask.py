@@ -25,8 +25,10 @@ from brushbot.perception.vgg import load_vgg
 
 Precision = Literal["float32", "bfloat16", "auto"]
 #: The network sees every image with its shorter side at VGG-16's training scale (224 px), whatever
-#: the canvas size: a 128² face canvas is upsampled to 224² (28² pool3 cells). At the canvas' own
-#: 128 px the 16² map is blocky and follows edges; at 224 px it picks out eyes, nose and mouth.
+#: the canvas size: a 128² face canvas is upsampled to 224² (28² pool3 cells, as in the paper's
+#: VGG input) rather than giving a blocky 16² map. Measured on 195 faces/val crops: the mask at the
+#: five MTCNN landmarks is 1.13× its image mean at 224 px, 1.10× at 128 px — a weak face focus
+#: either way with these edge-tuned weights (see weights/vgg16_l17.md).
 WORK_SHORT_SIDE = 224
 _EPS = 1e-12
 
