@@ -1,8 +1,9 @@
-"""A Fréchet feature distance (FID-style) on the bundled VGG-16 pool3 features.
+"""A Fréchet feature distance (FID-style) on an offline ImageNet backbone.
 
 FID proper uses Inception-v3 ImageNet features, which are not available offline here; this uses
-the content-mask backbone (HED's VGG-16, conv1_1 … pool3, 256 channels, global average pooled).
-Numbers rank paintings against their targets but are **not comparable with published FID**.
+torchvision's ImageNet MobileNetV2 (pooled 1280-d features, images resized to 224²) in the same
+formula. Numbers rank paintings against their targets but are **not comparable with published
+FID**, and with fewer images than 1280 the covariances are singular, so small runs are noisy.
 """
 
 from __future__ import annotations
@@ -10,26 +11,17 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from brushbot.perception.content_mask import WORK_SHORT_SIDE, use_bf16
-from brushbot.perception.vgg import load_vgg
+from brushbot.perception.mobilenet_v2 import load_mobilenet_v2
 
-LABEL = "VGG-pool3 Fréchet distance (FID-style, not comparable with published FID)"
+LABEL = "MobileNetV2-ImageNet Fréchet distance (FID-style, not comparable with published FID)"
 
 
 @torch.no_grad()
 def features(images: torch.Tensor, batch: int = 64) -> np.ndarray:
-    """``(B, 3, H, W)`` RGB [0, 1] → ``(B, 256)`` float64 pooled features (at the mask's 224-px scale)."""
-    net = load_vgg(str(images.device))
-    out = []
-    for lo in range(0, len(images), batch):
-        x = images[lo : lo + batch].float()
-        x = torch.nn.functional.interpolate(x, size=(WORK_SHORT_SIDE, WORK_SHORT_SIDE), mode="bilinear",
-                                            align_corners=False)
-        x = x.contiguous(memory_format=torch.channels_last)
-        with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=use_bf16("auto", x.device)):
-            f = net(x)
-        out.append(f.float().mean(dim=(2, 3)).double().cpu())
-    return torch.cat(out).numpy() if out else np.zeros((0, 256))
+    """``(B, 3, H, W)`` RGB [0, 1] → ``(B, 1280)`` float64 pooled ImageNet features."""
+    net = load_mobilenet_v2(str(images.device))
+    out = [net.embed(images[lo : lo + batch]).double().cpu() for lo in range(0, len(images), batch)]
+    return torch.cat(out).numpy() if out else np.zeros((0, 1280))
 
 
 def _sqrt_psd(m: np.ndarray) -> np.ndarray:
