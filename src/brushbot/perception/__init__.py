@@ -1,1 +1,2 @@
-"""perception layer: content masks (VGG-16 pool3) and face detectors (MTCNN, Haar)."""
+"""perception layer: content masks (VGG-16 pool3), face detectors (MTCNN, Haar), an ImageNet
+backbone (MobileNetV2) for feature distances."""
