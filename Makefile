@@ -6,7 +6,19 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup paint test lint bench clean
+.PHONY: setup paint test lint bench clean firmware-tools
+
+# The robot firmware builds with avr-gcc and its tests run it in simavr. Installed with apt-get
+# when we are root (CI, containers); elsewhere those tests skip with a note.
+firmware-tools:
+	@if ! command -v avr-gcc >/dev/null || ! command -v simavr >/dev/null \
+	    || [ ! -e /usr/include/simavr/sim_avr.h ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive \
+	      apt-get install -y -qq gcc-avr avr-libc simavr libsimavr-dev >/dev/null; \
+	  else echo "note: gcc-avr/simavr missing (not root): firmware tests will skip"; fi; \
+	fi
+	@if command -v avr-gcc >/dev/null; then $(MAKE) -s -C src/brushbot/robot/firmware >/dev/null; fi
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -21,7 +33,7 @@ setup: $(STAMP)
 paint: $(STAMP)
 	$(BIN)/brushbot paint examples/astronaut.png -o out/astronaut --gif --svg
 
-test: $(STAMP)
+test: $(STAMP) firmware-tools
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/python -m pytest
 

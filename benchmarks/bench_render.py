@@ -40,11 +40,11 @@ def main() -> None:
         rgb = torch.rand(b, k, 3)
         canvas = blank(b, 128, 128)
 
-        def fwd():
+        def fwd(canvas=canvas, ctrl=ctrl, rgb=rgb):
             with torch.no_grad():
                 composite(canvas, ctrl, rgb, brush)
 
-        def fwd_bwd():
+        def fwd_bwd(canvas=canvas, ctrl=ctrl, rgb=rgb):
             c = ctrl.clone().requires_grad_()
             r = rgb.clone().requires_grad_()
             composite(canvas, c, r, brush).mean().backward()
@@ -53,8 +53,8 @@ def main() -> None:
         rows.append((f"torch raster 128², B={b} × K={k}", timed(fwd) * 1e3 / n, timed(fwd_bwd) * 1e3 / n))
     for width in (512, 2048):
         p = Painting.from_arrays(Canvas(), brush, random_ctrl(1000, 1), np.random.rand(1000, 3))
-        rows.append((f"export raster {width} px, 1000 strokes", timed(lambda: render_painting(p, width), 2) * 1e3 / 1000,
-                     float("nan")))
+        ms = timed(lambda p=p, width=width: render_painting(p, width), 2) * 1e3 / 1000
+        rows.append((f"export raster {width} px, 1000 strokes", ms, float("nan")))
     print(f"torch threads: {torch.get_num_threads()}")
     print(f"{'case':45s} {'fwd ms/stroke':>14s} {'fwd+bwd ms/stroke':>18s}")
     for name, f, fb in rows:

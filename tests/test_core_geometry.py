@@ -2,10 +2,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brushbot.core.brush import Brush
+from brushbot.core.brush import Brush, Canvas
 from brushbot.core.geometry import arc_length, bezier_points, shorten, split_at
 from brushbot.core.painting import Painting
-from brushbot.core.brush import Canvas
 
 coord = st.floats(-0.5, 1.5, allow_nan=False)
 ctrl_st = st.lists(coord, min_size=6, max_size=6).map(lambda v: np.array(v).reshape(3, 2))

@@ -17,7 +17,7 @@ def random_strokes(n, seed=0):
 def test_differentiable_and_export_rasters_agree_on_random_strokes():
     brush = Brush()
     ious = []
-    for i, ctrl in enumerate(random_strokes(40, seed=3)):
+    for ctrl in random_strokes(40, seed=3):
         p = Painting.from_arrays(Canvas(), brush, ctrl[None], np.zeros((1, 3)))
         a = render_painting(p, 128)[..., 0] < 128
         t = torch.tensor(p.ctrl, dtype=torch.float32)[None]

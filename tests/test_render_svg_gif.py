@@ -23,7 +23,7 @@ def test_svg_has_mm_size_one_layer_per_colour_in_paint_order_and_the_beziers():
     assert root.get("width") == "200.000mm" and root.get("height") == "300.000mm"
     assert root.get("viewBox") == "0 0 200.000 300.000"
     layers = root.findall("svg:g", NS)
-    assert [g.get("{%s}groupmode" % NS["ink"]) for g in layers] == ["layer", "layer"]
+    assert [g.get(f"{{{NS['ink']}}}groupmode") for g in layers] == ["layer", "layer"]
     assert [g.get("stroke") for g in layers] == ["#0000ff", "#ff0000"]  # first used first
     assert all(g.get("stroke-linecap") == "round" and g.get("stroke-width") == "10.000" for g in layers)
     paths = [p.get("d") for g in layers for p in g.findall("svg:path", NS)]

@@ -56,16 +56,24 @@ def sha256_of(path: str | Path) -> str:
     return h.hexdigest()
 
 
-def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *, mask_fn=None,
+def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *, reward: str | None = None,
                 mask: np.ndarray | None = None, progress: Progress | None = None,
                 meta: dict[str, Any] | None = None) -> PaintResult:
-    """Plan a painting of an RGB float image (``mask``: the user's own content mask)."""
+    """Plan a painting of an RGB float image.
+
+    ``mask`` is the user's own content mask (any size, white = important); otherwise the VGG
+    content mask is computed when the planner or the ``reward`` needs one.
+    """
+    from brushbot.planners.masking import needs_mask, photo_mask
+
     start = time.perf_counter()
     target = resize_to_width(image, opts.size)
     h, w = target.shape[:2]
+    if mask is None and needs_mask(planner, reward):
+        mask = photo_mask(target)
     canvas = Canvas(width_mm=opts.width_mm, aspect=h / w)
     strokes = plan_tiled(planner, target, opts.brush, opts.strokes, opts.tile_strokes, opts.tiles,
-                         mask_fn=mask_fn, mask=mask, progress=progress)
+                         mask=mask, progress=progress)
     info = {"planner": planner.name, "seed": opts.seed, "brushbot": __version__, "px": [w, h],
             "strokes_whole": opts.strokes, "tiles": opts.tiles, "strokes_per_tile": opts.tile_strokes,
             **(meta or {})}

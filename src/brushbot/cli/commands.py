@@ -10,6 +10,7 @@ COMMAND_MODULES = [
     "paint_cmd",
     "palette_cmd",
     "render_cmd",
+    "train_cmd",
     "mask_cmd",
     "evaluate_cmd",
     "robot_cmd",

@@ -16,7 +16,8 @@ def paint(
     output: Path = typer.Option(None, "-o", "--output", help="Output folder [default: <photo>-painting]."),
     strokes: int = typer.Option(200, "--strokes", "-n", min=0, help="Strokes on the whole canvas."),
     tiles: int = typer.Option(None, "--tiles", "-t", min=1,
-                              help="Tiles across the width for a finer pass (1 = none) [default: 4 for policy, 1 for search]."),
+                              help="Tiles across the width for a finer pass (1 = none) "
+                                   "[default: 4 for policy, 1 for search]."),
     tile_strokes: int = typer.Option(100, "--tile-strokes", min=0, help="Strokes per tile."),
     colors: int = typer.Option(10, "--colors", "-k", min=0, max=64, help="Palette size (0 = continuous colour)."),
     planner: str = typer.Option("policy", "--planner", help="policy (trained painter) or search (no training)."),
@@ -32,21 +33,20 @@ def paint(
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
     from brushbot.core import strokes_file
+    from brushbot.core.atomic import write_text
     from brushbot.core.image_io import save_png
     from brushbot.painter import PaintOptions, paint_image, source_meta
+    from brushbot.planners.masking import user_mask
     from brushbot.planners.registry import make_planner
-    from brushbot.planners.masking import mask_function, user_mask
     from brushbot.render.export import render_painting
     from brushbot.render.gif import write_gif
     from brushbot.render.svg import to_svg
-    from brushbot.core.atomic import write_text
 
     plan = make_planner(planner, reward=reward, policy=policy, seed=seed)
     tiles = tiles if tiles is not None else (4 if planner == "policy" else 1)
     opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
                         width_mm=width_mm, seed=seed)
     reward_name = getattr(plan, "reward", reward)
-    mask_fn = mask_function(reward_name)
     # A user mask is read at the working size; its aspect is that of the photo.
     from brushbot.core.image_io import load_image
 
@@ -55,7 +55,7 @@ def paint(
     own_mask = user_mask(mask, (max(1, round(size * h0 / w0)), size)) if mask is not None else None
     folder = output or photo.with_name(f"{photo.stem}-painting")
     with progress_bar(f"painting {photo.name}") as update:
-        result = paint_image(image, plan, opts, mask_fn=mask_fn, mask=own_mask, progress=update,
+        result = paint_image(image, plan, opts, reward=reward_name, mask=own_mask, progress=update,
                              meta={**source_meta(photo), "reward": reward_name,
                                    "policy": getattr(plan, "policy_name", None), "command": "brushbot paint"})
     p = result.painting
@@ -74,7 +74,8 @@ def paint(
     mse = float(np.mean((final - result.target) ** 2))
     table = Table(title=f"brushbot paint → {folder}", show_header=False)
     table.add_row("planner", f"{plan.name}" + (f" ({reward_name})" if reward_name else ""))
-    table.add_row("strokes", f"{len(p)} ({opts.strokes} whole + {opts.tile_strokes} × tiles)" if tiles > 1 else str(len(p)))
+    detail = f" ({opts.strokes} whole + {opts.tile_strokes} per tile)" if tiles > 1 else ""
+    table.add_row("strokes", f"{len(p)}{detail}")
     table.add_row("colours", str(len(p.palette)) if p.palette else "continuous")
     table.add_row("canvas", f"{p.canvas.width_mm:.0f} × {p.canvas.height_mm:.0f} mm")
     table.add_row("seconds", f"{result.seconds:.2f}")

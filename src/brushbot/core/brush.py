@@ -29,7 +29,7 @@ class Brush:
     def radius(self) -> float:
         return self.width / 2.0
 
-    def scaled(self, factor: float) -> "Brush":
+    def scaled(self, factor: float) -> Brush:
         """The same physical brush seen on a canvas ``factor`` times narrower (a tile)."""
         return Brush(width=self.width * factor, max_length=self.max_length * factor)
 

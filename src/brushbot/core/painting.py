@@ -81,7 +81,7 @@ class Painting:
         palette: list[PaletteColor] | None = None,
         meta: dict[str, Any] | None = None,
         widths: np.ndarray | None = None,
-    ) -> "Painting":
+    ) -> Painting:
         """Build a painting, enforcing the brush's length limit by shortening over-long curves."""
         ctrl = np.asarray(ctrl, dtype=np.float64).reshape(-1, 3, 2)
         n = len(ctrl)
@@ -106,7 +106,7 @@ class Painting:
         for i in range(len(self)):
             yield Stroke(int(self.ids[i]), self.ctrl[i], self.rgb[i], int(self.color[i]), float(self.widths[i]))
 
-    def head(self, n: int) -> "Painting":
+    def head(self, n: int) -> Painting:
         """The first ``n`` strokes (the painting as it looks after ``n`` strokes)."""
         return Painting(
             self.canvas, self.brush, self.ctrl[:n], self.rgb[:n], self.color[:n], self.ids[:n],
@@ -116,7 +116,7 @@ class Painting:
     def lengths(self) -> np.ndarray:
         return arc_length(self.ctrl) if len(self) else np.zeros(0)
 
-    def with_palette(self, palette: list[PaletteColor], index: np.ndarray) -> "Painting":
+    def with_palette(self, palette: list[PaletteColor], index: np.ndarray) -> Painting:
         """Re-colour every stroke with its palette paint."""
         colors = np.array([p.rgb for p in palette], dtype=np.float64)
         index = np.asarray(index, dtype=np.int64)

@@ -168,7 +168,8 @@ def loads(text: str) -> Painting:
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise FormatError(f"strokes file is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+        where = f"line {exc.lineno} column {exc.colno}"
+        raise FormatError(f"strokes file is not valid JSON: {exc.msg} at {where}") from None
     return from_dict(doc)
 
 

@@ -1,7 +1,9 @@
 """From the actor's numbers in [0, 1] to strokes that a real brush can make.
 
-Six numbers per stroke: the start point (x0, y0), the end point as an offset within reach of the
-length limit (dx, dy), and the bend of the middle control point (u, v) relative to the chord.
+Six numbers per stroke: the start point (x0, y0), the direction (a fraction of a full turn), the
+length (a fraction of the limit), the bend of the middle control point across the chord and its
+shift along it. Direction and length are separate so that no direction is longer than another
+(with an (dx, dy) box the diagonals are longest, and an early agent learned to paint only those).
 Curves that still come out longer than the limit are shortened along their own path (de
 Casteljau split), differentiably, so the learner optimises exactly what gets painted.
 """
@@ -50,14 +52,14 @@ def shorten(ctrl: torch.Tensor, max_length: float) -> torch.Tensor:
 
 def decode(action: torch.Tensor, brush: Brush, aspect: float = 1.0) -> torch.Tensor:
     """``(..., 6)`` in [0, 1] → control points ``(..., 3, 2)`` in canvas units, within the limits."""
-    reach = brush.max_length / math.sqrt(2.0)
     p0 = torch.stack([action[..., 0], action[..., 1] * aspect], dim=-1)
-    off = (action[..., 2:4] - 0.5) * (2.0 * reach)
-    p2 = p0 + off
+    theta = action[..., 2] * (2.0 * math.pi)
+    length = action[..., 3] * brush.max_length
+    p2 = p0 + torch.stack([theta.cos(), theta.sin()], dim=-1) * length[..., None]
     hi = torch.tensor([1.0, aspect], dtype=action.dtype, device=action.device)
     p2 = torch.minimum(torch.maximum(p2, torch.zeros_like(p2)), hi)
     chord = p2 - p0
     normal = torch.stack([-chord[..., 1], chord[..., 0]], dim=-1)
-    mid = (p0 + p2) / 2.0 + (action[..., 4:5] - 0.5) * chord + (action[..., 5:6] - 0.5) * normal
+    mid = (p0 + p2) / 2.0 + (action[..., 5:6] - 0.5) * 0.5 * chord + (action[..., 4:5] - 0.5) * normal
     ctrl = torch.stack([p0, mid, p2], dim=-2)
     return shorten(ctrl, brush.max_length)

@@ -22,7 +22,7 @@ from brushbot.learning.networks import Actor, Critic
 from brushbot.learning.replay import ReplayBuffer
 from brushbot.learning.rollout import rollout
 from brushbot.objectives.discriminator import Discriminator, discriminator_step
-from brushbot.objectives.losses import mse
+from brushbot.objectives.losses import mse, uses_mask
 from brushbot.render.raster import blank
 
 
@@ -54,12 +54,17 @@ class TrainConfig:
     """Discount per bundle (LearningToPaint: 0.95⁵)."""
     tau: float = 0.001
     """Soft update rate of the target networks."""
-    lr_actor: float = 3e-4
+    lr_actor: float = 2e-4
     lr_critic: float = 1e-3
     reward_scale: float = 100.0
     """Pixel losses are ~1e-2 per image; scaling keeps critic targets near 1."""
     noise: float = 0.03
     """Std of exploration noise on actions."""
+    logit_penalty: float = 0.01
+    """Weight of mean(logit²) in the actor loss: keeps the action sigmoids out of saturation."""
+    critic_warmup: int = 2_000
+    """Updates during which the actor follows the exact reward gradient alone while the critic
+    learns; a random critic's gradient otherwise undoes what the reward teaches."""
     width: int = 16
     """Base channel count of the networks."""
     val_every: int = 500
@@ -69,11 +74,14 @@ class TrainConfig:
     checkpoint_every: int = 1_000
     """Updates between checkpoints."""
     device: str = "cpu"
+    use_mask: bool | None = None
+    """Give actor and critic the content mask (default: for cm rewards)."""
     brush: Brush = field(default_factory=Brush)
 
     @property
     def spec(self) -> EnvSpec:
-        return EnvSpec(self.brush, self.strokes_per_step, self.max_steps, self.obs_size)
+        use = uses_mask(self.reward) if self.use_mask is None else self.use_mask
+        return EnvSpec(self.brush, self.strokes_per_step, self.max_steps, self.obs_size, use)
 
 
 def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
@@ -96,9 +104,10 @@ class Trainer:
         self.images = images  # uint8 (N, 3, S, S) at canvas_size
         self.masks = masks  # float (N, 1, S, S) or None
         self.val = val_images  # float (V, 3, 128, 128)
+        self.val_masks: torch.Tensor | None = None  # (V, 1, 128, 128) when the policy sees masks
         self.spec = cfg.spec
-        self.actor = Actor(cfg.strokes_per_step, cfg.width, cfg.obs_size).to(dev)
-        self.critic = Critic(cfg.width, cfg.obs_size).to(dev)
+        self.actor = Actor(cfg.strokes_per_step, cfg.width, cfg.obs_size, self.spec.actor_channels).to(dev)
+        self.critic = Critic(cfg.width, cfg.obs_size, self.spec.critic_channels).to(dev)
         self.actor_t = copy.deepcopy(self.actor)
         self.critic_t = copy.deepcopy(self.critic)
         self.opt_a = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor)
@@ -133,10 +142,10 @@ class Trainer:
     def collect(self) -> None:
         """Advance every parallel painting by one bundle with exploration noise."""
         c = self.cfg
-        y, _ = self._targets(self.env_target)
+        y, m = self._targets(self.env_target)
         step = torch.full((c.envs,), self.env_t)
         self.actor.eval()
-        a = self.actor(observe(self.env_canvas, y, step, self.spec))
+        a = self.actor(observe(self.env_canvas, y, step, self.spec, m), generator=self.gen)
         self.actor.train()
         a = (a + c.noise * torch.randn(a.shape, generator=self.gen)).clamp(0, 1)
         new = transition(self.env_canvas, y, a, self.spec)
@@ -153,23 +162,26 @@ class Trainer:
         c0, c1, idx, t, a = self.buffer.sample(c.batch, self.gen)
         y, m = self._targets(idx)
         with torch.no_grad():  # critic target: γ · (r' + V'(s', π'(s'))) unless the episode ended
-            a1 = self.actor_t(observe(c1, y, t + 1, self.spec))
+            a1 = self.actor_t(observe(c1, y, t + 1, self.spec, m), generator=self.gen)
             c2 = transition(c1, y, a1, self.spec)
-            q_next = self.critic_t(critic_input(c1, c2, y, t + 2, self.spec)) + self._scaled_reward(c1, c2, y, m)
+            q_next = (self.critic_t(critic_input(c1, c2, y, t + 2, self.spec, m))
+                      + self._scaled_reward(c1, c2, y, m))
             done = (t + 1 >= c.max_steps).float()
             target_v = c.gamma * (1.0 - done) * q_next
-        v = self.critic(critic_input(c0, c1, y, t + 1, self.spec))
+        v = self.critic(critic_input(c0, c1, y, t + 1, self.spec, m))
         critic_loss = F.mse_loss(v, target_v)
         self.opt_c.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.opt_c.step()
 
         # actor: maximise r(s, π(s)) + V(s, trans(s, π(s))) through renderer, reward and critic
-        a_pi = self.actor(observe(c0, y, t, self.spec))
+        a_pi, logits = self.actor(observe(c0, y, t, self.spec, m), with_logits=True, generator=self.gen)
         c1_pi = transition(c0, y, a_pi, self.spec)
         r_pi = self._scaled_reward(c0, c1_pi, y, m)
-        q_pi = r_pi + self.critic(critic_input(c0, c1_pi, y, t + 1, self.spec))
-        actor_loss = -q_pi.mean()
+        q_pi = r_pi
+        if self.updates >= c.critic_warmup:
+            q_pi = q_pi + self.critic(critic_input(c0, c1_pi, y, t + 1, self.spec, m))
+        actor_loss = -q_pi.mean() + c.logit_penalty * logits.pow(2).mean()
         self.opt_a.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.opt_a.step()
@@ -206,13 +218,13 @@ class Trainer:
             if step in want:
                 out[f"val_mse_{want[step]}"] = float(mse(canvas, self.val).mean())
 
-        rollout(self.actor, self.val, self.spec, steps=max(want), on_step=record)
+        rollout(self.actor, self.val, self.spec, steps=max(want), on_step=record, masks=self.val_masks)
         return out
 
     # --- the loop ----------------------------------------------------------------------------
     def train(self, seconds: float | None = None, max_updates: int | None = None,
               on_log: Callable[[dict], None] | None = None,
-              on_checkpoint: Callable[["Trainer"], None] | None = None,
+              on_checkpoint: Callable[[Trainer], None] | None = None,
               stop: Callable[[], bool] | None = None) -> None:
         c = self.cfg
         start = time.perf_counter() - self.elapsed

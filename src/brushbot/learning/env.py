@@ -28,6 +28,16 @@ class EnvSpec:
     strokes_per_step: int = 5
     max_steps: int = 40
     obs_size: int = 64
+    use_mask: bool = False
+    """Feed the content mask to actor and critic (an option of the CML code; our cm policies)."""
+
+    @property
+    def actor_channels(self) -> int:
+        return 9 + int(self.use_mask)
+
+    @property
+    def critic_channels(self) -> int:
+        return 12 + int(self.use_mask)
 
 
 def downsample(x: torch.Tensor, size: int) -> torch.Tensor:
@@ -36,22 +46,31 @@ def downsample(x: torch.Tensor, size: int) -> torch.Tensor:
     return F.adaptive_avg_pool2d(x, size)
 
 
-def observe(canvas: torch.Tensor, target: torch.Tensor, step: torch.Tensor, spec: EnvSpec) -> torch.Tensor:
-    """Actor input ``(B, 9, obs, obs)``: canvas, target, step/T, CoordConv."""
+def _mask_channel(mask: torch.Tensor | None, spec: EnvSpec, like: torch.Tensor) -> list[torch.Tensor]:
+    if not spec.use_mask:
+        return []
+    if mask is None:
+        raise ValueError("this policy observes the content mask: pass masks")
+    return [downsample(mask, spec.obs_size).to(like.dtype)]
+
+
+def observe(canvas: torch.Tensor, target: torch.Tensor, step: torch.Tensor, spec: EnvSpec,
+            mask: torch.Tensor | None = None) -> torch.Tensor:
+    """Actor input ``(B, 9[+1], obs, obs)``: canvas, target, step/T, CoordConv[, mask]."""
     b = canvas.shape[0]
     s = spec.obs_size
     t = (step.float() / spec.max_steps).view(b, 1, 1, 1).expand(b, 1, s, s)
     return torch.cat([downsample(canvas, s), downsample(target, s), t,
-                      coord_channels(b, s, canvas.device)], dim=1)
+                      coord_channels(b, s, canvas.device), *_mask_channel(mask, spec, canvas)], dim=1)
 
 
 def critic_input(canvas0: torch.Tensor, canvas1: torch.Tensor, target: torch.Tensor,
-                 step: torch.Tensor, spec: EnvSpec) -> torch.Tensor:
+                 step: torch.Tensor, spec: EnvSpec, mask: torch.Tensor | None = None) -> torch.Tensor:
     b = canvas0.shape[0]
     s = spec.obs_size
     t = (step.float() / spec.max_steps).view(b, 1, 1, 1).expand(b, 1, s, s)
     return torch.cat([downsample(canvas0, s), downsample(canvas1, s), downsample(target, s), t,
-                      coord_channels(b, s, canvas0.device)], dim=1)
+                      coord_channels(b, s, canvas0.device), *_mask_channel(mask, spec, canvas0)], dim=1)
 
 
 def transition(canvas: torch.Tensor, target: torch.Tensor, action: torch.Tensor,

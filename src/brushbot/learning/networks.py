@@ -35,26 +35,33 @@ def _trunk(in_ch: int, width: int, norm: bool) -> nn.Sequential:
 #: The actor picks stroke locations on a grid of this many cells per side (4 px cells at 64²).
 GRID = 16
 #: A chosen cell suppresses its neighbours within this many cells, so a bundle spreads out.
-SUPPRESS = 2
+SUPPRESS = 1
 #: How far (in cells) the learned offset can move a stroke's start from its cell's centre.
 REACH_CELLS = 3.0
 
 
-def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = SUPPRESS) -> torch.Tensor:
-    """Top-``k`` cells of an error map ``(B, 1, H, W)`` with non-maximum suppression → ``(B, k)``
-    flat cell indices. Not differentiable (and needs not be: the learned offsets are)."""
+def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = SUPPRESS,
+                 generator: torch.Generator | None = None, sharpness: float = 2.0) -> torch.Tensor:
+    """``k`` distinct cells of an error map ``(B, 1, H, W)`` → ``(B, k)`` flat cell indices.
+
+    Cells are drawn with probability ∝ error^sharpness (Gumbel top-k, so distinct), after
+    suppressing the neighbours of each pick; always taking the very worst cells made the agent
+    repaint one spot it could not fix. Not differentiable (the learned offsets are).
+    """
     e = F.adaptive_avg_pool2d(error, grid)[:, 0]  # (B, g, g)
     b = e.shape[0]
+    logp = sharpness * torch.log(e.clamp_min(1e-6))
+    u = torch.rand(logp.shape, generator=generator, device=e.device).clamp(1e-9, 1 - 1e-9)
+    score = logp - torch.log(-torch.log(u))  # Gumbel perturbation
     ys = torch.arange(grid, device=e.device).view(1, grid, 1)
     xs = torch.arange(grid, device=e.device).view(1, 1, grid)
     picks = []
-    e = e.clone()
     for _ in range(k):
-        flat = e.reshape(b, -1).argmax(dim=1)
+        flat = score.reshape(b, -1).argmax(dim=1)
         picks.append(flat)
         cy, cx = (flat // grid).view(b, 1, 1), (flat % grid).view(b, 1, 1)
         near = ((ys - cy).abs() <= suppress) & ((xs - cx).abs() <= suppress)
-        e = e.masked_fill(near, -1.0)
+        score = score.masked_fill(near, -1e9)
     return torch.stack(picks, dim=1)
 
 
@@ -94,10 +101,13 @@ class Actor(nn.Module):
             err = err * (0.05 + obs[:, 9:10])  # content mask channel
         return err
 
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+    def forward(self, obs: torch.Tensor, with_logits: bool = False,
+                generator: torch.Generator | None = None):
+        """Actions ``(B, k, 6)``; with ``with_logits`` also the head's pre-sigmoid outputs, which the
+        trainer keeps small so the sigmoids do not saturate (a saturated actor stops learning)."""
         b = obs.shape[0]
         k = self.strokes
-        cells = select_cells(self.error_map(obs), k)  # (B, k)
+        cells = select_cells(self.error_map(obs), k, generator=generator)  # (B, k)
         x = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
         feat = self.local(x)
         g = feat.shape[-1]
@@ -109,13 +119,15 @@ class Actor(nn.Module):
             raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
         local = patches.gather(2, cells[:, None, :].expand(-1, patches.shape[1], -1)).transpose(1, 2)  # (B,k,·)
         slot = torch.eye(k, device=obs.device).expand(b, k, k)
-        raw = torch.sigmoid(self.head(torch.cat([local, ctx[:, None].expand(b, k, -1), slot], -1)))
+        logits = self.head(torch.cat([local, ctx[:, None].expand(b, k, -1), slot], -1))
+        raw = torch.sigmoid(logits)
         cy = (cells // g).float()
         cx = (cells % g).float()
         x0 = ((cx + 0.5) + (raw[..., 0] - 0.5) * 2 * REACH_CELLS) / g
         y0 = ((cy + 0.5) + (raw[..., 1] - 0.5) * 2 * REACH_CELLS) / g
         start = torch.stack([x0, y0], -1).clamp(0.0, 1.0)
-        return torch.cat([start, raw[..., 2:]], -1)
+        action = torch.cat([start, raw[..., 2:]], -1)
+        return (action, logits) if with_logits else action
 
 
 class Critic(nn.Module):

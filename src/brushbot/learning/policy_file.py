@@ -22,7 +22,8 @@ def save_policy(path: str | Path, actor: Actor, spec: EnvSpec, width: int, rewar
     doc = {
         "format": FORMAT, "version": VERSION, "reward": reward,
         "actor": {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()},
-        "arch": {"strokes": spec.strokes_per_step, "width": width, "obs_size": spec.obs_size},
+        "arch": {"strokes": spec.strokes_per_step, "width": width, "obs_size": spec.obs_size,
+                 "use_mask": spec.use_mask},
         "spec": {"max_steps": spec.max_steps, "brush_width": spec.brush.width,
                  "brush_max_length": spec.brush.max_length},
         "meta": dict(meta or {}),
@@ -51,9 +52,9 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     if doc.get("version") != VERSION:
         raise FormatError(f"{p}: policy version {doc.get('version')} is not supported (expected {VERSION})")
     arch, sp = doc["arch"], doc["spec"]
-    actor = Actor(arch["strokes"], arch["width"], arch["obs_size"])
+    spec = EnvSpec(Brush(sp["brush_width"], sp["brush_max_length"]), arch["strokes"], sp["max_steps"],
+                   arch["obs_size"], bool(arch.get("use_mask", False)))
+    actor = Actor(arch["strokes"], arch["width"], arch["obs_size"], spec.actor_channels)
     actor.load_state_dict(doc["actor"])
     actor.eval()
-    spec = EnvSpec(Brush(sp["brush_width"], sp["brush_max_length"]), arch["strokes"], sp["max_steps"],
-                   arch["obs_size"])
     return LoadedPolicy(actor, spec, doc["reward"], doc.get("meta", {}))

@@ -22,6 +22,9 @@ from brushbot.learning.ddpg import TrainConfig, Trainer
 from brushbot.learning.policy_file import save_policy
 from brushbot.objectives.losses import uses_mask
 
+#: Masks for training are computed with VGG seeing 128 px (3× cheaper than 224; see perception).
+MASK_SHORT_SIDE = 128
+
 LOG_FIELDS = ["updates", "env_steps", "seconds", "reward", "critic_loss", "actor_q", "d_loss",
               "val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"]
 
@@ -33,9 +36,21 @@ def dataset_masks(images_u8: torch.Tensor, progress: Callable[[int, int], None] 
     out = torch.empty(len(images_u8), 1, images_u8.shape[-2], images_u8.shape[-1])
     step = 64
     for i in range(0, len(images_u8), step):
-        out[i : i + step] = content_masks(images_u8[i : i + step].float() / 255)
+        out[i : i + step] = content_masks(images_u8[i : i + step].float() / 255, short_side=MASK_SHORT_SIDE)
         if progress:
             progress(min(i + step, len(images_u8)), len(images_u8))
+    return out
+
+
+def widen_inputs(state: dict, like: dict) -> dict:
+    """Pad first-layer conv weights with zero input channels where ``like`` has more."""
+    out = {}
+    for k, v in state.items():
+        want = like[k]
+        if v.ndim == 4 and want.ndim == 4 and v.shape[1] < want.shape[1] and v.shape[0] == want.shape[0]:
+            pad = torch.zeros(v.shape[0], want.shape[1] - v.shape[1], *v.shape[2:], dtype=v.dtype)
+            v = torch.cat([v, pad], dim=1)
+        out[k] = v
     return out
 
 
@@ -66,6 +81,10 @@ class Run:
         if uses_mask(cfg.reward):
             masks = dataset_masks(images, progress=lambda i, n: say("content masks", i, n))
         self.trainer = Trainer(cfg, images, masks, val_u8.float() / 255)
+        if self.trainer.spec.use_mask:
+            from brushbot.perception.content_mask import content_masks
+
+            self.trainer.val_masks = content_masks(self.trainer.val, short_side=MASK_SHORT_SIDE)
         if state is not None:
             self.trainer.load_state_dict(state)
         elif init_from is not None:
@@ -74,12 +93,21 @@ class Run:
         self.started = time.time()
 
     def _init_from(self, path: Path) -> None:
+        """Start from another run's networks (fine-tuning a shared base for a new reward).
+
+        A base trained without the mask channel still fits a mask-observing policy: its first
+        convolutions get an extra input channel initialised to zero.
+        """
         doc = torch.load(path, map_location="cpu", weights_only=False)
+        t = self.trainer
         if doc.get("format") == "brushbot.policy":
-            self.trainer.actor.load_state_dict(doc["actor"])
-            self.trainer.actor_t.load_state_dict(doc["actor"])
+            pairs = [(t.actor, doc["actor"]), (t.actor_t, doc["actor"])]
         else:
-            self.trainer.load_state_dict(doc, weights_only=True)
+            pairs = [(t.actor, doc["actor"]), (t.actor_t, doc["actor_t"]), (t.critic, doc["critic"]),
+                     (t.critic_t, doc["critic_t"])]
+        for net, state in pairs:
+            net.load_state_dict(widen_inputs(state, net.state_dict()))
+
 
     # --- files -------------------------------------------------------------------------------
     def checkpoint(self, trainer: Trainer | None = None) -> None:
@@ -93,7 +121,7 @@ class Run:
         t = self.trainer
         last = t.history[-1] if t.history else {}
         meta = {"updates": t.updates, "env_steps": t.env_steps, "train_seconds": round(t.elapsed, 1),
-                "machine": f"{platform.machine()} {platform.processor() or ''} {torch.get_num_threads()} threads".strip(),
+                "machine": f"{platform.machine()} {platform.processor() or 'cpu'}, {torch.get_num_threads()} threads",
                 "brushbot": __version__, "seed": self.cfg.seed,
                 **{k: v for k, v in last.items() if k.startswith("val_mse")}}
         save_policy(self.out / "policy.pt", t.actor, t.spec, self.cfg.width, self.cfg.reward, meta)

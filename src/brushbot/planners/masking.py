@@ -2,25 +2,26 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from brushbot.objectives.losses import uses_mask
 
-MaskFn = Callable[[torch.Tensor], torch.Tensor]
+
+def needs_mask(planner: object, reward: str | None) -> bool:
+    """Whether painting with this planner needs a content mask of the photo."""
+    spec = getattr(getattr(planner, "policy", None), "spec", None)
+    return bool(getattr(spec, "use_mask", False)) or (reward is not None and uses_mask(reward))
 
 
-def mask_function(reward: str | None) -> MaskFn | None:
-    """A function giving VGG content masks ``(B, 1, H, W)`` for target batches, when the reward
-    needs one."""
-    if reward is None or not uses_mask(reward):
-        return None
-    from brushbot.perception.content_mask import content_masks
+def photo_mask(image: np.ndarray) -> np.ndarray:
+    """The VGG content mask of the whole working photo, as the policies saw it in training; tiles
+    take their crop of it (importance relative to the whole picture)."""
+    from brushbot.learning.run import MASK_SHORT_SIDE
+    from brushbot.perception.content_mask import content_mask
 
-    return content_masks
+    return content_mask(image, image.shape[:2], precision="auto", short_side=MASK_SHORT_SIDE)
 
 
 def user_mask(path: Path | None, size: tuple[int, int]) -> np.ndarray | None:

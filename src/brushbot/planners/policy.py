@@ -40,7 +40,7 @@ class PolicyPlanner:
     name: str = field(default="policy")
 
     @classmethod
-    def from_name(cls, name: str) -> "PolicyPlanner":
+    def from_name(cls, name: str) -> PolicyPlanner:
         return cls(load_policy(policy_path(name)), name)
 
     @property
@@ -52,8 +52,14 @@ class PolicyPlanner:
              progress: Progress | None = None) -> Plan:
         """Paint a batch (e.g. all tiles at once). Non-square targets are padded square with
         white paper; strokes that land only on the padding are dropped."""
-        del masks  # the policy learned where the content is; it needs no mask at paint time
         spec = self.policy.spec
+        if spec.use_mask and masks is None:
+            from brushbot.learning.run import MASK_SHORT_SIDE
+            from brushbot.perception.content_mask import content_masks
+
+            masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
+        if not spec.use_mask:
+            masks = None
         b, _, h, w = targets.shape
         side = max(h, w)
         start = blank(b, h, w) if canvas is None else canvas
@@ -61,6 +67,8 @@ class PolicyPlanner:
             pad = (0, side - w, 0, side - h)
             targets = F.pad(targets, pad, value=1.0)
             start = F.pad(start, pad, value=1.0)
+            if masks is not None:
+                masks = F.pad(masks, pad, value=0.0)
         k = spec.strokes_per_step
         steps = -(-strokes // k)
 
@@ -70,7 +78,7 @@ class PolicyPlanner:
 
         with torch.inference_mode():
             ctrl, rgb, final = rollout(self.policy.actor, targets, spec, steps=steps, canvas=start,
-                                       on_step=on_step)
+                                       on_step=on_step, masks=masks)
         ctrl, rgb = ctrl[:, :strokes], rgb[:, :strokes]
         scale = side / w  # policy canvas units → this canvas's units (width = 1)
         ctrl = ctrl * scale

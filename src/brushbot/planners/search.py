@@ -32,7 +32,8 @@ class SearchPlanner:
     children: int = 16
     """Mutations per kept candidate per round."""
     screen_scale: int = 1
-    """Screen random candidates on a canvas this many times coarser (faster, but measured worse: 0.0119 vs 0.0107 MSE at 200 strokes with 2)."""
+    """Screen random candidates on a canvas this many times coarser (faster, but measured worse:
+    0.0119 vs 0.0107 MSE at 200 strokes with 2)."""
     seed: int = 0
     segments: int = SEGMENTS
     name: str = "search"

@@ -9,7 +9,6 @@ blur), paint all tiles as one batch, and map every control point back to canvas 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import cv2
@@ -80,24 +79,21 @@ def _to_tensor(img: np.ndarray) -> torch.Tensor:
     return torch.from_numpy(np.ascontiguousarray(img.transpose(2, 0, 1))).float()
 
 
-def _mask_batch(targets: torch.Tensor, user: list[np.ndarray] | None,
-                mask_fn: Callable[[torch.Tensor], torch.Tensor] | None) -> torch.Tensor | None:
-    if user is not None:
-        return torch.stack([torch.from_numpy(np.ascontiguousarray(m.reshape(1, *m.shape[:2]))).float()
-                            for m in user])
-    return mask_fn(targets) if mask_fn is not None else None
+def _mask_batch(masks: list[np.ndarray] | None) -> torch.Tensor | None:
+    if masks is None:
+        return None
+    return torch.stack([torch.from_numpy(np.ascontiguousarray(m.reshape(1, *m.shape[:2]))).float() for m in masks])
 
 
 def plan_tiled(
     planner: Planner, image: np.ndarray, brush: Brush, whole_strokes: int, tile_strokes: int,
     tiles: int, *, whole_px: int = 128, tile_px: int = 128, overlap: float = 0.125,
-    mask_fn: Callable[[torch.Tensor], torch.Tensor] | None = None, mask: np.ndarray | None = None,
-    progress: Progress | None = None,
+    mask: np.ndarray | None = None, progress: Progress | None = None,
 ) -> Strokes:
     """Plan ``image`` (RGB float ``(H, W, 3)``) with a whole pass and a ``tiles``-wide grid.
 
-    Content masks come from ``mask`` (a user's ``(H, W)`` mask of the whole photo in [0, 1],
-    cropped like the photo) or else from ``mask_fn``, which computes them for a batch of targets.
+    ``mask`` (an ``(H, W)`` content mask of the whole photo in [0, 1]) is resampled and cropped
+    exactly like the photo for the whole pass and for every tile.
     """
     h, w = image.shape[:2]
     aspect = h / w
@@ -118,7 +114,7 @@ def plan_tiled(
         target = cv2.resize(image, (whole_px, wh), interpolation=cv2.INTER_AREA)
         t = _to_tensor(target)[None]
         user = None if mask is None else [cv2.resize(mask, (whole_px, wh), interpolation=cv2.INTER_AREA)]
-        plan = planner.plan(t, whole_strokes, brush, masks=_mask_batch(t, user, mask_fn),
+        plan = planner.plan(t, whole_strokes, brush, masks=_mask_batch(user),
                             progress=tick(0, 1))
         parts_ctrl.append(plan.ctrl[0].numpy().astype(np.float64))
         parts_rgb.append(plan.rgb[0].numpy().astype(np.float64))
@@ -140,7 +136,7 @@ def plan_tiled(
             msrc = cv2.resize(mask, (gw, src.shape[0]), interpolation=interp)[..., None]
             user = [crop(msrc, t, tile_px) for t in grid]
         plan = planner.plan(targets, tile_strokes, brush, canvas=starts,
-                            masks=_mask_batch(targets, user, mask_fn),
+                            masks=_mask_batch(user),
                             progress=tick(whole_strokes, len(grid)))
         ctrl = plan.ctrl.numpy().astype(np.float64)  # (T, N, 3, 2) tile units
         glob = np.stack([t.to_canvas(ctrl[i]) for i, t in enumerate(grid)])

@@ -8,8 +8,8 @@ only thing that matters, as with a real brush.
 
 from __future__ import annotations
 
-import numpy as np
 import cv2
+import numpy as np
 
 from brushbot.core.geometry import bezier_points
 from brushbot.core.painting import Painting

@@ -1,0 +1,84 @@
+"""`brushbot train`: train a painting policy (model-based DDPG) with a live progress display."""
+
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+
+import typer
+from rich.live import Live
+from rich.table import Table
+
+from brushbot.cli.ui import console, progress_bar
+
+
+def _stats_table(row: dict, minutes: float | None) -> Table:
+    t = Table(show_header=False, box=None)
+    t.add_row("updates", f"{row.get('updates', 0):,}", "env steps", f"{row.get('env_steps', 0):,}")
+    t.add_row("minutes", f"{row.get('seconds', 0) / 60:.1f}" + (f" / {minutes:g}" if minutes else ""),
+              "reward", f"{row.get('reward', float('nan')):.5f}")
+    t.add_row("critic loss", f"{row.get('critic_loss', float('nan')):.4f}",
+              "val MSE @200", f"{row.get('val_mse_200', float('nan')):.5f}")
+    return t
+
+
+def train(
+    reward: str = typer.Option("cm-l1", "--reward", help="gan, l2, l1, cm-l2 or cm-l1."),
+    data: Path = typer.Option(..., "--data", help="Folder of training images."),
+    val: Path = typer.Option(..., "--val", help="Folder of validation images."),
+    output: Path = typer.Option(Path("runs/train"), "-o", "--output", help="Run folder (checkpoints, log, policy)."),
+    minutes: float = typer.Option(90.0, "--minutes", min=0.1, help="Wall-clock training budget."),
+    updates: int = typer.Option(None, "--updates", min=1, help="Stop after this many updates instead."),
+    resume: bool = typer.Option(False, "--resume", help="Continue the run in --output."),
+    init: Path = typer.Option(None, "--init", help="Start from this policy or checkpoint (fine-tuning)."),
+    seed: int = typer.Option(0, "--seed"),
+    device: str = typer.Option("cpu", "--device", help="cpu or cuda."),
+    limit: int = typer.Option(None, "--limit", min=1, help="Use only the first N training images."),
+    envs: int = typer.Option(32, "--envs", min=1, help="Parallel paintings."),
+    batch: int = typer.Option(32, "--batch", min=2, help="Minibatch size."),
+    val_every: int = typer.Option(500, "--val-every", min=1, help="Updates between validations."),
+    val_images: int = typer.Option(64, "--val-images", min=1, help="Validation images."),
+    warmup: int = typer.Option(2000, "--warmup", min=1, help="Transitions collected before learning."),
+) -> None:
+    """Train a painting policy; Ctrl-C saves a checkpoint and the policy so far."""
+    import torch
+
+    from brushbot.core.errors import InputError
+    from brushbot.learning.ddpg import TrainConfig
+    from brushbot.learning.run import Run
+    from brushbot.objectives.losses import ALL_LOSSES
+
+    if reward not in ALL_LOSSES:
+        raise InputError(f"unknown reward {reward!r}; choose from {', '.join(ALL_LOSSES)}")
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise InputError("--device cuda: no CUDA device is available here")
+    cfg = TrainConfig(reward=reward, seed=seed, device=device, envs=envs, batch=batch, val_every=val_every,
+                      val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200))
+    with progress_bar("preparing") as update:
+        def status(what: str, i: int, n: int) -> None:
+            update(i, n, description=what)
+
+        run = Run(cfg, data, val, output, resume=resume, init_from=init, limit=limit, status=status)
+    stop = {"now": False}
+
+    def on_sigint(*_):
+        stop["now"] = True
+        console.print("[yellow]stopping: saving a checkpoint…[/]")
+
+    old = signal.signal(signal.SIGINT, on_sigint)
+    last: dict = {}
+    try:
+        with Live(_stats_table({}, minutes), console=console, refresh_per_second=2) as live:
+            def on_log(row: dict) -> None:
+                last.update(row)
+                live.update(_stats_table(last, None if updates else minutes))
+
+            run.train(None if updates else minutes, max_updates=updates, on_log=on_log, stop=lambda: stop["now"])
+    finally:
+        signal.signal(signal.SIGINT, old)
+    console.print(f"[green]saved[/] {output / 'policy.pt'} ({run.trainer.updates:,} updates); "
+                  f"resume with: brushbot train --resume -o {output} --data {data} --val {val}")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("train")(train)
