@@ -91,7 +91,8 @@ class MTCNN:
         cfg = self.config
         h, w = x.shape[-2:]
         cells, offsets, scores, images, groups = [], [], [], [], []
-        for si, s in enumerate(self._pyramid(h, w)):
+        scales = self._pyramid(h, w)
+        for si, s in enumerate(scales):
             hs, ws = math.ceil(h * s), math.ceil(w * s)
             scaled = F.interpolate(x, size=(hs, ws), mode="area")
             prob, reg = self.pnet((scaled - 127.5) / 128.0)
@@ -104,7 +105,7 @@ class MTCNN:
             offsets.append(reg[b, :, yy, xx].double().numpy())
             scores.append(prob[b, yy, xx].numpy())
             images.append(b.numpy())
-            groups.append(b.numpy() * 64 + si)
+            groups.append(b.numpy() * len(scales) + si)  # one NMS group per image and scale
         if not cells:
             return np.zeros((0, 4)), np.zeros(0, dtype=np.int64)
         box, off, score = np.concatenate(cells), np.concatenate(offsets), np.concatenate(scores)
