@@ -11,7 +11,8 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-console = Console(highlight=False)
+#: Piped output gets a wide table rather than rich's 80-column default (which truncates it).
+console = Console(highlight=False, width=None if sys.stdout.isatty() else 150)
 DEFAULT_POLICIES = "cm-l1,l1,l2,cm-l2,gan"
 
 
