@@ -28,6 +28,20 @@ from brushbot.render.raster import blank, composite
 EXAMPLES = Path(__file__).parents[1] / "examples"
 
 
+@pytest.fixture(autouse=True)
+def _one_thread():
+    """Small tensors gain nothing from threads, and oversubscribed cores (a training job beside
+    the tests) made these tests 20× slower with two: run them on one, then restore."""
+    import cv2
+
+    n, m = torch.get_num_threads(), cv2.getNumThreads()
+    torch.set_num_threads(1)
+    cv2.setNumThreads(1)
+    yield
+    torch.set_num_threads(n)
+    cv2.setNumThreads(m)
+
+
 @dataclass
 class RandomPlanner:
     """Deterministic random strokes coloured like the target under their start point."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 import torch
 from skimage import data
 
@@ -14,6 +15,16 @@ from brushbot.perception.mobilenet_v2 import load_mobilenet_v2
 EXAMPLES = Path(__file__).parents[1] / "examples"
 #: ImageNet class indices.
 MILITARY_UNIFORM, ESPRESSO, CATS = 652, 967, {281, 282, 285}  # tabby, tiger cat, Egyptian cat
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    """Small tensors gain nothing from threads, and oversubscribed cores (a training job beside
+    the tests) made these tests 20× slower with two: run them on one, then restore."""
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(n)
 
 
 def _top(image: np.ndarray) -> list[int]:
