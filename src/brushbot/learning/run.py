@@ -30,16 +30,10 @@ LOG_FIELDS = ["updates", "env_steps", "seconds", "reward", "critic_loss", "actor
 
 
 def dataset_masks(images_u8: torch.Tensor, progress: Callable[[int, int], None] | None = None) -> torch.Tensor:
-    """Content masks for every training image, computed once (and cached by the perception layer)."""
-    from brushbot.perception.content_mask import content_masks
+    """Content masks for every training image, computed once and cached by the perception layer."""
+    from brushbot.perception.mask_cache import dataset_masks as cached_masks
 
-    out = torch.empty(len(images_u8), 1, images_u8.shape[-2], images_u8.shape[-1])
-    step = 64
-    for i in range(0, len(images_u8), step):
-        out[i : i + step] = content_masks(images_u8[i : i + step].float() / 255, short_side=MASK_SHORT_SIDE)
-        if progress:
-            progress(min(i + step, len(images_u8)), len(images_u8))
-    return out
+    return cached_masks(images_u8, progress=progress, short_side=MASK_SHORT_SIDE)
 
 
 def widen_inputs(state: dict, like: dict) -> dict:

@@ -49,4 +49,4 @@ def discriminator_step(disc: Discriminator, opt: torch.optim.Optimizer, canvas: 
     opt.zero_grad(set_to_none=True)
     loss.backward()
     opt.step()
-    return float(loss)
+    return float(loss.detach())

@@ -47,13 +47,14 @@ def cache_key(images_u8: torch.Tensor, precision: Precision, short_side: int = W
 
 
 def dataset_masks(images_u8: torch.Tensor, cache_dir: Path | None = None, precision: Precision = "auto",
-                  batch: int = 64, progress: Callable[[int, int], None] | None = None) -> torch.Tensor:
+                  batch: int = 64, progress: Callable[[int, int], None] | None = None,
+                  short_side: int = WORK_SHORT_SIDE) -> torch.Tensor:
     """Masks ``(N, 1, H, W)`` in [0, 1] for uint8 images ``(N, 3, H, W)``; cached in ``cache_dir``
     (default ``~/.cache/brushbot/masks``, or ``$BRUSHBOT_CACHE``)."""
     if images_u8.dtype != torch.uint8 or images_u8.ndim != 4:
         raise ValueError("expected uint8 images (N, 3, H, W)")
     folder = cache_dir or default_cache_dir()
-    path = folder / f"{cache_key(images_u8, precision)}.npy"
+    path = folder / f"{cache_key(images_u8, precision, short_side)}.npy"
     n, size = len(images_u8), (int(images_u8.shape[-2]), int(images_u8.shape[-1]))
     if path.is_file():
         means = torch.from_numpy(np.load(path))
@@ -62,7 +63,7 @@ def dataset_masks(images_u8: torch.Tensor, cache_dir: Path | None = None, precis
     else:
         parts = []
         for lo in range(0, n, batch):
-            parts.append(feature_mean(images_u8[lo : lo + batch].float() / 255.0, precision))
+            parts.append(feature_mean(images_u8[lo : lo + batch].float() / 255.0, precision, short_side))
             if progress:
                 progress(min(lo + batch, n), n)
         means = torch.cat(parts)

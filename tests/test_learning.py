@@ -1,0 +1,126 @@
+import torch
+
+from brushbot.core.brush import Brush
+from brushbot.core.geometry import arc_length
+from brushbot.learning.actions import decode, shorten
+from brushbot.learning.ddpg import TrainConfig, Trainer
+from brushbot.learning.env import EnvSpec, observe
+from brushbot.learning.networks import Actor, Critic, select_cells
+from brushbot.learning.policy_file import load_policy, save_policy
+from brushbot.learning.rollout import rollout
+from brushbot.objectives.losses import mse
+
+
+def faces(n=12, size=64, seed=0):
+    """Little synthetic 'portraits': a dark oval on a light ground, varied per image."""
+    g = torch.Generator().manual_seed(seed)
+    yy, xx = torch.meshgrid(torch.linspace(0, 1, size), torch.linspace(0, 1, size), indexing="ij")
+    out = []
+    for _ in range(n):
+        cx, cy, r = (0.35 + 0.3 * torch.rand(3, generator=g)).tolist()
+        skin = torch.rand(3, generator=g) * 0.5 + 0.3
+        bg = torch.rand(3, generator=g) * 0.3 + 0.7
+        inside = (((xx - cx) / (0.5 * r)) ** 2 + ((yy - cy) / (0.7 * r)) ** 2) < 1
+        img = torch.where(inside, skin.view(3, 1, 1), bg.view(3, 1, 1))
+        out.append(img)
+    return torch.stack(out)
+
+
+def tiny_config(**kw):
+    base = dict(reward="l2", envs=4, batch=4, warmup=8, buffer=256, max_steps=4, val_every=10**9,
+                val_images=2, checkpoint_every=10**9, critic_warmup=2, width=8)
+    base.update(kw)
+    return TrainConfig(**base)
+
+
+def make_trainer(cfg, n=12):
+    imgs = (faces(n) * 255).to(torch.uint8)
+    val = torch.nn.functional.interpolate(faces(2, seed=9), size=128)
+    masks = torch.rand(n, 1, 64, 64) if cfg.spec.use_mask else None
+    t = Trainer(cfg, imgs, masks, val)
+    if cfg.spec.use_mask:
+        t.val_masks = torch.rand(2, 1, 128, 128)
+    return t
+
+
+def test_decoded_actions_are_strokes_a_brush_can_make():
+    brush = Brush()
+    a = torch.rand(500, 6, generator=torch.Generator().manual_seed(0))
+    ctrl = decode(a, brush)
+    assert ctrl.shape == (500, 3, 2)
+    assert (arc_length(ctrl.numpy().astype("float64")) <= brush.max_length + 2e-3).all()
+    assert (ctrl[:, 0] >= 0).all() and (ctrl[:, 0] <= 1).all()
+
+
+def test_torch_shortening_matches_the_core_geometry():
+    from brushbot.core.geometry import shorten as np_shorten
+
+    ctrl = torch.tensor([[[0.0, 0.0], [1.5, 0.0], [0.0, 1.0]]], dtype=torch.float64)
+    a = shorten(ctrl, 0.5).numpy()
+    b = np_shorten(ctrl.numpy(), 0.5)
+    assert abs(arc_length(a)[0] - 0.5) < 5e-3 and abs(arc_length(b)[0] - 0.5) < 1e-3
+
+
+def test_cell_choice_is_distinct_and_follows_the_error():
+    err = torch.zeros(2, 1, 64, 64)
+    err[:, :, :16, :16] = 1.0  # only the top-left quarter is wrong
+    cells = select_cells(err, 5, generator=torch.Generator().manual_seed(0))
+    assert cells.shape == (2, 5)
+    for row in cells:
+        assert len(set(row.tolist())) == 5
+    rows, cols = cells // 16, cells % 16
+    assert (rows < 4).float().mean() > 0.5 and (cols < 4).float().mean() > 0.5
+
+
+def test_networks_shapes_and_ranges():
+    spec = EnvSpec()
+    obs = observe(torch.ones(3, 3, 128, 128), torch.rand(3, 3, 128, 128), torch.tensor([0, 1, 2]), spec)
+    assert obs.shape == (3, 9, 64, 64)
+    a = Actor(width=8)(obs)
+    assert a.shape == (3, 5, 6) and (a >= 0).all() and (a <= 1).all()
+    v = Critic(width=8)(torch.rand(3, 12, 64, 64))
+    assert v.shape == (3,)
+
+
+def test_a_tiny_training_run_lowers_the_loss_on_fixed_images():
+    torch.manual_seed(0)
+    t = make_trainer(tiny_config(lr_actor=1e-3), n=4)
+    fixed = t.images.float() / 255  # the training images themselves, at the training size
+    before = mse(rollout(t.actor, fixed, t.spec)[2], fixed).mean().item()
+    t.train(max_updates=60)
+    after = mse(rollout(t.actor, fixed, t.spec)[2], fixed).mean().item()
+    print(f"mse before {before:.4f} after {after:.4f}")
+    assert after < 0.9 * before
+
+
+def test_checkpoint_then_resume_equals_an_uninterrupted_run():
+    cfg = tiny_config()
+    straight = make_trainer(cfg)
+    straight.train(max_updates=6)
+    first = make_trainer(tiny_config())
+    first.train(max_updates=6, stop=lambda: first.updates >= 3)  # interrupted half-way (Ctrl-C)
+    state = first.state_dict()
+    resumed = make_trainer(tiny_config())
+    resumed.load_state_dict(state)
+    resumed.train(max_updates=6)
+    for a, b in zip(straight.actor.parameters(), resumed.actor.parameters(), strict=True):
+        assert torch.equal(a, b)
+    assert straight.updates == resumed.updates == 6
+
+
+def test_policy_files_round_trip_and_run(tmp_path):
+    t = make_trainer(tiny_config(reward="cm-l1"))
+    assert t.spec.use_mask
+    save_policy(tmp_path / "p.pt", t.actor, t.spec, 8, "cm-l1", {"note": "test"})
+    pol = load_policy(tmp_path / "p.pt")
+    assert pol.reward == "cm-l1" and pol.spec.use_mask and pol.meta["note"] == "test"
+    y = torch.rand(2, 3, 128, 128)
+    ctrl, rgb, canvas = rollout(pol.actor, y, pol.spec, steps=3, masks=torch.rand(2, 1, 128, 128))
+    assert ctrl.shape == (2, 15, 3, 2) and rgb.shape == (2, 15, 3) and canvas.shape == y.shape
+
+
+def test_gan_training_step_runs_and_updates_the_discriminator():
+    t = make_trainer(tiny_config(reward="gan"))
+    before = [p.clone() for p in t.disc.parameters()]
+    t.train(max_updates=2)
+    assert any(not torch.equal(a, b) for a, b in zip(before, t.disc.parameters(), strict=True))
