@@ -1,8 +1,8 @@
 import torch
 
+from brushbot.learning.env import Objective
 from brushbot.objectives.discriminator import Discriminator, discriminator_step, gan_loss
 from brushbot.objectives.losses import L1_CLIP, image_loss, mse, reward
-from brushbot.learning.env import Objective
 
 
 def batch(seed=0, b=4, s=16):
