@@ -56,8 +56,9 @@ class TrainConfig:
     """Soft update rate of the target networks."""
     lr_actor: float = 2e-4
     lr_critic: float = 1e-3
-    reward_scale: float = 100.0
-    """Pixel losses are ~1e-2 per image; scaling keeps critic targets near 1."""
+    reward_scale: float | None = None
+    """Reward multiplier (default 100 for pixel losses, which change by ~1e-2 per step; 1 for gan,
+    whose discriminator scores are already of order 1)."""
     noise: float = 0.03
     """Std of exploration noise on actions."""
     logit_penalty: float = 0.01
@@ -135,8 +136,14 @@ class Trainer:
         m = self.masks[idx] if self.masks is not None else None
         return y, m
 
+    @property
+    def reward_scale(self) -> float:
+        if self.cfg.reward_scale is not None:
+            return self.cfg.reward_scale
+        return 1.0 if self.cfg.reward == "gan" else 100.0
+
     def _scaled_reward(self, c0, c1, y, m) -> torch.Tensor:
-        return self.objective.reward(c0, c1, y, m) * self.cfg.reward_scale
+        return self.objective.reward(c0, c1, y, m) * self.reward_scale
 
     @torch.no_grad()
     def collect(self) -> None:
@@ -194,7 +201,7 @@ class Trainer:
         self.updates += 1
         self._schedule()
         return {"critic_loss": float(critic_loss.detach()), "actor_q": float(q_pi.detach().mean()),
-                "reward": float(r_pi.detach().mean()) / c.reward_scale, "d_loss": d_loss}
+                "reward": float(r_pi.detach().mean()) / self.reward_scale, "d_loss": d_loss}
 
     def _schedule(self) -> None:
         """LearningToPaint's step schedule, in fractions of the run: ÷3 at 50 %, ÷10 at 80 %."""

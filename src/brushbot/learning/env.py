@@ -43,6 +43,8 @@ class EnvSpec:
 def downsample(x: torch.Tensor, size: int) -> torch.Tensor:
     if x.shape[-1] == size:
         return x
+    if x.shape[-1] % size == 0 and x.shape[-2] % size == 0:  # exact box filter, much faster
+        return F.avg_pool2d(x, x.shape[-1] // size)
     return F.adaptive_avg_pool2d(x, size)
 
 
@@ -55,13 +57,29 @@ def _mask_channel(mask: torch.Tensor | None, spec: EnvSpec, like: torch.Tensor) 
 
 
 def observe(canvas: torch.Tensor, target: torch.Tensor, step: torch.Tensor, spec: EnvSpec,
-            mask: torch.Tensor | None = None) -> torch.Tensor:
-    """Actor input ``(B, 9[+1], obs, obs)``: canvas, target, step/T, CoordConv[, mask]."""
+            mask: torch.Tensor | None = None, static: "StaticObs | None" = None) -> torch.Tensor:
+    """Actor input ``(B, 9[+1], obs, obs)``: canvas, target, step/T, CoordConv[, mask].
+
+    ``static`` (from :func:`static_obs`) reuses the parts that do not change during a painting.
+    """
     b = canvas.shape[0]
     s = spec.obs_size
     t = (step.float() / spec.max_steps).view(b, 1, 1, 1).expand(b, 1, s, s)
-    return torch.cat([downsample(canvas, s), downsample(target, s), t,
-                      coord_channels(b, s, canvas.device), *_mask_channel(mask, spec, canvas)], dim=1)
+    if static is None:
+        static = static_obs(target, spec, mask)
+    return torch.cat([downsample(canvas, s), static.target, t, static.rest], dim=1)
+
+
+@dataclass
+class StaticObs:
+    target: torch.Tensor  # (B, 3, obs, obs)
+    rest: torch.Tensor  # (B, 2[+1], obs, obs): CoordConv[, mask]
+
+
+def static_obs(target: torch.Tensor, spec: EnvSpec, mask: torch.Tensor | None = None) -> StaticObs:
+    b, s = target.shape[0], spec.obs_size
+    rest = torch.cat([coord_channels(b, s, target.device), *_mask_channel(mask, spec, target)], dim=1)
+    return StaticObs(downsample(target, s), rest)
 
 
 def critic_input(canvas0: torch.Tensor, canvas1: torch.Tensor, target: torch.Tensor,

@@ -48,7 +48,8 @@ def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = 
     suppressing the neighbours of each pick; always taking the very worst cells made the agent
     repaint one spot it could not fix. Not differentiable (the learned offsets are).
     """
-    e = F.adaptive_avg_pool2d(error, grid)[:, 0]  # (B, g, g)
+    f = error.shape[-1] // grid
+    e = (F.avg_pool2d(error, f) if f * grid == error.shape[-1] else F.adaptive_avg_pool2d(error, grid))[:, 0]
     b = e.shape[0]
     logp = sharpness * torch.log(e.clamp_min(1e-6))
     u = torch.rand(logp.shape, generator=generator, device=e.device).clamp(1e-9, 1 - 1e-9)
@@ -80,6 +81,7 @@ class Actor(nn.Module):
     def __init__(self, strokes: int = 5, width: int = 16, obs_size: int = 64, in_ch: int = 9) -> None:
         super().__init__()
         self.strokes, self.obs_size, self.in_ch = strokes, obs_size, in_ch
+        self.sharpness = 2.0  # how strongly the cell choice prefers the worst cells
         self.local = nn.Sequential(
             nn.Conv2d(in_ch, width, 4, stride=2, padding=1), nn.GroupNorm(8, width), nn.LeakyReLU(0.2, inplace=True),
             nn.Conv2d(width, width * 2, 4, stride=2, padding=1), nn.GroupNorm(8, width * 2),
@@ -107,7 +109,7 @@ class Actor(nn.Module):
         trainer keeps small so the sigmoids do not saturate (a saturated actor stops learning)."""
         b = obs.shape[0]
         k = self.strokes
-        cells = select_cells(self.error_map(obs), k, generator=generator)  # (B, k)
+        cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=self.sharpness)
         x = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
         feat = self.local(x)
         g = feat.shape[-1]

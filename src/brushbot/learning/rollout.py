@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 
 from brushbot.learning.actions import decode
-from brushbot.learning.env import EnvSpec, observe
+from brushbot.learning.env import EnvSpec, observe, static_obs
 from brushbot.learning.networks import Actor
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank
@@ -29,9 +29,10 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     steps = spec.max_steps if steps is None else steps
     canvas = blank(b, h, w, device=targets.device) if canvas is None else canvas
     ctrls, cols = [], []
+    static = static_obs(targets, spec, masks)
     for t in range(steps):
         step = torch.full((b,), min(t, spec.max_steps - 1), device=targets.device)
-        action = actor(observe(canvas, targets, step, spec, masks), generator=gen)
+        action = actor(observe(canvas, targets, step, spec, static=static), generator=gen)
         ctrl = decode(action, spec.brush)
         canvas, rgb = composite_fitted(canvas, ctrl, targets, spec.brush)
         ctrls.append(ctrl)

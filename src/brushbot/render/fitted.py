@@ -47,16 +47,16 @@ def composite_fitted(
     idx = patch_index(origin, ph, pw, w).view(b, k, 1, n)
     alpha = alpha.view(b, k, 1, n)
     flat = canvas.reshape(b, 3, h * w)
-    goal_flat = target.reshape(b, 3, h * w)
-    w_flat = None if weight is None else weight.reshape(b, 1, h * w)
+    # The target under every stroke of the bundle at once; only the canvas changes stroke by stroke.
+    goals = target.reshape(b, 3, h * w).gather(2, idx.reshape(b, 1, k * n).expand(b, 3, k * n)).view(b, 3, k, n)
+    wts = None if weight is None else weight.reshape(b, 1, h * w).gather(2, idx.reshape(b, 1, k * n)).view(b, 1, k, n)
     colours = []
     for i in range(k):
-        ids1 = idx[:, i]
-        ids = ids1.expand(b, 3, n)
+        ids = idx[:, i].expand(b, 3, n)
         a = alpha[:, i]
         old = flat.gather(2, ids)
-        goal = goal_flat.gather(2, ids)
-        wt = None if w_flat is None else w_flat.gather(2, ids1)
+        goal = goals[:, :, i]
+        wt = None if wts is None else wts[:, :, i]
         col = best_colour(a, old, goal, wt)
         colours.append(col)
         flat = flat.scatter(2, ids, old + (col[..., None] - old) * a)

@@ -1,0 +1,107 @@
+"""Write a policy's model card from measurements: validation MSE at 10/30/100/200 strokes, its
+training run (command, data, steps, wall time, machine) and the data licence.
+
+Usage: ``python -m brushbot.learning.model_card weights/policies/cm-l1.pt --run RUN_DIR
+--val ../shared/data/faces/val --images 200 --command "..."``
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import platform
+import time
+from pathlib import Path
+
+import torch
+
+from brushbot.core.atomic import write_text
+from brushbot.learning.data import load_folder
+from brushbot.learning.policy_file import load_policy
+from brushbot.learning.rollout import rollout
+from brushbot.objectives.losses import mse
+
+STROKES = (10, 30, 100, 200)
+LICENCE = ("Trained on `faces/train` of the developers' data folder: CelebA-derived face crops, "
+           "distributed for non-commercial research use only. The weights are shared for research; "
+           "check the CelebA terms before any other use.")
+
+
+def measure(policy_path: Path, val: Path, images: int) -> tuple[dict[int, float], float]:
+    pol = load_policy(policy_path)
+    targets = load_folder(val, 128, limit=images).float() / 255
+    masks = None
+    if pol.spec.use_mask:
+        from brushbot.learning.run import MASK_SHORT_SIDE
+        from brushbot.perception.content_mask import content_masks
+
+        masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
+    k = pol.spec.strokes_per_step
+    want = {n // k: n for n in STROKES}
+    out: dict[int, float] = {}
+
+    def record(step: int, canvas: torch.Tensor) -> None:
+        if step in want:
+            out[want[step]] = float(mse(canvas, targets).mean())
+
+    start = time.perf_counter()
+    rollout(pol.actor, targets, pol.spec, steps=max(want), on_step=record, masks=masks)
+    return out, time.perf_counter() - start
+
+
+def run_summary(run: Path) -> dict[str, str]:
+    rows = list(csv.DictReader(open(run / "log.csv"))) if (run / "log.csv").exists() else []
+    last = rows[-1] if rows else {}
+    return {"updates": last.get("updates", "?"), "env_steps": last.get("env_steps", "?"),
+            "minutes": f"{float(last.get('seconds', 'nan')) / 60:.1f}" if last else "?"}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("policy", type=Path)
+    ap.add_argument("--run", type=Path, required=True)
+    ap.add_argument("--val", type=Path, required=True)
+    ap.add_argument("--images", type=int, default=200)
+    ap.add_argument("--command", default="")
+    ap.add_argument("--base", default="", help="what the run was fine-tuned from")
+    ap.add_argument("--data", default="faces/train")
+    args = ap.parse_args()
+    pol = load_policy(args.policy)
+    scores, seconds = measure(args.policy, args.val, args.images)
+    s = run_summary(args.run)
+    size_mb = args.policy.stat().st_size / 1e6
+    lines = [
+        f"# Policy `{args.policy.stem}` — reward `{pol.reward}`",
+        "",
+        f"Model-based DDPG painter (brushbot {pol.meta.get('brushbot', '?')}), {pol.spec.strokes_per_step} strokes per "
+        f"step, trained for {pol.spec.max_steps} steps (= {pol.spec.max_steps * pol.spec.strokes_per_step} strokes), "
+        f"64² observations, paper brush (width {pol.spec.brush.width:g}, length ≤ {pol.spec.brush.max_length:g} of the "
+        f"canvas), white canvas. Content mask as input: {'yes' if pol.spec.use_mask else 'no'}. File: {size_mb:.1f} MB.",
+        "",
+        "## Training",
+        "",
+        f"- command: `{args.command}`" if args.command else "- command: see docs/TRAINING.md",
+        f"- data: `{args.data}` ({LICENCE})",
+        f"- fine-tuned from: {args.base}" if args.base else "- trained from scratch",
+        f"- updates: {s['updates']}, environment steps: {s['env_steps']}, wall time: {s['minutes']} min (this run)",
+        f"- machine: {pol.meta.get('machine', platform.machine())}",
+        f"- seed: {pol.meta.get('seed', '?')}",
+        "",
+        f"## Validation (`faces/val`, first {args.images} images, 128², no tiling, plain MSE)",
+        "",
+        "| strokes | " + " | ".join(str(n) for n in STROKES) + " |",
+        "|---|" + "---|" * len(STROKES),
+        "| MSE | " + " | ".join(f"{scores.get(n, float('nan')):.4f}" for n in STROKES) + " |",
+        "",
+        f"Painting all {args.images} images to 200 strokes took {seconds:.1f} s in one batch "
+        f"({seconds / args.images * 1000:.0f} ms per painting) on {torch.get_num_threads()} CPU threads.",
+        "",
+    ]
+    out = args.policy.with_suffix(".md")
+    write_text(out, "\n".join(lines))
+    print(out)
+    print("\n".join(lines[-6:]))
+
+
+if __name__ == "__main__":
+    main()
