@@ -57,7 +57,7 @@ def _mask_channel(mask: torch.Tensor | None, spec: EnvSpec, like: torch.Tensor) 
 
 
 def observe(canvas: torch.Tensor, target: torch.Tensor, step: torch.Tensor, spec: EnvSpec,
-            mask: torch.Tensor | None = None, static: "StaticObs | None" = None) -> torch.Tensor:
+            mask: torch.Tensor | None = None, static: StaticObs | None = None) -> torch.Tensor:
     """Actor input ``(B, 9[+1], obs, obs)``: canvas, target, step/T, CoordConv[, mask].
 
     ``static`` (from :func:`static_obs`) reuses the parts that do not change during a painting.
