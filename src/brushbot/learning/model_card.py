@@ -65,6 +65,7 @@ def main() -> None:
     ap.add_argument("--command", default="")
     ap.add_argument("--base", default="", help="what the run was fine-tuned from")
     ap.add_argument("--data", default="faces/train")
+    ap.add_argument("--machine", default="", help="how to describe the training machine")
     args = ap.parse_args()
     pol = load_policy(args.policy)
     scores, seconds = measure(args.policy, args.val, args.images)
@@ -86,7 +87,7 @@ def main() -> None:
         f"- data: `{args.data}` ({LICENCE})",
         f"- fine-tuned from: {args.base}" if args.base else "- trained from scratch",
         f"- updates: {s['updates']}, environment steps: {s['env_steps']}, wall time: {s['minutes']} min (this run)",
-        f"- machine: {pol.meta.get('machine', platform.machine())}",
+        f"- machine: {args.machine or pol.meta.get('machine', platform.machine())}",
         f"- seed: {pol.meta.get('seed', '?')}",
         "",
         f"## Validation (`faces/val`, first {args.images} images, 128², no tiling, plain MSE)",
