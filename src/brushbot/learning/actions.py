@@ -61,5 +61,7 @@ def decode(action: torch.Tensor, brush: Brush, aspect: float = 1.0) -> torch.Ten
     chord = p2 - p0
     normal = torch.stack([-chord[..., 1], chord[..., 0]], dim=-1)
     mid = (p0 + p2) / 2.0 + (action[..., 5:6] - 0.5) * 0.5 * chord + (action[..., 4:5] - 0.5) * normal
+    # All three control points on the canvas keep the whole curve on the paper (convex hull).
+    mid = torch.minimum(torch.maximum(mid, torch.zeros_like(mid)), hi)
     ctrl = torch.stack([p0, mid, p2], dim=-2)
     return shorten(ctrl, brush.max_length)

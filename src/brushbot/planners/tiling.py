@@ -118,7 +118,7 @@ def plan_tiled(
                             progress=tick(0, 1))
         parts_ctrl.append(plan.ctrl[0].numpy().astype(np.float64))
         parts_rgb.append(plan.rgb[0].numpy().astype(np.float64))
-        parts_w.append(np.full(whole_strokes, brush.width))
+        parts_w.append(np.full(len(parts_ctrl[-1]), brush.width))  # a policy may drop off-canvas strokes
     if grid:
         # The canvas so far, at the tiles' pixel density, is each tile's starting canvas.
         side = grid[0].side

@@ -1,0 +1,63 @@
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from typer.testing import CliRunner
+
+from brushbot.cli.app import get_app
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+runner = CliRunner()
+HAVE_L1 = (ROOT / "weights" / "policies" / "l1.pt").exists()
+
+
+@pytest.mark.skipif(not HAVE_L1, reason="bundled l1 policy missing")
+def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
+    out = tmp_path / "out"
+    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out), "--policy", "l1",
+                                  "-n", "50", "--tiles", "2", "--tile-strokes", "20", "--size", "256",
+                                  "--png-width", "256"])
+    assert r.exit_code == 0, r.output
+    doc = json.loads((out / "strokes.json").read_text())
+    assert doc["meta"]["planner"] == "policy" and doc["meta"]["policy"] == "l1"
+    fine = [s for s in doc["strokes"] if "width_mm" in s]  # tile strokes carry their finer width
+    assert len(fine) == 20 * 4  # 2 tiles across; the photo (256 × 300) rounds to 2 rows
+    assert 40 <= len(doc["strokes"]) - len(fine) <= 50  # whole pass; strokes off the canvas are dropped
+    h = doc["canvas"]["height_mm"]
+    pts = np.array([s["points"] for s in doc["strokes"]])  # the curve lies in its control points' hull
+    assert pts[..., 0].min() >= 0 and pts[..., 0].max() <= 200.0 + 1e-6
+    assert pts[..., 1].min() >= 0 and pts[..., 1].max() <= h + 1e-6
+
+
+def test_unknown_policy_is_a_clear_error(tmp_path):
+    from brushbot.cli.errors import run_guarded
+
+    code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "--policy", "nope", "-o", str(tmp_path)])
+    assert code == 2
+
+
+def test_train_command_end_to_end_then_resume(tmp_path):
+    data = tmp_path / "data"
+    data.mkdir()
+    rng = np.random.default_rng(0)
+    for i in range(6):
+        img = np.full((48, 48, 3), 230, np.uint8)
+        y, x = rng.integers(8, 30, 2)
+        img[y : y + 16, x : x + 12] = rng.integers(0, 200, 3)
+        Image.fromarray(img).save(data / f"{i}.png")
+    run = tmp_path / "run"
+    args = ["train", "--reward", "l2", "--data", str(data), "--val", str(data), "-o", str(run), "--updates", "3",
+            "--warmup", "8", "--envs", "4", "--batch", "4", "--val-images", "2", "--val-every", "2"]
+    r = runner.invoke(get_app(), args)
+    assert r.exit_code == 0, r.output
+    for name in ("checkpoint.pt", "policy.pt", "log.csv", "curves.png"):
+        assert (run / name).exists(), name
+    r = runner.invoke(get_app(), [*args[:-6], "--updates", "5", "--resume", "--warmup", "8", "--envs", "4",
+                                  "--batch", "4", "--val-images", "2"])
+    assert r.exit_code == 0, r.output
+    import torch
+
+    assert torch.load(run / "checkpoint.pt", weights_only=False)["updates"] == 5
