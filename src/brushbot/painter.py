@@ -19,7 +19,7 @@ from brushbot import __version__
 from brushbot.core.brush import Brush, Canvas
 from brushbot.core.image_io import load_image, resize_to_width
 from brushbot.core.painting import Painting
-from brushbot.core.palette import extract_palette, nearest
+from brushbot.core.palette import nearest, palette_for_strokes
 from brushbot.planners.base import Planner, Progress
 from brushbot.planners.tiling import plan_tiled
 
@@ -28,9 +28,9 @@ from brushbot.planners.tiling import plan_tiled
 class PaintOptions:
     strokes: int = 200
     """Strokes on the whole canvas."""
-    tiles: int = 4
+    tiles: int = 5
     """Tiles across the width for the finer pass (1 = no tiling)."""
-    tile_strokes: int = 100
+    tile_strokes: int = 125
     """Strokes per tile."""
     colors: int = 10
     """Palette size (0 keeps continuous colours)."""
@@ -79,8 +79,9 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *, rewa
             **(meta or {})}
     painting = Painting.from_arrays(canvas, opts.brush, strokes.ctrl, strokes.rgb, widths=strokes.widths,
                                     meta=info)
-    if opts.colors > 0:
-        palette = extract_palette(target, opts.colors, seed=opts.seed)
+    if opts.colors > 0 and len(painting):
+        area = painting.widths * (painting.lengths() + painting.widths)  # a stroke's painted area
+        palette = palette_for_strokes(painting.rgb, area, opts.colors, seed=opts.seed)
         painting = painting.with_palette(palette, nearest(painting.rgb, palette))
     return PaintResult(painting, target, time.perf_counter() - start)
 

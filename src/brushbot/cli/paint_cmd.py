@@ -17,8 +17,8 @@ def paint(
     strokes: int = typer.Option(200, "--strokes", "-n", min=0, help="Strokes on the whole canvas."),
     tiles: int = typer.Option(None, "--tiles", "-t", min=1,
                               help="Tiles across the width for a finer pass (1 = none) "
-                                   "[default: 4 for policy, 1 for search]."),
-    tile_strokes: int = typer.Option(100, "--tile-strokes", min=0, help="Strokes per tile."),
+                                   "[default: 5 for policy (the paper's 125 + 25 × 125), 1 for search]."),
+    tile_strokes: int = typer.Option(125, "--tile-strokes", min=0, help="Strokes per tile."),
     colors: int = typer.Option(10, "--colors", "-k", min=0, max=64, help="Palette size (0 = continuous colour)."),
     planner: str = typer.Option("policy", "--planner", help="policy (trained painter) or search (no training)."),
     policy: str = typer.Option("cm-l1", "--policy", help="Bundled policy name or a policy .pt file."),
@@ -43,7 +43,7 @@ def paint(
     from brushbot.render.svg import to_svg
 
     plan = make_planner(planner, reward=reward, policy=policy, seed=seed)
-    tiles = tiles if tiles is not None else (4 if planner == "policy" else 1)
+    tiles = tiles if tiles is not None else (5 if planner == "policy" else 1)
     opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
                         width_mm=width_mm, seed=seed)
     reward_name = getattr(plan, "reward", reward)

@@ -49,6 +49,29 @@ def extract_palette(image: np.ndarray, k: int = 10, seed: int = 0) -> list[Palet
     ]
 
 
+def palette_for_strokes(rgb: np.ndarray, area: np.ndarray, k: int = 10, seed: int = 0) -> list[PaletteColor]:
+    """The ``k`` paints a plan needs: k-means in Lab over the strokes' own colours, each weighted by
+    the area it paints; ``share`` is the fraction of painted area (how much of each paint to mix).
+
+    Clustering the photo's pixels instead lets large areas take every paint: on the example
+    portrait the face, a small part of the picture, got no skin tone and was painted grey.
+    """
+    rgb = np.asarray(rgb, dtype=np.float64).reshape(-1, 3)
+    area = np.asarray(area, dtype=np.float64).reshape(-1)
+    lab = to_lab(rgb)
+    k_eff = int(min(k, len(np.unique(np.round(lab, 1), axis=0))))
+    if k_eff < 1:
+        return []
+    km = KMeans(n_clusters=k_eff, n_init=4, random_state=seed).fit(lab, sample_weight=area + 1e-12)
+    share = np.bincount(km.labels_, weights=area, minlength=k_eff)
+    share = share / max(share.sum(), 1e-12)
+    order = np.argsort(-share, kind="stable")
+    centres = km.cluster_centers_[order]
+    out_rgb = to_rgb(centres)
+    return [PaletteColor(rgb=tuple(float(v) for v in out_rgb[i]), share=float(share[order][i]),
+                         lab=tuple(float(v) for v in centres[i])) for i in range(k_eff)]
+
+
 def nearest(colors_rgb: np.ndarray, palette: list[PaletteColor]) -> np.ndarray:
     """Index of the palette colour nearest each colour in CIEDE2000 ΔE, vectorised ``(N,)``."""
     colors_rgb = np.asarray(colors_rgb, dtype=np.float64).reshape(-1, 3)
