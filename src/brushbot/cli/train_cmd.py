@@ -39,6 +39,8 @@ def train(
     val_every: int = typer.Option(500, "--val-every", min=1, help="Updates between validations."),
     val_images: int = typer.Option(64, "--val-images", min=1, help="Validation images."),
     warmup: int = typer.Option(2000, "--warmup", min=1, help="Transitions collected before learning."),
+    critic_warmup: int = typer.Option(2000, "--critic-warmup", min=0,
+                                      help="Updates before the critic's gradient joins the actor's (fine-tunes: 300)."),
 ) -> None:
     """Train a painting policy; Ctrl-C saves a checkpoint and the policy so far."""
     import torch
@@ -53,7 +55,8 @@ def train(
     if device.startswith("cuda") and not torch.cuda.is_available():
         raise InputError("--device cuda: no CUDA device is available here")
     cfg = TrainConfig(reward=reward, seed=seed, device=device, envs=envs, batch=batch, val_every=val_every,
-                      val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200))
+                      val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200),
+                      critic_warmup=critic_warmup)
     with progress_bar("preparing") as update:
         def status(what: str, i: int, n: int) -> None:
             update(i, n, description=what)
