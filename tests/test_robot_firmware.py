@@ -143,7 +143,16 @@ def test_watchdog_lifts_and_holds_until_resumed(board: Board) -> None:
     assert board.ask("31 L 0 10 0 0 0 0") == "ok 31"
     assert board.ask("32 W 100") == "ok 32"
     assert board.line().startswith("# watchdog")
-    time.sleep(0.5)
+    # The lift is a real move in the simulated AVR, whose speed depends on the host's load: wait for
+    # it to finish (bounded), then check it is not lifted again.
+    deadline = time.monotonic() + 10.0
+    while True:
+        st = P.parse_status(P.decode(board.ask("33 ?").encode()))  # type: ignore[arg-type]
+        if st.angles[1] == 70.0 or time.monotonic() > deadline:
+            break
+        time.sleep(0.1)
+    assert st.state == "hold" and st.angles[1] == 70.0
+    time.sleep(0.3)
     st = P.parse_status(P.decode(board.ask("33 ?").encode()))  # type: ignore[arg-type]
     assert st.state == "hold" and st.angles[1] == 70.0  # lifted once, not again
     assert board.ask("34 M 90 60 60 60 90 73 300") == f"err 34 {P.ERR_HELD} held"
