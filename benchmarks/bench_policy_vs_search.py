@@ -1,0 +1,57 @@
+"""The learned painter against the search planner, side by side in one run (issue 3 target 5):
+MSE at 200 strokes on 128² validation faces (no tiling) and painting time per image.
+
+Targets: policy MSE ≤ 1.25 × search MSE, and the policy ≥ 100× faster.
+Run: `python benchmarks/bench_policy_vs_search.py --faces ../shared/data/faces/val --images 8`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import torch
+
+from brushbot.core.brush import Brush
+from brushbot.learning.data import load_folder
+from brushbot.objectives.losses import mse
+from brushbot.planners.policy import BUNDLED, PolicyPlanner
+from brushbot.planners.search import SearchPlanner
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--faces", type=Path, required=True)
+    ap.add_argument("--images", type=int, default=8)
+    ap.add_argument("--strokes", type=int, default=200)
+    args = ap.parse_args()
+    targets = load_folder(args.faces, 128, limit=args.images).float() / 255
+    rows = []
+    for name in BUNDLED:
+        planner = PolicyPlanner.from_name(name)
+        masks = None
+        if planner.policy.spec.use_mask:
+            from brushbot.learning.run import MASK_SHORT_SIDE
+            from brushbot.perception.content_mask import content_masks
+
+            masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
+        t = time.perf_counter()
+        per = [planner.plan(targets[i : i + 1], args.strokes, Brush(),
+                            masks=None if masks is None else masks[i : i + 1]).canvas for i in range(len(targets))]
+        seconds = (time.perf_counter() - t) / len(targets)
+        rows.append((f"policy {name}", float(mse(torch.cat(per), targets).mean()), seconds))
+    t = time.perf_counter()
+    plan = SearchPlanner(loss="l2").plan(targets, args.strokes, Brush())
+    search_s = (time.perf_counter() - t) / len(targets)
+    search_mse = float(mse(plan.canvas, targets).mean())
+    rows.append(("search l2 (batch of all images)", search_mse, search_s))
+    print(f"torch threads: {torch.get_num_threads()}; {len(targets)} images from {args.faces}, "
+          f"{args.strokes} strokes, 128², no tiling")
+    print(f"{'planner':34s} {'MSE':>8s} {'× search':>9s} {'s/image':>9s} {'speed-up':>9s}")
+    for name, m, s in rows:
+        print(f"{name:34s} {m:8.5f} {m / search_mse:9.2f} {s:9.3f} {search_s / s:9.0f}")
+
+
+if __name__ == "__main__":
+    main()
