@@ -32,6 +32,8 @@ def paint(
     seed: int = typer.Option(0, "--seed", help="Random seed (search planner, palette)."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
+    import cv2
+
     from brushbot.core import strokes_file
     from brushbot.core.atomic import write_text
     from brushbot.core.image_io import save_png
@@ -61,7 +63,8 @@ def paint(
     p = result.painting
     folder.mkdir(parents=True, exist_ok=True)
     strokes_file.save(p, folder / "strokes.json")
-    save_png(folder / "painting.png", render_painting(p, png_width))
+    picture = render_painting(p, png_width)
+    save_png(folder / "painting.png", picture)
     written = ["strokes.json", "painting.png"]
     if gif:
         write_gif(p, folder / "painting.gif")
@@ -70,7 +73,10 @@ def paint(
         write_text(folder / "painting.svg", to_svg(p))
         written.append("painting.svg")
     h, w = result.target.shape[:2]
-    final = render_painting(p, w).astype(np.float32) / 255.0
+    if png_width >= w:  # the saved picture, area-averaged to the working size, is the painting there
+        final = cv2.resize(picture, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
+    else:
+        final = render_painting(p, w).astype(np.float32) / 255.0
     mse = float(np.mean((final - result.target) ** 2))
     table = Table(title=f"brushbot paint → {folder}", show_header=False)
     table.add_row("planner", f"{plan.name}" + (f" ({reward_name})" if reward_name else ""))

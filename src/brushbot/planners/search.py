@@ -110,7 +110,7 @@ class SearchPlanner:
         old = flat_c.gather(2, ids3).view(b, 3, n, p).transpose(1, 2).reshape(b * n, 3, p)
         goal = flat_y.gather(2, ids3).view(b, 3, n, p).transpose(1, 2).reshape(b * n, 3, p)
         a = alpha.view(b * n, 1, p)
-        col = best_colour(a, old, goal)
+        col = best_colour(a, old, goal, least_squares=self.loss.endswith("l2"))
         new = old + (col[..., None] - old) * a
         gain = (pixel_error(self.loss, old, goal) - pixel_error(self.loss, new, goal)).sum(1)  # (b·n, p)
         if weight is not None:
