@@ -12,12 +12,31 @@ import math
 from dataclasses import dataclass
 
 import torch
+import torch.nn.functional as F
 
 from brushbot.core.brush import Brush
 from brushbot.objectives.losses import pixel_error
 from brushbot.planners.base import Plan, Progress
 from brushbot.render.fitted import best_colour
 from brushbot.render.raster import SEGMENTS, alpha_patches, blank, patch_index, patch_size, to_pixels
+
+
+def isophote_angles(targets: torch.Tensor, smooth: int = 5) -> torch.Tensor:
+    """Angle of the local isophote (the direction along which the image does not change) per
+    pixel, from the smoothed structure tensor of the grey image: ``(B, 3, H, W)`` → ``(B, H·W)``."""
+    grey = targets.mean(1, keepdim=True)
+    kx = torch.tensor([[-1.0, 0.0, 1.0], [-2.0, 0.0, 2.0], [-1.0, 0.0, 1.0]]).view(1, 1, 3, 3) / 8
+    gx = F.conv2d(F.pad(grey, (1, 1, 1, 1), mode="replicate"), kx)
+    gy = F.conv2d(F.pad(grey, (1, 1, 1, 1), mode="replicate"), kx.transpose(2, 3))
+    box = torch.ones(1, 1, smooth, smooth) / smooth**2
+    pad = (smooth // 2,) * 4
+
+    def blur(x: torch.Tensor) -> torch.Tensor:
+        return F.conv2d(F.pad(x, pad, mode="replicate"), box)
+
+    jxx, jyy, jxy = blur(gx * gx), blur(gy * gy), blur(gx * gy)
+    gradient = 0.5 * torch.atan2(2 * jxy, jxx - jyy)
+    return (gradient + math.pi / 2).flatten(1)
 
 
 @dataclass
@@ -35,6 +54,8 @@ class SearchPlanner:
     """Screen random candidates on a canvas this many times coarser (faster, but measured worse:
     0.0119 vs 0.0107 MSE at 200 strokes with 2)."""
     seed: int = 0
+    follow_structure: bool = True
+    """Aim half the candidates along the target's isophotes (structure tensor)."""
     segments: int = SEGMENTS
     name: str = "search"
 
@@ -47,8 +68,9 @@ class SearchPlanner:
         weight = masks if masks is not None and self.loss.startswith("cm-") else None
         ctrls, cols = [], []
         with torch.no_grad():
+            flow = isophote_angles(targets) if self.follow_structure else None
             for i in range(strokes):
-                ctrl, col = self._one_stroke(canvas, targets, weight, brush, gen)
+                ctrl, col = self._one_stroke(canvas, targets, weight, brush, gen, flow)
                 canvas = self._paint(canvas, ctrl, col, brush)
                 ctrls.append(ctrl)
                 cols.append(col)
@@ -60,8 +82,12 @@ class SearchPlanner:
 
     # --- candidates --------------------------------------------------------------------------
     def _random(self, err: torch.Tensor, n: int, brush: Brush, gen: torch.Generator,
-                aspect: float) -> torch.Tensor:
-        """``(B, n, 3, 2)`` strokes starting where the error map ``(B, H·W)`` is large."""
+                aspect: float, flow: torch.Tensor | None = None) -> torch.Tensor:
+        """``(B, n, 3, 2)`` strokes centred where the error map ``(B, H·W)`` is large.
+
+        With ``flow`` (the isophote angle per pixel, ``(B, H·W)``) the first half of the candidates
+        run along the image's local structure, as a painter follows a form; the rest point anywhere.
+        """
         b, hw = err.shape
         h = round(math.sqrt(hw * aspect)) if aspect != 1 else int(math.isqrt(hw))
         w = hw // h
@@ -71,6 +97,10 @@ class SearchPlanner:
         start = torch.stack([(pix % w).float(), (pix // w).float()], -1)
         start = (start + jitter) / w  # canvas units
         angle = torch.rand(b, n, generator=gen) * (2 * math.pi)
+        if flow is not None:
+            half = n // 2
+            along = flow.gather(1, pix[:, :half]) + 0.3 * torch.randn(b, half, generator=gen)
+            angle = torch.cat([along, angle[:, half:]], 1)
         length = brush.max_length * (0.1 + 0.9 * torch.rand(b, n, generator=gen))
         d = torch.stack([angle.cos(), angle.sin()], -1) * length[..., None]
         p0 = start - d / 2
@@ -119,13 +149,14 @@ class SearchPlanner:
         return gain.sum(-1).view(b, n), col.view(b, n, 3)
 
     def _one_stroke(self, canvas: torch.Tensor, target: torch.Tensor, weight: torch.Tensor | None,
-                    brush: Brush, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+                    brush: Brush, gen: torch.Generator,
+                    flow: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         b, _, h, w = canvas.shape
         aspect = h / w
         err = pixel_error(self.loss, canvas, target).sum(1)
         if weight is not None:
             err = err * weight[:, 0]
-        cand = self._random(err.reshape(b, h * w), self.candidates, brush, gen, aspect)
+        cand = self._random(err.reshape(b, h * w), self.candidates, brush, gen, aspect, flow)
         f = self.screen_scale if min(h, w) >= 32 * self.screen_scale else 1
         if f > 1:
             pool = torch.nn.functional.avg_pool2d
