@@ -124,3 +124,15 @@ def test_gan_training_step_runs_and_updates_the_discriminator():
     before = [p.clone() for p in t.disc.parameters()]
     t.train(max_updates=2)
     assert any(not torch.equal(a, b) for a, b in zip(before, t.disc.parameters(), strict=True))
+
+
+def test_cell_neighbourhoods_match_unfold():
+    import torch.nn.functional as F
+
+    from brushbot.learning.networks import neighbourhoods
+
+    feat = torch.randn(3, 8, 16, 16)
+    cells = torch.tensor([[0, 15, 240, 255, 17]] * 3)
+    patches = F.unfold(F.pad(feat, (1, 1, 1, 1)), 3).view(3, -1, 256)
+    ref = patches.gather(2, cells[:, None, :].expand(-1, patches.shape[1], -1)).transpose(1, 2)
+    assert torch.equal(neighbourhoods(feat, cells), ref)

@@ -66,6 +66,20 @@ def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = 
     return torch.stack(picks, dim=1)
 
 
+def neighbourhoods(feat: torch.Tensor, cells: torch.Tensor) -> torch.Tensor:
+    """The 3×3 feature neighbourhood of each chosen cell, zero-padded at the border:
+    ``(B, C, g, g)``, ``(B, k)`` → ``(B, k, C·9)`` in ``F.unfold``'s order (channel-major), by one
+    gather instead of unfolding the whole grid."""
+    b, c, g, _ = feat.shape
+    padded = F.pad(feat, (1, 1, 1, 1)).reshape(b, c, (g + 2) ** 2)
+    cy, cx = cells // g, cells % g  # top-left of the 3×3 window in padded coordinates
+    off = torch.arange(3, device=feat.device)
+    idx = ((cy[..., None, None] + off.view(3, 1)) * (g + 2) + cx[..., None, None] + off.view(1, 3))  # (B, k, 3, 3)
+    k = cells.shape[1]
+    vals = padded.gather(2, idx.reshape(b, 1, k * 9).expand(b, c, k * 9))  # (B, C, k·9)
+    return vals.view(b, c, k, 9).permute(0, 2, 1, 3).reshape(b, k, c * 9)
+
+
 class Actor(nn.Module):
     """Observation (canvas, target, step, coords[, mask]: 9–10 × 64²) → ``strokes × 6`` in [0, 1].
 
@@ -114,12 +128,9 @@ class Actor(nn.Module):
         feat = self.local(x)
         g = feat.shape[-1]
         ctx = self.context(feat)  # (B, 128)
-        # 3×3 neighbourhood of features around each chosen cell
-        padded = F.pad(feat, (1, 1, 1, 1))
-        patches = F.unfold(padded, 3).view(b, -1, g * g)  # (B, 2w·9, g²)
         if g != GRID:
             raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
-        local = patches.gather(2, cells[:, None, :].expand(-1, patches.shape[1], -1)).transpose(1, 2)  # (B,k,·)
+        local = neighbourhoods(feat, cells)  # (B, k, 2w·9)
         slot = torch.eye(k, device=obs.device).expand(b, k, k)
         logits = self.head(torch.cat([local, ctx[:, None].expand(b, k, -1), slot], -1))
         raw = torch.sigmoid(logits)
