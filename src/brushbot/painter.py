@@ -17,7 +17,7 @@ import numpy as np
 
 from brushbot import __version__
 from brushbot.core.brush import Brush, Canvas
-from brushbot.core.image_io import load_image, resize_to_width
+from brushbot.core.image_io import resize_to_width
 from brushbot.core.painting import Painting
 from brushbot.core.palette import nearest, palette_for_strokes
 from brushbot.planners.base import Planner, Progress
@@ -88,8 +88,3 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *, rewa
 
 def source_meta(path: str | Path) -> dict[str, str]:
     return {"source": Path(path).name, "source_sha256": sha256_of(path)}
-
-
-def paint_file(path: str | Path, planner: Planner, opts: PaintOptions, **kw) -> PaintResult:
-    meta = {**source_meta(path), **kw.pop("meta", {})}
-    return paint_image(load_image(path), planner, opts, meta=meta, **kw)

@@ -72,14 +72,3 @@ def shorten(ctrl: np.ndarray, max_length: float) -> np.ndarray:
     keep = t >= 1.0
     out[keep] = ctrl[keep]
     return out
-
-
-def bounding_boxes(ctrl: np.ndarray, pad: float = 0.0) -> np.ndarray:
-    """Axis-aligned boxes ``(..., 4)`` = (xmin, ymin, xmax, ymax) of the control polygon, padded.
-
-    A quadratic Bézier lies inside the convex hull of its control points, so this box is safe.
-    """
-    ctrl = np.asarray(ctrl)
-    lo = ctrl.min(axis=-2) - pad
-    hi = ctrl.max(axis=-2) + pad
-    return np.concatenate([lo, hi], axis=-1)

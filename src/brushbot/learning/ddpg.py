@@ -119,6 +119,7 @@ class Trainer:
         self.objective = Objective(cfg.reward, self.disc)
         self.buffer = ReplayBuffer(cfg.buffer, cfg.canvas_size, cfg.strokes_per_step, 6)
         self.updates = 0
+        self.progress_fraction = 0.0  # of the run's budget; drives the learning-rate schedule
         self.env_steps = 0
         self.elapsed = 0.0
         self.history: list[dict] = []
@@ -211,8 +212,6 @@ class Trainer:
             g["lr"] = self.cfg.lr_actor * scale
         for g in self.opt_c.param_groups:
             g["lr"] = self.cfg.lr_critic * scale
-
-    progress_fraction: float = 0.0
 
     @torch.no_grad()
     def validate(self, strokes: tuple[int, ...] = (10, 30, 100, 200)) -> dict[str, float]:

@@ -12,8 +12,6 @@ Every loss maps canvases and targets ``(B, 3, H, W)`` (and an optional mask ``(B
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import torch
 
 #: L1* clipping threshold used by the CML code.
@@ -61,9 +59,6 @@ def image_loss(
 def mse(canvas: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     """Plain MSE per sample: the yardstick every planner is compared with."""
     return (canvas - target).pow(2).flatten(1).mean(dim=1)
-
-
-LossFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor | None], torch.Tensor]
 
 
 def reward(loss_before: torch.Tensor, loss_after: torch.Tensor) -> torch.Tensor:
