@@ -1,8 +1,10 @@
+import pytest
 import torch
 
 from brushbot.core.brush import Brush
-from brushbot.objectives.losses import mse
-from brushbot.planners.search import SearchPlanner
+from brushbot.objectives.losses import mse, pixel_error
+from brushbot.planners.search import SearchPlanner, patch_buckets
+from brushbot.render.raster import composite
 
 
 def blob_target(size=48):
@@ -40,3 +42,27 @@ def test_content_mask_steers_the_strokes():
     plan = SearchPlanner(loss="cm-l2", candidates=48, rounds=1).plan(target, 3, Brush(), masks=mask)
     xs = plan.ctrl[0, :, :, 0].mean(-1).numpy()
     assert (xs > 30 / 48 - 0.1).all()
+
+
+@pytest.mark.parametrize("loss", ["l2", "l1"])
+def test_candidate_scores_are_the_exact_loss_decrease(loss: str):
+    """Scores come from patches sized per candidate; each must equal the loss drop of really
+    painting that stroke (with the colour the scorer chose) over the whole canvas."""
+    torch.manual_seed(1)
+    target = torch.rand(2, 3, 96, 128)
+    canvas = torch.rand(2, 3, 96, 128)
+    planner = SearchPlanner(loss=loss)
+    gen = torch.Generator().manual_seed(3)
+    err = pixel_error(loss, canvas, target).sum(1).flatten(1)
+    cand = planner._random(err, 40, Brush(), gen, 96 / 128)
+    gain, col = planner._score(cand, canvas, target, None, Brush())
+    before = pixel_error(loss, canvas, target).flatten(1).sum(1)
+    for j in range(cand.shape[1]):
+        after = composite(canvas, cand[:, j : j + 1], col[:, j : j + 1], Brush())
+        drop = before - pixel_error(loss, after, target).flatten(1).sum(1)
+        assert torch.allclose(gain[:, j], drop, rtol=1e-4, atol=1e-2)
+
+
+def test_patch_buckets_end_with_the_full_patch():
+    assert patch_buckets(74)[-1] == 74
+    assert patch_buckets(74) == sorted(set(patch_buckets(74)))
