@@ -3,7 +3,8 @@ import torch
 
 from brushbot.core.brush import Brush
 from brushbot.objectives.losses import mse, pixel_error
-from brushbot.planners.search import SearchPlanner, patch_buckets
+from brushbot.planners.scoring import patch_buckets
+from brushbot.planners.search import SearchPlanner
 from brushbot.render.raster import composite
 
 

@@ -54,6 +54,9 @@ def composite_fitted(
     goals = target.reshape(b, 3, h * w).gather(2, idx.reshape(b, 1, k * n).expand(b, 3, k * n)).view(b, 3, k, n)
     wts = None if weight is None else weight.reshape(b, 1, h * w).gather(2, idx.reshape(b, 1, k * n)).view(b, 1, k, n)
     colours = []
+    in_place = not (torch.is_grad_enabled() and (ctrl.requires_grad or canvas.requires_grad))
+    if in_place:  # nothing to differentiate: one copy of the canvas instead of one per stroke
+        flat = flat.clone()
     for i in range(k):
         ids = idx[:, i].expand(b, 3, n)
         a = alpha[:, i]
@@ -62,5 +65,6 @@ def composite_fitted(
         wt = None if wts is None else wts[:, :, i]
         col = best_colour(a, old, goal, wt)
         colours.append(col)
-        flat = flat.scatter(2, ids, old + (col[..., None] - old) * a)
+        new = old + (col[..., None] - old) * a
+        flat = flat.scatter_(2, ids, new) if in_place else flat.scatter(2, ids, new)
     return flat.view(b, 3, h, w), torch.stack(colours, dim=1)

@@ -40,7 +40,8 @@ def alpha_patches(
     """Coverage of each stroke inside its patch.
 
     ``ctrl_px``: ``(N, 3, 2)`` control points in pixels (x right, y down; pixel centres at +0.5).
-    Returns ``alpha`` ``(N, ph, pw)`` and the patch origins ``(N, 2)`` as (x, y) integer pixels.
+    Returns ``alpha`` ``(N, ph, pw)`` and the patch origins ``(N, 2)`` as (x, y) integer pixels;
+    the patch is at most ``patch`` square and no larger than the strokes need.
 
     The stroke is the union of capsules around its polyline segments. Each capsule is evaluated
     only in a small window around its own segment and the windows are merged with a max (coverage
@@ -48,13 +49,17 @@ def alpha_patches(
     pixels than measuring every segment over the whole stroke box.
     """
     n = ctrl_px.shape[0]
-    ph, pw = min(patch, height), min(patch, width)
     dev, dt = ctrl_px.device, ctrl_px.dtype
     pts = curve_samples(ctrl_px, segments)  # (N, S+1, 2)
     with torch.no_grad():
         p = pts.detach()
         lo = p.amin(dim=1) - radius_px - 1.0
         hi = p.amax(dim=1) + radius_px + 1.0
+        # Shrink the patch to what these strokes need (a multiple of 4 px): short strokes, the
+        # common case at paint time, then touch a fraction of the worst-case patch.
+        need = int(math.ceil(float((hi - lo).amax()))) + 2 if n else 2
+        fit = min(patch, -(-need // 4) * 4)
+        ph, pw = min(fit, height), min(fit, width)
         centre = (lo + hi) / 2.0
         ox = (centre[:, 0] - pw / 2.0).round().clamp(0, width - pw).long()
         oy = (centre[:, 1] - ph / 2.0).round().clamp(0, height - ph).long()

@@ -1,0 +1,71 @@
+"""Exact loss decrease of single candidate strokes, each painted alone with its best colour.
+
+Shared by the search planner (choosing among candidates) and the trainer (improving the actor's
+strokes by local search). Only the pixels a stroke covers change the loss, so each candidate is
+scored in the smallest of a few patch sizes that holds it.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from brushbot.core.brush import Brush
+from brushbot.objectives.losses import pixel_error
+from brushbot.render.fitted import best_colour
+from brushbot.render.raster import SEGMENTS, alpha_patches, curve_samples, patch_index, patch_size, to_pixels
+
+
+def stroke_extent(ctrl_px: torch.Tensor, radius_px: float, segments: int = SEGMENTS) -> torch.Tensor:
+    """Side in pixels ``(N,)`` of the smallest square patch that holds each stroke's coverage
+    (its rendered polyline's box, the brush radius and the anti-aliased edge, plus rounding)."""
+    pts = curve_samples(ctrl_px, segments)
+    side = (pts.amax(1) - pts.amin(1)).amax(1)
+    return (side + 2 * radius_px + 2.0).ceil().long() + 2
+
+
+def patch_buckets(full: int) -> list[int]:
+    """Patch sides to score candidates in, smallest first, the last the full stroke patch."""
+    return sorted({max(8, round(full * f)) for f in (0.35, 0.5, 0.65, 0.8)} | {full})
+
+
+def stroke_gains(ctrl: torch.Tensor, canvas: torch.Tensor, target: torch.Tensor, weight: torch.Tensor | None,
+                 loss: str, brush: Brush, segments: int = SEGMENTS) -> tuple[torch.Tensor, torch.Tensor]:
+    """Loss decrease ``(B, n)`` of each candidate ``ctrl`` ``(B, n, 3, 2)`` painted alone on its
+    canvas, and its best colour ``(B, n, 3)`` (least squares for L2 losses, else the coverage mean).
+    ``weight`` ``(B, 1, H, W)`` weights the per-pixel loss (a content mask)."""
+    b, n = ctrl.shape[:2]
+    _, _, h, w = canvas.shape
+    m = b * n
+    px = to_pixels(ctrl.reshape(m, 3, 2), w)
+    radius = brush.radius * w
+    need = stroke_extent(px, radius, segments)
+    owner = torch.arange(b).repeat_interleave(n) * (h * w)
+    flat_c = canvas.transpose(0, 1).reshape(3, b * h * w)
+    flat_y = target.transpose(0, 1).reshape(3, b * h * w)
+    flat_w = None if weight is None else weight.reshape(b * h * w)
+    gain = canvas.new_empty(m)
+    col = canvas.new_empty(m, 3)
+    sizes = patch_buckets(patch_size(brush, w))
+    lower = 0
+    for size in sizes:
+        fits = (need > lower) if size == sizes[-1] else (need > lower) & (need <= size)
+        sel = fits.nonzero().squeeze(1)
+        lower = size
+        if len(sel) == 0:
+            continue
+        alpha, origin = alpha_patches(px[sel], radius, size, h, w, segments)
+        ph, pw = alpha.shape[-2:]
+        idx = (patch_index(origin, ph, pw, w) + owner[sel, None]).view(-1)
+        k = len(sel)
+        old = flat_c[:, idx].view(3, k, ph * pw).transpose(0, 1)
+        goal = flat_y[:, idx].view(3, k, ph * pw).transpose(0, 1)
+        a = alpha.view(k, 1, ph * pw)
+        c = best_colour(a, old, goal, least_squares=loss.endswith("l2"))
+        new = old + (c[..., None] - old) * a
+        g = (pixel_error(loss, old, goal) - pixel_error(loss, new, goal)).sum(1)
+        if flat_w is not None:
+            g = g * flat_w[idx].view(k, ph * pw)
+        gain[sel] = g.sum(-1)
+        col[sel] = c
+    return gain.view(b, n), col.view(b, n, 3)
+
