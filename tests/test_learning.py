@@ -136,3 +136,28 @@ def test_cell_neighbourhoods_match_unfold():
     patches = F.unfold(F.pad(feat, (1, 1, 1, 1)), 3).view(3, -1, 256)
     ref = patches.gather(2, cells[:, None, :].expand(-1, patches.shape[1], -1)).transpose(1, 2)
     assert torch.equal(neighbourhoods(feat, cells), ref)
+
+
+def test_local_search_targets_are_never_worse_and_usually_better():
+    from brushbot.learning.improve import improved_actions
+    from brushbot.planners.scoring import stroke_gains
+
+    target = faces(3)
+    canvas = torch.ones_like(target)
+    gen = torch.Generator().manual_seed(0)
+    own = torch.rand(3, 5, 6, generator=gen)
+    goal, lift = improved_actions(own, canvas, target, None, "l2", Brush(), 16, gen)
+    assert goal.shape == own.shape and lift.shape == (3, 5)
+    assert goal.min() >= 0 and goal.max() <= 1
+    before, _ = stroke_gains(decode(own, Brush()), canvas, target, None, "l2", Brush())
+    after, _ = stroke_gains(decode(goal, Brush()), canvas, target, None, "l2", Brush())
+    assert torch.allclose(after - before, lift, atol=1e-3)
+    assert (lift >= 0).all() and (lift > 0).float().mean() > 0.5
+
+
+def test_training_with_the_local_search_target_runs_and_logs_the_lift():
+    torch.manual_seed(0)
+    t = make_trainer(tiny_config(improve_samples=4), n=4)
+    t.train(max_updates=5)
+    stats = t.update()
+    assert stats["lift"] > 0

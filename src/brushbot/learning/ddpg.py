@@ -18,6 +18,7 @@ import torch.nn.functional as F
 
 from brushbot.core.brush import Brush
 from brushbot.learning.env import EnvSpec, Objective, critic_input, observe, transition
+from brushbot.learning.improve import improved_actions
 from brushbot.learning.networks import Actor, Critic
 from brushbot.learning.replay import ReplayBuffer
 from brushbot.learning.rollout import rollout
@@ -66,6 +67,11 @@ class TrainConfig:
     critic_warmup: int = 2_000
     """Updates during which the actor follows the exact reward gradient alone while the critic
     learns; a random critic's gradient otherwise undoes what the reward teaches."""
+    improve_samples: int = 0
+    """Perturbed copies scored exactly per actor stroke; the best becomes a regression target
+    for the actor (local-search policy improvement, see learning/improve.py). 0 = off."""
+    improve_weight: float = 10.0
+    """Weight of that regression in the actor loss."""
     width: int = 16
     """Base channel count of the networks."""
     val_every: int = 500
@@ -190,6 +196,10 @@ class Trainer:
         if self.updates >= c.critic_warmup:
             q_pi = q_pi + self.critic(critic_input(c0, c1_pi, y, t + 1, self.spec, m))
         actor_loss = -q_pi.mean() + c.logit_penalty * logits.pow(2).mean()
+        lift = 0.0
+        if c.improve_samples and c.reward != "gan":
+            imitation, lift = self._imitation(a_pi, c0, y, m)
+            actor_loss = actor_loss + c.improve_weight * imitation
         self.opt_a.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.opt_a.step()
@@ -202,7 +212,20 @@ class Trainer:
         self.updates += 1
         self._schedule()
         return {"critic_loss": float(critic_loss.detach()), "actor_q": float(q_pi.detach().mean()),
-                "reward": float(r_pi.detach().mean()) / self.reward_scale, "d_loss": d_loss}
+                "reward": float(r_pi.detach().mean()) / self.reward_scale, "d_loss": d_loss, "lift": lift}
+
+    def _imitation(self, a_pi: torch.Tensor, c0: torch.Tensor, y: torch.Tensor,
+                   m: torch.Tensor | None) -> tuple[torch.Tensor, float]:
+        """Squared distance of the actor's strokes to the best found by local search around them
+        (direction compared around the turn), counted only where the search found better."""
+        c = self.cfg
+        weight = m if uses_mask(c.reward) else None
+        goal, lift = improved_actions(a_pi.detach(), c0, y, weight, c.reward, c.brush, c.improve_samples, self.gen)
+        d = a_pi - goal
+        turn = (d[..., 2:3] + 0.5).remainder(1.0) - 0.5
+        sq = torch.cat([d[..., :2], turn, d[..., 3:]], -1).pow(2).sum(-1)
+        better = (lift > 0).float()
+        return (sq * better).mean(), float(lift.mean()) / (c0.shape[-1] * c0.shape[-2] * 3)
 
     def _schedule(self) -> None:
         """LearningToPaint's step schedule, in fractions of the run: ÷3 at 50 %, ÷10 at 80 %."""

@@ -25,7 +25,7 @@ from brushbot.objectives.losses import uses_mask
 #: Masks for training are computed with VGG seeing 128 px (3× cheaper than 224; see perception).
 MASK_SHORT_SIDE = 128
 
-LOG_FIELDS = ["updates", "env_steps", "seconds", "reward", "critic_loss", "actor_q", "d_loss",
+LOG_FIELDS = ["updates", "env_steps", "seconds", "reward", "critic_loss", "actor_q", "d_loss", "lift",
               "val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"]
 
 
