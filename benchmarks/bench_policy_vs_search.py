@@ -3,6 +3,9 @@ MSE at 200 strokes on 128² validation faces (no tiling) and painting time per i
 
 Targets: policy MSE ≤ 1.25 × search MSE, and the policy ≥ 100× faster.
 Run: `python benchmarks/bench_policy_vs_search.py --faces ../shared/data/faces/val --images 8`.
+`--samples 1 4` adds rows for the policy planner keeping the best of 4 paintings of each bundle;
+`--policies` and `--search` pick the rows (the search planner is run once per reward, all images
+in one batch).
 """
 
 from __future__ import annotations
@@ -25,32 +28,39 @@ def main() -> None:
     ap.add_argument("--faces", type=Path, required=True)
     ap.add_argument("--images", type=int, default=8)
     ap.add_argument("--strokes", type=int, default=200)
+    ap.add_argument("--samples", type=int, nargs="+", default=[1])
+    ap.add_argument("--policies", nargs="+", default=list(BUNDLED))
+    ap.add_argument("--search", nargs="+", default=["l2", "cm-l1"])
     args = ap.parse_args()
     targets = load_folder(args.faces, 128, limit=args.images).float() / 255
-    rows = []
-    for name in BUNDLED:
-        planner = PolicyPlanner.from_name(name)
-        masks = None
-        if planner.policy.spec.use_mask:
-            from brushbot.learning.run import MASK_SHORT_SIDE
-            from brushbot.perception.content_mask import content_masks
+    from brushbot.learning.run import MASK_SHORT_SIDE
+    from brushbot.perception.content_mask import content_masks
 
-            masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
+    masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
+    rows = []
+    for name in args.policies:
+        for k in args.samples:
+            planner = PolicyPlanner.from_name(name, samples=k)
+            use = planner.policy.spec.use_mask
+            t = time.perf_counter()
+            per = [planner.plan(targets[i : i + 1], args.strokes, Brush(),
+                                masks=masks[i : i + 1] if use else None).canvas for i in range(len(targets))]
+            seconds = (time.perf_counter() - t) / len(targets)
+            label = f"policy {name}" + (f", best of {k}" if k > 1 else "")
+            rows.append((label, float(mse(torch.cat(per), targets).mean()), seconds))
+    searched = {}
+    for loss in args.search:
         t = time.perf_counter()
-        per = [planner.plan(targets[i : i + 1], args.strokes, Brush(),
-                            masks=None if masks is None else masks[i : i + 1]).canvas for i in range(len(targets))]
-        seconds = (time.perf_counter() - t) / len(targets)
-        rows.append((f"policy {name}", float(mse(torch.cat(per), targets).mean()), seconds))
-    t = time.perf_counter()
-    plan = SearchPlanner(loss="l2").plan(targets, args.strokes, Brush())
-    search_s = (time.perf_counter() - t) / len(targets)
-    search_mse = float(mse(plan.canvas, targets).mean())
-    rows.append(("search l2 (batch of all images)", search_mse, search_s))
+        plan = SearchPlanner(loss=loss).plan(targets, args.strokes, Brush(), masks=masks)
+        searched[loss] = (float(mse(plan.canvas, targets).mean()), (time.perf_counter() - t) / len(targets))
+        rows.append((f"search {loss} (batch of all images)", *searched[loss]))
+    search_mse, search_s = searched[args.search[0]]
     print(f"torch threads: {torch.get_num_threads()}; {len(targets)} images from {args.faces}, "
           f"{args.strokes} strokes, 128², no tiling")
-    print(f"{'planner':34s} {'MSE':>8s} {'× search':>9s} {'s/image':>9s} {'speed-up':>9s}")
+    print(f"ratios against search {args.search[0]}")
+    print(f"{'planner':38s} {'MSE':>8s} {'× search':>9s} {'s/image':>9s} {'speed-up':>9s}")
     for name, m, s in rows:
-        print(f"{name:34s} {m:8.5f} {m / search_mse:9.2f} {s:9.3f} {search_s / s:9.0f}")
+        print(f"{name:38s} {m:8.5f} {m / search_mse:9.2f} {s:9.3f} {search_s / s:9.0f}")
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
     out = tmp_path / "out"
     r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out), "--policy", "l1",
                                   "-n", "50", "--tiles", "2", "--tile-strokes", "20", "--size", "256",
-                                  "--png-width", "256"])
+                                  "--png-width", "256", "--samples", "2"])
     assert r.exit_code == 0, r.output
     doc = json.loads((out / "strokes.json").read_text())
     assert doc["meta"]["planner"] == "policy" and doc["meta"]["policy"] == "l1"

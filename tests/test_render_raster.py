@@ -73,3 +73,17 @@ def test_export_any_resolution_and_per_stroke_width():
                                 np.zeros((1, 3)), widths=np.array([0.0125]))
     col = (render_painting(thin, 400)[:, 200, 0] < 128).sum()
     assert col == 5
+
+
+def test_direct_and_windowed_coverage_agree_with_their_gradients():
+    from brushbot.render.raster import alpha_patches
+
+    torch.manual_seed(0)
+    ctrl = (torch.rand(6, 3, 2) * 70 + 20).requires_grad_()
+    windowed, o1 = alpha_patches(ctrl, 3.2, 74, 128, 128, direct_below=0)
+    direct, o2 = alpha_patches(ctrl, 3.2, 74, 128, 128, direct_below=10**12)
+    assert torch.equal(o1, o2)
+    assert torch.allclose(windowed, direct, atol=1e-6)
+    g1, = torch.autograd.grad(windowed.pow(2).sum(), ctrl)
+    g2, = torch.autograd.grad(direct.pow(2).sum(), ctrl)
+    assert torch.allclose(g1, g2, atol=1e-4)

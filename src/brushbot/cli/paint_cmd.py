@@ -29,7 +29,10 @@ def paint(
     gif: bool = typer.Option(False, "--gif", help="Also write painting.gif (the stroke sequence)."),
     svg: bool = typer.Option(False, "--svg", help="Also write painting.svg (one layer per colour)."),
     png_width: int = typer.Option(1024, "--png-width", min=16, max=8192, help="Width of painting.png."),
-    seed: int = typer.Option(0, "--seed", help="Random seed (search planner, palette)."),
+    samples: int = typer.Option(1, "--samples", min=1, max=64,
+                                help="Policy planner: paint each bundle of strokes this many ways and keep "
+                                     "the best (slower, closer to the photo)."),
+    seed: int = typer.Option(0, "--seed", help="Random seed (planner choices, palette)."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
     import cv2
@@ -44,7 +47,7 @@ def paint(
     from brushbot.render.gif import write_gif
     from brushbot.render.svg import to_svg
 
-    plan = make_planner(planner, reward=reward, policy=policy, seed=seed)
+    plan = make_planner(planner, reward=reward, policy=policy, seed=seed, samples=samples)
     tiles = tiles if tiles is not None else (5 if planner == "policy" else 1)
     opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
                         width_mm=width_mm, seed=seed)

@@ -7,6 +7,7 @@ import torch
 from brushbot.learning.actions import decode
 from brushbot.learning.env import EnvSpec, observe, static_obs
 from brushbot.learning.networks import Actor
+from brushbot.objectives.losses import image_loss
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank
 
@@ -14,13 +15,17 @@ from brushbot.render.raster import blank
 @torch.no_grad()
 def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | None = None,
             canvas: torch.Tensor | None = None, on_step=None, seed: int = 0,
-            masks: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+            masks: torch.Tensor | None = None, samples: int = 1,
+            select_loss: str = "l2") -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Paint ``targets`` ``(B, 3, H, W)`` (square) for ``steps`` bundles.
 
     Returns control points ``(B, steps·k, 3, 2)`` in canvas units, their colours ``(B, steps·k, 3)``
     and the final canvases. The step counter fed to the actor saturates at the trained horizon,
     so longer paintings keep going in the policy's "finishing" mode. ``seed`` fixes the actor's
     random choice among high-error cells, so a painting is reproducible.
+
+    With ``samples`` > 1 every bundle is painted that many ways (the actor's cell choice is
+    random) and the one that lowers ``select_loss`` most is kept: slower, better paintings.
     """
     gen = torch.Generator(device=targets.device).manual_seed(seed)
     was_training = actor.training
@@ -29,12 +34,21 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     steps = spec.max_steps if steps is None else steps
     canvas = blank(b, h, w, device=targets.device) if canvas is None else canvas
     ctrls, cols = [], []
-    static = static_obs(targets, spec, masks)
+    many = samples > 1
+    ys = targets.repeat_interleave(samples, 0) if many else targets
+    ms = None if masks is None else (masks.repeat_interleave(samples, 0) if many else masks)
+    static = static_obs(ys, spec, ms)
+    pick = torch.arange(b, device=targets.device)
     for t in range(steps):
-        step = torch.full((b,), min(t, spec.max_steps - 1), device=targets.device)
-        action = actor(observe(canvas, targets, step, spec, static=static), generator=gen)
+        step = torch.full((len(ys),), min(t, spec.max_steps - 1), device=targets.device)
+        now = canvas.repeat_interleave(samples, 0) if many else canvas
+        action = actor(observe(now, ys, step, spec, static=static), generator=gen)
         ctrl = decode(action, spec.brush)
-        canvas, rgb = composite_fitted(canvas, ctrl, targets, spec.brush)
+        canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)
+        if many:
+            best = image_loss(select_loss, canvas, ys, ms).view(b, samples).argmin(1)
+            keep = pick * samples + best
+            canvas, ctrl, rgb = canvas[keep], ctrl[keep], rgb[keep]
         ctrls.append(ctrl)
         cols.append(rgb)
         if on_step is not None:

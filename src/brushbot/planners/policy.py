@@ -12,6 +12,7 @@ from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
 from brushbot.learning.policy_file import LoadedPolicy, load_policy
 from brushbot.learning.rollout import rollout
+from brushbot.objectives.losses import PIXEL_LOSSES, uses_mask
 from brushbot.planners.base import Plan, Progress
 from brushbot.render.raster import blank
 
@@ -37,11 +38,21 @@ def policy_path(name: str) -> Path:
 class PolicyPlanner:
     policy: LoadedPolicy
     policy_name: str
+    samples: int = 1
+    """Paint each bundle this many ways (the actor's cell choice is random) and keep the one that
+    lowers the policy's own loss most: ``samples``× the work for a closer painting."""
+    seed: int = 0
     name: str = field(default="policy")
 
     @classmethod
-    def from_name(cls, name: str) -> PolicyPlanner:
-        return cls(load_policy(policy_path(name)), name)
+    def from_name(cls, name: str, samples: int = 1, seed: int = 0) -> PolicyPlanner:
+        return cls(load_policy(policy_path(name)), name, samples=samples, seed=seed)
+
+    def _selection_loss(self, masks: torch.Tensor | None) -> str:
+        reward = self.reward
+        if reward in PIXEL_LOSSES and (masks is not None or not uses_mask(reward)):
+            return reward
+        return "l2"  # gan: its discriminator is not shipped; plain L2 judges the samples
 
     @property
     def reward(self) -> str:
@@ -78,7 +89,8 @@ class PolicyPlanner:
 
         with torch.inference_mode():
             ctrl, rgb, final = rollout(self.policy.actor, targets, spec, steps=steps, canvas=start,
-                                       on_step=on_step, masks=masks)
+                                       on_step=on_step, masks=masks, seed=self.seed, samples=self.samples,
+                                       select_loss=self._selection_loss(masks))
         ctrl, rgb = ctrl[:, :strokes], rgb[:, :strokes]
         scale = side / w  # policy canvas units → this canvas's units (width = 1)
         ctrl = ctrl * scale

@@ -8,7 +8,8 @@ from brushbot.planners.base import Planner
 PLANNERS = ("policy", "search")
 
 
-def make_planner(name: str, *, reward: str = "l2", policy: str | None = None, seed: int = 0) -> Planner:
+def make_planner(name: str, *, reward: str = "l2", policy: str | None = None, seed: int = 0,
+                 samples: int = 1) -> Planner:
     if name == "search":
         from brushbot.planners.search import SearchPlanner
 
@@ -16,5 +17,5 @@ def make_planner(name: str, *, reward: str = "l2", policy: str | None = None, se
     if name == "policy":
         from brushbot.planners.policy import PolicyPlanner
 
-        return PolicyPlanner.from_name(policy or "cm-l1")
+        return PolicyPlanner.from_name(policy or "cm-l1", samples=samples, seed=seed)
     raise InputError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")

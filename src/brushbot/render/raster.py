@@ -35,7 +35,7 @@ def patch_size(brush: Brush, width_px: int) -> int:
 
 def alpha_patches(
     ctrl_px: torch.Tensor, radius_px: float, patch: int, height: int, width: int,
-    segments: int = SEGMENTS,
+    segments: int = SEGMENTS, direct_below: int = 150_000,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Coverage of each stroke inside its patch.
 
@@ -46,7 +46,10 @@ def alpha_patches(
     The stroke is the union of capsules around its polyline segments. Each capsule is evaluated
     only in a small window around its own segment and the windows are merged with a max (coverage
     falls monotonically with distance, so max coverage = min distance). This touches ~20× fewer
-    pixels than measuring every segment over the whole stroke box.
+    pixels than measuring every segment over the whole stroke box. Small calls (fewer than
+    ``direct_below`` segment-pixel pairs over whole patches — one painting's bundle at paint time)
+    measure every segment over the patch instead: the same coverage in a third of the tensor
+    operations, which is what such calls spend their time on.
     """
     n = ctrl_px.shape[0]
     dev, dt = ctrl_px.device, ctrl_px.dtype
@@ -64,6 +67,9 @@ def alpha_patches(
         ox = (centre[:, 0] - pw / 2.0).round().clamp(0, width - pw).long()
         oy = (centre[:, 1] - ph / 2.0).round().clamp(0, height - ph).long()
         origin = torch.stack([ox, oy], dim=1)  # (N, 2)
+    if n * segments * ph * pw < direct_below:
+        return _direct_coverage(pts, origin, radius_px, ph, pw), origin
+    with torch.no_grad():
         seg_lo = torch.minimum(p[:, :-1], p[:, 1:]) - radius_px - 1.0  # (N, S, 2)
         seg_hi = torch.maximum(p[:, :-1], p[:, 1:]) + radius_px + 1.0
         extent = float((seg_hi - seg_lo).amax()) if n else 1.0
@@ -94,6 +100,25 @@ def alpha_patches(
     alpha = torch.zeros(n, ph * pw, device=dev, dtype=dt)
     alpha = alpha.scatter_reduce(1, win.reshape(n, -1), cov.reshape(n, -1), reduce="amax")
     return alpha.view(n, ph, pw), origin
+
+
+def _direct_coverage(pts: torch.Tensor, origin: torch.Tensor, radius_px: float, ph: int, pw: int) -> torch.Tensor:
+    """Coverage ``(N, ph, pw)`` from the distance to the nearest polyline segment, every segment
+    measured over the whole patch."""
+    dt = pts.dtype
+    a = pts[:, :-1, :] - origin[:, None, :].to(dt)  # (N, S, 2) in patch pixels
+    ab = pts[:, 1:, :] - pts[:, :-1, :]
+    inv_len2 = 1.0 / (ab.pow(2).sum(-1) + 1e-9)
+    gx = (torch.arange(pw, device=pts.device, dtype=dt) + 0.5).view(1, 1, 1, pw)
+    gy = (torch.arange(ph, device=pts.device, dtype=dt) + 0.5).view(1, 1, ph, 1)
+    qx = gx - a[..., 0, None, None]
+    qy = gy - a[..., 1, None, None]
+    abx, aby = ab[..., 0, None, None], ab[..., 1, None, None]
+    t = ((qx * abx + qy * aby) * inv_len2[..., None, None]).clamp(0.0, 1.0)
+    dx = qx - t * abx
+    dy = qy - t * aby
+    dist = torch.sqrt((dx * dx + dy * dy).amin(1) + 1e-6)  # (N, ph, pw)
+    return (radius_px + 0.5 - dist).clamp(0.0, 1.0)
 
 
 def patch_index(origin: torch.Tensor, ph: int, pw: int, width: int) -> torch.Tensor:

@@ -1,0 +1,34 @@
+from pathlib import Path
+
+import pytest
+import torch
+
+from brushbot.core.brush import Brush
+from brushbot.core.image_io import load_image, resize_to_width
+from brushbot.objectives.losses import mse
+from brushbot.planners.policy import PolicyPlanner
+
+ROOT = Path(__file__).resolve().parents[1]
+HAVE_L2 = (ROOT / "weights" / "policies" / "l2.pt").exists()
+pytestmark = pytest.mark.skipif(not HAVE_L2, reason="bundled l2 policy missing")
+
+
+def example(size: int = 64) -> torch.Tensor:
+    img = resize_to_width(load_image(ROOT / "examples" / "astronaut.png"), size)
+    return torch.from_numpy(img).permute(2, 0, 1)[None].float()
+
+
+def test_more_samples_per_bundle_paint_closer_to_the_photo():
+    target = example()
+    one = PolicyPlanner.from_name("l2").plan(target, 60, Brush())
+    four = PolicyPlanner.from_name("l2", samples=4).plan(target, 60, Brush())
+    assert four.ctrl.shape == one.ctrl.shape == (1, 60, 3, 2)
+    assert float(mse(four.canvas, target)) < float(mse(one.canvas, target))
+
+
+def test_the_seed_decides_the_painting():
+    target = example()
+    a = PolicyPlanner.from_name("l2", seed=1).plan(target, 20, Brush()).ctrl
+    b = PolicyPlanner.from_name("l2", seed=1).plan(target, 20, Brush()).ctrl
+    c = PolicyPlanner.from_name("l2", seed=2).plan(target, 20, Brush()).ctrl
+    assert torch.equal(a, b) and not torch.equal(a, c)
