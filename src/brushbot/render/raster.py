@@ -84,40 +84,35 @@ def alpha_patches(
                + sx[..., None, None] + ix.view(1, 1, 1, qw))  # (N, S, qh, qw) flat patch index
     # Geometry relative to each segment window, so the pixel grid is shared.
     base = (origin[:, None, :] + torch.stack([sx, sy], dim=-1)).to(dt)  # (N, S, 2)
-    a = pts[:, :-1, :] - base
-    ab = pts[:, 1:, :] - pts[:, :-1, :]
-    inv_len2 = 1.0 / (ab.pow(2).sum(-1) + 1e-9)
-    gx = (torch.arange(qw, device=dev, dtype=dt) + 0.5).view(1, 1, 1, qw)
-    gy = (torch.arange(qh, device=dev, dtype=dt) + 0.5).view(1, 1, qh, 1)
-    qx = gx - a[..., 0, None, None]
-    qy = gy - a[..., 1, None, None]
-    abx, aby = ab[..., 0, None, None], ab[..., 1, None, None]
-    t = ((qx * abx + qy * aby) * inv_len2[..., None, None]).clamp(0.0, 1.0)
-    dx = qx - t * abx
-    dy = qy - t * aby
-    dist = torch.sqrt(dx * dx + dy * dy + 1e-6)
+    dist = torch.sqrt(_segment_dist2(pts, base, qh, qw) + 1e-6)
     cov = (radius_px + 0.5 - dist).clamp(0.0, 1.0)  # (N, S, qh, qw)
     alpha = torch.zeros(n, ph * pw, device=dev, dtype=dt)
     alpha = alpha.scatter_reduce(1, win.reshape(n, -1), cov.reshape(n, -1), reduce="amax")
     return alpha.view(n, ph, pw), origin
 
 
-def _direct_coverage(pts: torch.Tensor, origin: torch.Tensor, radius_px: float, ph: int, pw: int) -> torch.Tensor:
-    """Coverage ``(N, ph, pw)`` from the distance to the nearest polyline segment, every segment
-    measured over the whole patch."""
+def _segment_dist2(pts: torch.Tensor, base: torch.Tensor, qh: int, qw: int) -> torch.Tensor:
+    """Squared distance ``(N, S, qh, qw)`` from each pixel centre of a ``qh × qw`` grid placed at
+    ``base`` ``(N, S, 2)`` to each polyline segment of ``pts`` ``(N, S+1, 2)``."""
     dt = pts.dtype
-    a = pts[:, :-1, :] - origin[:, None, :].to(dt)  # (N, S, 2) in patch pixels
+    a = pts[:, :-1, :] - base
     ab = pts[:, 1:, :] - pts[:, :-1, :]
     inv_len2 = 1.0 / (ab.pow(2).sum(-1) + 1e-9)
-    gx = (torch.arange(pw, device=pts.device, dtype=dt) + 0.5).view(1, 1, 1, pw)
-    gy = (torch.arange(ph, device=pts.device, dtype=dt) + 0.5).view(1, 1, ph, 1)
+    gx = (torch.arange(qw, device=pts.device, dtype=dt) + 0.5).view(1, 1, 1, qw)
+    gy = (torch.arange(qh, device=pts.device, dtype=dt) + 0.5).view(1, 1, qh, 1)
     qx = gx - a[..., 0, None, None]
     qy = gy - a[..., 1, None, None]
     abx, aby = ab[..., 0, None, None], ab[..., 1, None, None]
     t = ((qx * abx + qy * aby) * inv_len2[..., None, None]).clamp(0.0, 1.0)
     dx = qx - t * abx
     dy = qy - t * aby
-    dist = torch.sqrt((dx * dx + dy * dy).amin(1) + 1e-6)  # (N, ph, pw)
+    return dx * dx + dy * dy
+
+
+def _direct_coverage(pts: torch.Tensor, origin: torch.Tensor, radius_px: float, ph: int, pw: int) -> torch.Tensor:
+    """Coverage ``(N, ph, pw)`` from the distance to the nearest polyline segment, every segment
+    measured over the whole patch."""
+    dist = torch.sqrt(_segment_dist2(pts, origin[:, None, :].to(pts.dtype), ph, pw).amin(1) + 1e-6)
     return (radius_px + 0.5 - dist).clamp(0.0, 1.0)
 
 
