@@ -41,6 +41,9 @@ def train(
     warmup: int = typer.Option(2000, "--warmup", min=1, help="Transitions collected before learning."),
     critic_warmup: int = typer.Option(2000, "--critic-warmup", min=0,
                                       help="Updates before the critic's gradient joins the actor's (fine-tunes: 300)."),
+    improve_samples: int = typer.Option(0, "--improve-samples", min=0, max=256,
+                                        help="Also pull each actor stroke towards the best of this many exactly "
+                                             "scored variations of it (local search; 0 = off)."),
 ) -> None:
     """Train a painting policy; Ctrl-C saves a checkpoint and the policy so far."""
     import torch
@@ -56,7 +59,7 @@ def train(
         raise InputError("--device cuda: no CUDA device is available here")
     cfg = TrainConfig(reward=reward, seed=seed, device=device, envs=envs, batch=batch, val_every=val_every,
                       val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200),
-                      critic_warmup=critic_warmup)
+                      critic_warmup=critic_warmup, improve_samples=improve_samples)
     with progress_bar("preparing") as update:
         def status(what: str, i: int, n: int) -> None:
             update(i, n, description=what)
