@@ -51,7 +51,7 @@ def test_train_command_end_to_end_then_resume(tmp_path):
     run = tmp_path / "run"
     args = ["train", "--reward", "l2", "--data", str(data), "--val", str(data), "-o", str(run), "--updates", "3",
             "--warmup", "8", "--envs", "4", "--batch", "4", "--val-images", "2", "--improve-samples", "2",
-            "--val-every", "2"]
+            "--lr-actor", "1e-4", "--val-every", "2"]
     r = runner.invoke(get_app(), args)
     assert r.exit_code == 0, r.output
     for name in ("checkpoint.pt", "policy.pt", "log.csv", "curves.png"):

@@ -41,6 +41,8 @@ def train(
     warmup: int = typer.Option(2000, "--warmup", min=1, help="Transitions collected before learning."),
     critic_warmup: int = typer.Option(2000, "--critic-warmup", min=0,
                                       help="Updates before the critic's gradient joins the actor's (fine-tunes: 300)."),
+    lr_actor: float = typer.Option(2e-4, "--lr-actor", min=0.0,
+                                   help="Actor learning rate (fine-tuning a converged policy: 5e-5)."),
     improve_samples: int = typer.Option(0, "--improve-samples", min=0, max=256,
                                         help="Also pull each actor stroke towards the best of this many exactly "
                                              "scored variations of it (local search; 0 = off)."),
@@ -59,7 +61,7 @@ def train(
         raise InputError("--device cuda: no CUDA device is available here")
     cfg = TrainConfig(reward=reward, seed=seed, device=device, envs=envs, batch=batch, val_every=val_every,
                       val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200),
-                      critic_warmup=critic_warmup, improve_samples=improve_samples)
+                      critic_warmup=critic_warmup, improve_samples=improve_samples, lr_actor=lr_actor)
     with progress_bar("preparing") as update:
         def status(what: str, i: int, n: int) -> None:
             update(i, n, description=what)
