@@ -7,6 +7,8 @@ while still seeing each stroke (3 px wide at 64²).
 
 from __future__ import annotations
 
+import functools
+
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -40,6 +42,15 @@ SUPPRESS = 1
 REACH_CELLS = 3.0
 
 
+@functools.lru_cache(maxsize=8)
+def _neighbour_table(grid: int, suppress: int, device: str) -> torch.Tensor:
+    """``(g², g²)`` booleans: row i marks the cells within ``suppress`` of cell i (itself too)."""
+    yy, xx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
+    y, x = yy.flatten(), xx.flatten()
+    near = ((y[:, None] - y[None, :]).abs() <= suppress) & ((x[:, None] - x[None, :]).abs() <= suppress)
+    return near.to(device)
+
+
 def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = SUPPRESS,
                  generator: torch.Generator | None = None, sharpness: float = 2.0) -> torch.Tensor:
     """``k`` distinct cells of an error map ``(B, 1, H, W)`` → ``(B, k)`` flat cell indices.
@@ -54,15 +65,13 @@ def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = 
     logp = sharpness * torch.log(e.clamp_min(1e-6))
     u = torch.rand(logp.shape, generator=generator, device=e.device).clamp(1e-9, 1 - 1e-9)
     score = logp - torch.log(-torch.log(u))  # Gumbel perturbation
-    ys = torch.arange(grid, device=e.device).view(1, grid, 1)
-    xs = torch.arange(grid, device=e.device).view(1, 1, grid)
+    near = _neighbour_table(grid, suppress, str(e.device))  # (g², g²): which cells a pick suppresses
+    score = score.reshape(b, -1)
     picks = []
     for _ in range(k):
-        flat = score.reshape(b, -1).argmax(dim=1)
+        flat = score.argmax(dim=1)
         picks.append(flat)
-        cy, cx = (flat // grid).view(b, 1, 1), (flat % grid).view(b, 1, 1)
-        near = ((ys - cy).abs() <= suppress) & ((xs - cx).abs() <= suppress)
-        score = score.masked_fill(near, -1e9)
+        score = score.masked_fill(near[flat], -1e9)
     return torch.stack(picks, dim=1)
 
 
