@@ -161,3 +161,24 @@ def test_training_with_the_local_search_target_runs_and_logs_the_lift():
     t.train(max_updates=5)
     stats = t.update()
     assert stats["lift"] > 0
+
+
+def test_cell_suppression_matches_a_plain_loop():
+    """The cached neighbour table suppresses exactly the cells within SUPPRESS of each pick."""
+    from brushbot.learning.networks import GRID, SUPPRESS
+
+    err = torch.rand(3, 1, 64, 64)
+    got = select_cells(err, 5, generator=torch.Generator().manual_seed(4))
+    # reference: same Gumbel scores, neighbours masked cell by cell
+    e = torch.nn.functional.avg_pool2d(err, 64 // GRID)[:, 0]
+    u = torch.rand(e.shape, generator=torch.Generator().manual_seed(4)).clamp(1e-9, 1 - 1e-9)
+    score = (2.0 * torch.log(e.clamp_min(1e-6)) - torch.log(-torch.log(u))).reshape(3, -1).tolist()
+    for b in range(3):
+        s = score[b]
+        for i in range(5):
+            best = max(range(GRID * GRID), key=lambda c: s[c])
+            assert got[b, i].item() == best
+            by, bx = divmod(best, GRID)
+            for c in range(GRID * GRID):
+                if abs(c // GRID - by) <= SUPPRESS and abs(c % GRID - bx) <= SUPPRESS:
+                    s[c] = -1e9
