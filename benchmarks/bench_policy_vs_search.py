@@ -47,7 +47,11 @@ def main() -> None:
                                 masks=masks[i : i + 1] if use else None).canvas for i in range(len(targets))]
             seconds = (time.perf_counter() - t) / len(targets)
             label = f"policy {name}" + (f", best of {k}" if k > 1 else "")
-            rows.append((label, float(mse(torch.cat(per), targets).mean()), seconds))
+            rows.append((label + ", one image at a time", float(mse(torch.cat(per), targets).mean()), seconds))
+            t = time.perf_counter()  # the same images as one batch, as the search planner runs them
+            batch = planner.plan(targets, args.strokes, Brush(), masks=masks if use else None).canvas
+            rows.append((label + ", batch of all images", float(mse(batch, targets).mean()),
+                         (time.perf_counter() - t) / len(targets)))
     searched = {}
     for loss in args.search:
         t = time.perf_counter()
@@ -58,9 +62,9 @@ def main() -> None:
     print(f"torch threads: {torch.get_num_threads()}; {len(targets)} images from {args.faces}, "
           f"{args.strokes} strokes, 128², no tiling")
     print(f"ratios against search {args.search[0]}")
-    print(f"{'planner':38s} {'MSE':>8s} {'× search':>9s} {'s/image':>9s} {'speed-up':>9s}")
+    print(f"{'planner':52s} {'MSE':>8s} {'× search':>9s} {'s/image':>9s} {'speed-up':>9s}")
     for name, m, s in rows:
-        print(f"{name:38s} {m:8.5f} {m / search_mse:9.2f} {s:9.3f} {search_s / s:9.0f}")
+        print(f"{name:52s} {m:8.5f} {m / search_mse:9.2f} {s:9.3f} {search_s / s:9.0f}")
 
 
 if __name__ == "__main__":
