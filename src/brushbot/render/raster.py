@@ -35,7 +35,7 @@ def patch_size(brush: Brush, width_px: int) -> int:
 
 def alpha_patches(
     ctrl_px: torch.Tensor, radius_px: float, patch: int, height: int, width: int,
-    segments: int = SEGMENTS, direct_below: int = 150_000,
+    segments: int = SEGMENTS, direct_below: int = 40_000,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Coverage of each stroke inside its patch.
 
@@ -47,9 +47,10 @@ def alpha_patches(
     only in a small window around its own segment and the windows are merged with a max (coverage
     falls monotonically with distance, so max coverage = min distance). This touches ~20× fewer
     pixels than measuring every segment over the whole stroke box. Small calls (fewer than
-    ``direct_below`` segment-pixel pairs over whole patches — one painting's bundle at paint time)
-    measure every segment over the patch instead: the same coverage in a third of the tensor
-    operations, which is what such calls spend their time on.
+    ``direct_below`` segment-pixel pairs over whole patches: a few short strokes, as one
+    painting's bundle often is at paint time) measure every segment over the patch instead: the
+    same coverage in a third of the tensor operations, which is what such calls spend their time
+    on (the threshold was measured on bundles of the bundled cm-l1 policy).
     """
     n = ctrl_px.shape[0]
     dev, dt = ctrl_px.device, ctrl_px.dtype
