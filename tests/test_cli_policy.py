@@ -62,3 +62,12 @@ def test_train_command_end_to_end_then_resume(tmp_path):
     import torch
 
     assert torch.load(run / "checkpoint.pt", weights_only=False)["updates"] == 5
+
+
+def test_samples_with_the_search_planner_is_a_clear_error(tmp_path):
+    from brushbot.cli.errors import run_guarded
+
+    code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "--planner", "search",
+                                   "--samples", "4", "-o", str(tmp_path / "out")])
+    assert code == 2
+    assert not (tmp_path / "out").exists()

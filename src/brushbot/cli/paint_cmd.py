@@ -47,6 +47,11 @@ def paint(
     from brushbot.render.gif import write_gif
     from brushbot.render.svg import to_svg
 
+    if samples > 1 and planner != "policy":
+        from brushbot.core.errors import InputError
+
+        raise InputError("--samples applies to the policy planner (the search planner already picks the best of "
+                         "many candidates per stroke)")
     plan = make_planner(planner, reward=reward, policy=policy, seed=seed, samples=samples)
     tiles = tiles if tiles is not None else (5 if planner == "policy" else 1)
     opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
