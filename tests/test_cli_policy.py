@@ -22,7 +22,7 @@ def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
                                   "--png-width", "256", "--samples", "2"])
     assert r.exit_code == 0, r.output
     doc = json.loads((out / "strokes.json").read_text())
-    assert doc["meta"]["planner"] == "policy" and doc["meta"]["policy"] == "l1"
+    assert doc["meta"]["planner"] == "policy" and doc["meta"]["policy"] == "l1" and doc["meta"]["samples"] == 2
     fine = [s for s in doc["strokes"] if "width_mm" in s]  # tile strokes carry their finer width
     assert len(fine) == 20 * 4  # 2 tiles across; the photo (256 × 300) rounds to 2 rows
     assert 40 <= len(doc["strokes"]) - len(fine) <= 50  # whole pass; strokes off the canvas are dropped

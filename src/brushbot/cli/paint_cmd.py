@@ -67,7 +67,8 @@ def paint(
     with progress_bar(f"painting {photo.name}") as update:
         result = paint_image(image, plan, opts, reward=reward_name, mask=own_mask, progress=update,
                              meta={**source_meta(photo), "reward": reward_name,
-                                   "policy": getattr(plan, "policy_name", None), "command": "brushbot paint"})
+                                   "policy": getattr(plan, "policy_name", None),
+                                   **({"samples": samples} if samples > 1 else {}), "command": "brushbot paint"})
     p = result.painting
     folder.mkdir(parents=True, exist_ok=True)
     strokes_file.save(p, folder / "strokes.json")
@@ -87,7 +88,8 @@ def paint(
         final = render_painting(p, w).astype(np.float32) / 255.0
     mse = float(np.mean((final - result.target) ** 2))
     table = Table(title=f"brushbot paint → {folder}", show_header=False)
-    table.add_row("planner", f"{plan.name}" + (f" ({reward_name})" if reward_name else ""))
+    table.add_row("planner", f"{plan.name}" + (f" ({reward_name})" if reward_name else "")
+                  + (f", best of {samples} per bundle" if samples > 1 else ""))
     detail = f" ({opts.strokes} whole + {opts.tile_strokes} per tile)" if tiles > 1 else ""
     table.add_row("strokes", f"{len(p)}{detail}")
     table.add_row("colours", str(len(p.palette)) if p.palette else "continuous")
