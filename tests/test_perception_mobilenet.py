@@ -17,14 +17,7 @@ EXAMPLES = Path(__file__).parents[1] / "examples"
 MILITARY_UNIFORM, ESPRESSO, CATS = 652, 967, {281, 282, 285}  # tabby, tiger cat, Egyptian cat
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    """Small tensors gain nothing from threads, and oversubscribed cores (a training job beside
-    the tests) made these tests 20× slower with two: run them on one, then restore."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def _top(image: np.ndarray) -> list[int]:

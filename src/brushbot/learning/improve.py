@@ -25,11 +25,11 @@ NOISE = (0.03, 0.03, 0.06, 0.15, 0.15, 0.15)
 @torch.no_grad()
 def improved_actions(actions: torch.Tensor, canvas: torch.Tensor, target: torch.Tensor,
                      weight: torch.Tensor | None, loss: str, brush: Brush, samples: int,
-                     generator: torch.Generator, scale: float = 1.0) -> tuple[torch.Tensor, torch.Tensor]:
+                     generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
     """Best of each stroke and ``samples`` perturbations of it: ``(B, k, 6)`` → ``(B, k, 6)``,
     with the gain of the best over the actor's own stroke ``(B, k)`` (≥ 0)."""
     b, k, p = actions.shape
-    sigma = torch.tensor(NOISE, dtype=actions.dtype, device=actions.device) * scale
+    sigma = torch.tensor(NOISE, dtype=actions.dtype, device=actions.device)
     noise = torch.randn((b, k, samples, p), generator=generator, device=actions.device) * sigma
     cand = torch.cat([actions[:, :, None], actions[:, :, None] + noise], 2)  # own stroke first
     cand[..., 2] = cand[..., 2].remainder(1.0)  # direction wraps around the turn

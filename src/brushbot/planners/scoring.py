@@ -12,15 +12,7 @@ import torch
 from brushbot.core.brush import Brush
 from brushbot.objectives.losses import pixel_error
 from brushbot.render.fitted import best_colour
-from brushbot.render.raster import SEGMENTS, alpha_patches, curve_samples, patch_index, patch_size, to_pixels
-
-
-def stroke_extent(ctrl_px: torch.Tensor, radius_px: float, segments: int = SEGMENTS) -> torch.Tensor:
-    """Side in pixels ``(N,)`` of the smallest square patch that holds each stroke's coverage
-    (its rendered polyline's box, the brush radius and the anti-aliased edge, plus rounding)."""
-    pts = curve_samples(ctrl_px, segments)
-    side = (pts.amax(1) - pts.amin(1)).amax(1)
-    return (side + 2 * radius_px + 2.0).ceil().long() + 2
+from brushbot.render.raster import SEGMENTS, alpha_patches, patch_index, patch_size, stroke_extent, to_pixels
 
 
 def patch_buckets(full: int) -> list[int]:

@@ -28,6 +28,25 @@ def curve_samples(ctrl: torch.Tensor, segments: int = SEGMENTS) -> torch.Tensor:
     return u * u * p0 + 2.0 * u * t * p1 + t * t * p2
 
 
+def _coverage_box(pts: torch.Tensor, radius_px: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """Corners ``(N, 2)`` of the box a polyline ``(N, S+1, 2)`` can colour: brush radius plus the
+    anti-aliased edge."""
+    return pts.amin(dim=1) - radius_px - 1.0, pts.amax(dim=1) + radius_px + 1.0
+
+
+def _needed_side(lo: torch.Tensor, hi: torch.Tensor) -> torch.Tensor:
+    """Side ``(N,)`` of the smallest square patch that holds each box, rounding of the patch
+    origin included."""
+    return (hi - lo).amax(dim=-1).ceil().long() + 2
+
+
+def stroke_extent(ctrl_px: torch.Tensor, radius_px: float, segments: int = SEGMENTS) -> torch.Tensor:
+    """Side in pixels ``(N,)`` of the smallest square patch that holds each stroke's coverage;
+    :func:`alpha_patches` never needs more than the largest of these."""
+    with torch.no_grad():
+        return _needed_side(*_coverage_box(curve_samples(ctrl_px, segments), radius_px))
+
+
 def patch_size(brush: Brush, width_px: int) -> int:
     """Side of the square patch that always holds one stroke at this resolution."""
     return int(math.ceil((brush.max_length + brush.width) * width_px)) + 3
@@ -57,11 +76,10 @@ def alpha_patches(
     pts = curve_samples(ctrl_px, segments)  # (N, S+1, 2)
     with torch.no_grad():
         p = pts.detach()
-        lo = p.amin(dim=1) - radius_px - 1.0
-        hi = p.amax(dim=1) + radius_px + 1.0
+        lo, hi = _coverage_box(p, radius_px)
         # Shrink the patch to what these strokes need (a multiple of 4 px): short strokes, the
         # common case at paint time, then touch a fraction of the worst-case patch.
-        need = int(math.ceil(float((hi - lo).amax()))) + 2 if n else 2
+        need = int(_needed_side(lo, hi).max()) if n else 2
         fit = min(patch, -(-need // 4) * 4)
         ph, pw = min(fit, height), min(fit, width)
         centre = (lo + hi) / 2.0
