@@ -1,7 +1,7 @@
 import numpy as np
 from skimage.color import deltaE_ciede2000
 
-from brushbot.core.palette import extract_palette, nearest, to_lab
+from brushbot.core.palette import extract_palette, kmeans, nearest, palette_for_strokes, to_lab
 
 
 def two_tone(h=40, w=60):
@@ -35,3 +35,18 @@ def test_nearest_matches_a_plain_loop_over_ciede2000():
     pal_lab = [np.array(p.lab) for p in pal]
     slow = [int(np.argmin([deltaE_ciede2000(to_lab(c), pl) for pl in pal_lab])) for c in cols]
     assert list(fast) == slow
+
+
+def test_weighted_kmeans_counts_heavy_points_more():
+    pts = np.array([[0.0, 0.0], [10.0, 0.0]])
+    centres, labels = kmeans(pts, 1, weight=np.array([3.0, 1.0]))
+    assert abs(centres[0, 0] - 2.5) < 0.2  # the weighted mean, not the plain one (5)
+    assert list(labels) == [0, 0]
+
+
+def test_stroke_palette_shares_follow_painted_area():
+    rgb = np.array([(0.9, 0.1, 0.1)] * 5 + [(0.1, 0.2, 0.8)] * 5)
+    area = np.array([1.0] * 5 + [3.0] * 5)
+    pal = palette_for_strokes(rgb, area, k=2, seed=0)
+    assert np.allclose(pal[0].rgb, (0.1, 0.2, 0.8), atol=0.01)
+    assert abs(pal[0].share - 0.75) < 1e-9 and abs(pal[1].share - 0.25) < 1e-9

@@ -87,3 +87,21 @@ def test_direct_and_windowed_coverage_agree_with_their_gradients():
     g1, = torch.autograd.grad(windowed.pow(2).sum(), ctrl)
     g2, = torch.autograd.grad(direct.pow(2).sum(), ctrl)
     assert torch.allclose(g1, g2, atol=1e-4)
+
+
+def test_fitted_compositing_in_place_matches_the_differentiable_path():
+    """Without gradients strokes are painted in place through patch views; the result (order of
+    overlapping strokes, colours, content weight, several paintings) must be the same."""
+    torch.manual_seed(3)
+    b, k = 3, 6
+    ctrl = torch.rand(b, k, 3, 2) * 0.6 + 0.2  # crowded: the strokes overlap
+    target, weight = torch.rand(b, 3, 48, 48), torch.rand(b, 1, 48, 48)
+    start = torch.rand(b, 3, 48, 48)
+    before = start.clone()
+    with torch.no_grad():
+        fast, rgb_fast = composite_fitted(start, ctrl, target, Brush(), weight=weight)
+    slow, rgb_slow = composite_fitted(start, ctrl.clone().requires_grad_(True), target, Brush(), weight=weight)
+    assert torch.allclose(fast, slow.detach(), atol=1e-6)
+    assert torch.allclose(rgb_fast, rgb_slow.detach(), atol=1e-6)
+    assert not torch.equal(fast, start)  # it painted something, and left its input alone
+    assert torch.equal(start, before)

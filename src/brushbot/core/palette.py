@@ -1,19 +1,51 @@
 """Palettes: k-means in CIE Lab (perceptual) and CIEDE2000 mapping of stroke colours.
 
 A palette colour's ``share`` is the fraction of the picture it covers, i.e. how much of that
-paint to mix. scikit-learn does the clustering and scikit-image the colour science.
+paint to mix. OpenCV does the clustering (``cv2.kmeans``, k-means++ seeding, best of 4 runs) and
+scikit-image the colour science. (scikit-learn's KMeans found palettes as compact — same Lab
+inertia within 0.1 % on the examples, lower in two cases — but its import alone took ~0.9 s of
+every ``brushbot paint``, a fifth of the 5-s budget; OpenCV is loaded anyway.)
 """
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 from skimage.color import deltaE_ciede2000, lab2rgb, rgb2lab
-from sklearn.cluster import KMeans
 
 from brushbot.core.painting import PaletteColor
 
 #: Pixels sampled for clustering; plenty for 10 colours and keeps k-means well under a second.
 SAMPLE_PIXELS = 20_000
+#: k-means restarts (the most compact one is kept) and the iteration limit of each.
+ATTEMPTS, MAX_ITER = 4, 300
+
+
+def kmeans(points: np.ndarray, k: int, seed: int = 0,
+           weight: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Cluster ``points`` ``(N, D)`` into ``k`` groups: centres ``(k, D)`` and each point's label.
+
+    ``weight`` ``(N,)`` makes a point count that many times over: OpenCV's k-means takes no
+    weights, so the points are repeated in proportion to their weight (about ``SAMPLE_PIXELS``
+    copies in all, rounded stochastically so that light points keep their expected share).
+    """
+    pts = np.asarray(points, dtype=np.float32).reshape(len(points), -1)
+    data = pts
+    if weight is not None:
+        w = np.clip(np.asarray(weight, dtype=np.float64).reshape(-1), 0.0, None)
+        if w.sum() <= 0:
+            w = np.ones(len(pts))
+        rng = np.random.default_rng(seed)
+        reps = np.floor(w * (SAMPLE_PIXELS / w.sum()) + rng.random(len(w))).astype(np.int64)
+        if not reps.any():
+            reps[np.argmax(w)] = 1
+        data = np.repeat(pts, reps, axis=0)
+    k = int(min(k, len(np.unique(data, axis=0))))
+    cv2.setRNGSeed(int(seed))
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, MAX_ITER, 1e-4)
+    _, _, centres = cv2.kmeans(data, k, None, criteria, ATTEMPTS, cv2.KMEANS_PP_CENTERS)
+    d2 = ((pts[:, None, :] - centres[None]) ** 2).sum(-1)
+    return centres.astype(np.float64), d2.argmin(axis=1)
 
 
 def to_lab(rgb: np.ndarray) -> np.ndarray:
@@ -36,16 +68,16 @@ def extract_palette(image: np.ndarray, k: int = 10, seed: int = 0) -> list[Palet
     sample = pixels[rng.choice(len(pixels), SAMPLE_PIXELS, replace=False)] if len(pixels) > SAMPLE_PIXELS else pixels
     lab = to_lab(sample)
     k_eff = int(min(k, len(np.unique(np.round(lab, 1), axis=0))))
-    km = KMeans(n_clusters=k_eff, n_init=4, random_state=seed).fit(lab)
-    counts = np.bincount(km.labels_, minlength=k_eff).astype(np.float64)
+    centres, labels = kmeans(lab, k_eff, seed)
+    counts = np.bincount(labels, minlength=len(centres)).astype(np.float64)
     share = counts / counts.sum()
     order = np.argsort(-share, kind="stable")
-    centres = km.cluster_centers_[order]
+    centres = centres[order]
     rgb = to_rgb(centres)
     return [
         PaletteColor(rgb=tuple(float(v) for v in rgb[i]), share=float(share[order][i]),
                      lab=tuple(float(v) for v in centres[i]))
-        for i in range(k_eff)
+        for i in range(len(centres))
     ]
 
 
@@ -62,14 +94,14 @@ def palette_for_strokes(rgb: np.ndarray, area: np.ndarray, k: int = 10, seed: in
     k_eff = int(min(k, len(np.unique(np.round(lab, 1), axis=0))))
     if k_eff < 1:
         return []
-    km = KMeans(n_clusters=k_eff, n_init=4, random_state=seed).fit(lab, sample_weight=area + 1e-12)
-    share = np.bincount(km.labels_, weights=area, minlength=k_eff)
+    centres, labels = kmeans(lab, k_eff, seed, weight=area)
+    share = np.bincount(labels, weights=area, minlength=len(centres))
     share = share / max(share.sum(), 1e-12)
     order = np.argsort(-share, kind="stable")
-    centres = km.cluster_centers_[order]
+    centres = centres[order]
     out_rgb = to_rgb(centres)
     return [PaletteColor(rgb=tuple(float(v) for v in out_rgb[i]), share=float(share[order][i]),
-                         lab=tuple(float(v) for v in centres[i])) for i in range(k_eff)]
+                         lab=tuple(float(v) for v in centres[i])) for i in range(len(centres))]
 
 
 def nearest(colors_rgb: np.ndarray, palette: list[PaletteColor]) -> np.ndarray:

@@ -15,15 +15,14 @@ import math
 import torch
 
 from brushbot.core.brush import Brush
+from brushbot.render.raster import curve_samples
 
 STROKE_PARAMS = 6
 
 
 def _arc_cumulative(ctrl: torch.Tensor, samples: int = 16) -> tuple[torch.Tensor, torch.Tensor]:
     t = torch.linspace(0.0, 1.0, samples + 1, dtype=ctrl.dtype, device=ctrl.device)
-    tt = t[:, None]
-    u = 1.0 - tt
-    pts = u * u * ctrl[..., 0:1, :] + 2 * u * tt * ctrl[..., 1:2, :] + tt * tt * ctrl[..., 2:3, :]
+    pts = curve_samples(ctrl, samples)
     seg = (pts[..., 1:, :] - pts[..., :-1, :]).norm(dim=-1)
     cum = torch.cat([torch.zeros_like(seg[..., :1]), seg.cumsum(-1)], dim=-1)
     return t, cum
@@ -34,6 +33,8 @@ def shorten(ctrl: torch.Tensor, max_length: float) -> torch.Tensor:
     t, cum = _arc_cumulative(ctrl)
     with torch.no_grad():
         total = cum[..., -1]
+        if not bool((total > max_length).any()):  # the common case: nothing to shorten (exact, also for gradients)
+            return ctrl
         # parameter where the cumulative length reaches max_length (piecewise-linear inverse)
         j = torch.searchsorted(cum.detach().contiguous(), torch.full_like(total, max_length)[..., None])
         j = j.clamp(1, t.numel() - 1)
@@ -52,16 +53,16 @@ def shorten(ctrl: torch.Tensor, max_length: float) -> torch.Tensor:
 
 def decode(action: torch.Tensor, brush: Brush, aspect: float = 1.0) -> torch.Tensor:
     """``(..., 6)`` in [0, 1] → control points ``(..., 3, 2)`` in canvas units, within the limits."""
-    p0 = torch.stack([action[..., 0], action[..., 1] * aspect], dim=-1)
-    theta = action[..., 2] * (2.0 * math.pi)
-    length = action[..., 3] * brush.max_length
-    p2 = p0 + torch.stack([theta.cos(), theta.sin()], dim=-1) * length[..., None]
     hi = torch.tensor([1.0, aspect], dtype=action.dtype, device=action.device)
-    p2 = torch.minimum(torch.maximum(p2, torch.zeros_like(p2)), hi)
+    lo = torch.zeros_like(hi)
+    p0 = action[..., 0:2] if aspect == 1.0 else action[..., 0:2] * hi
+    theta = action[..., 2:3] * (2.0 * math.pi)
+    p2 = p0 + torch.cat([theta.cos(), theta.sin()], dim=-1) * (action[..., 3:4] * brush.max_length)
+    p2 = p2.clamp(min=lo, max=hi)
     chord = p2 - p0
-    normal = torch.stack([-chord[..., 1], chord[..., 0]], dim=-1)
+    normal = chord.flip(-1) * torch.tensor([-1.0, 1.0], dtype=action.dtype, device=action.device)
     mid = (p0 + p2) / 2.0 + (action[..., 5:6] - 0.5) * 0.5 * chord + (action[..., 4:5] - 0.5) * normal
     # All three control points on the canvas keep the whole curve on the paper (convex hull).
-    mid = torch.minimum(torch.maximum(mid, torch.zeros_like(mid)), hi)
+    mid = mid.clamp(min=lo, max=hi)
     ctrl = torch.stack([p0, mid, p2], dim=-2)
     return shorten(ctrl, brush.max_length)

@@ -75,16 +75,31 @@ def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = 
     return torch.stack(picks, dim=1)
 
 
+@functools.lru_cache(maxsize=8)
+def _window_table(grid: int, device: str) -> torch.Tensor:
+    """``(g², 9)`` flat indices, in the zero-padded ``(g + 2)²`` grid, of each cell's 3×3
+    neighbourhood (row-major, as ``F.unfold`` orders a window)."""
+    cy, cx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
+    off = torch.arange(3)
+    idx = (cy.reshape(-1, 1, 1) + off.view(3, 1)) * (grid + 2) + cx.reshape(-1, 1, 1) + off.view(1, 3)
+    return idx.reshape(grid * grid, 9).to(device)
+
+
+@functools.lru_cache(maxsize=8)
+def _cell_centres(grid: int, device: str) -> torch.Tensor:
+    """``(g², 2)`` (x, y) centre of each grid cell in canvas units."""
+    cy, cx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
+    return ((torch.stack([cx, cy], -1).reshape(-1, 2).double() + 0.5) / grid).float().to(device)
+
+
 def neighbourhoods(feat: torch.Tensor, cells: torch.Tensor) -> torch.Tensor:
     """The 3×3 feature neighbourhood of each chosen cell, zero-padded at the border:
     ``(B, C, g, g)``, ``(B, k)`` → ``(B, k, C·9)`` in ``F.unfold``'s order (channel-major), by one
     gather instead of unfolding the whole grid."""
     b, c, g, _ = feat.shape
-    padded = F.pad(feat, (1, 1, 1, 1)).reshape(b, c, (g + 2) ** 2)
-    cy, cx = cells // g, cells % g  # top-left of the 3×3 window in padded coordinates
-    off = torch.arange(3, device=feat.device)
-    idx = ((cy[..., None, None] + off.view(3, 1)) * (g + 2) + cx[..., None, None] + off.view(1, 3))  # (B, k, 3, 3)
     k = cells.shape[1]
+    padded = F.pad(feat, (1, 1, 1, 1)).reshape(b, c, (g + 2) ** 2)
+    idx = _window_table(g, str(feat.device))[cells]  # (B, k, 9)
     vals = padded.gather(2, idx.reshape(b, 1, k * 9).expand(b, c, k * 9))  # (B, C, k·9)
     return vals.view(b, c, k, 9).permute(0, 2, 1, 3).reshape(b, k, c * 9)
 
@@ -143,11 +158,8 @@ class Actor(nn.Module):
         slot = torch.eye(k, device=obs.device).expand(b, k, k)
         logits = self.head(torch.cat([local, ctx[:, None].expand(b, k, -1), slot], -1))
         raw = torch.sigmoid(logits)
-        cy = (cells // g).float()
-        cx = (cells % g).float()
-        x0 = ((cx + 0.5) + (raw[..., 0] - 0.5) * 2 * REACH_CELLS) / g
-        y0 = ((cy + 0.5) + (raw[..., 1] - 0.5) * 2 * REACH_CELLS) / g
-        start = torch.stack([x0, y0], -1).clamp(0.0, 1.0)
+        centre = _cell_centres(g, str(obs.device))[cells]  # (B, k, 2)
+        start = (centre + (raw[..., :2] - 0.5) * (2 * REACH_CELLS / g)).clamp(0.0, 1.0)
         action = torch.cat([start, raw[..., 2:]], -1)
         return (action, logits) if with_logits else action
 

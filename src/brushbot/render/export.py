@@ -1,9 +1,9 @@
 """Exact export raster at any resolution (OpenCV, sub-pixel precise), from the shared geometry.
 
-Each stroke is drawn as the swept disc along its sampled centre line: filled circles at the
-samples and convex quads between them, all with the stroke's colour. Pieces of one stroke share a
-colour, so their overlapping anti-aliased edges leave no seams; opacity makes the paint order the
-only thing that matters, as with a real brush.
+Each stroke is drawn as the swept disc along its sampled centre line: convex quads between the
+samples, discs at the ends, and the wedges where the line turns, all with the stroke's colour.
+Pieces of one stroke share a colour, so their overlapping anti-aliased edges leave no seams;
+opacity makes the paint order the only thing that matters, as with a real brush.
 """
 
 from __future__ import annotations
@@ -26,6 +26,10 @@ def samples_for(width_px: int, max_length: float) -> int:
     """Centre-line samples so the chord error stays below ~0.1 px at this resolution."""
     return int(np.clip(np.ceil(np.sqrt(max_length * width_px) * 1.2), 8, 96))
 
+
+#: Turns of the centre line (radians, between consecutive samples) above which a joint is filled
+#: with a full disc rather than the thin rectangle that covers gentle turns.
+SHARP_TURN = 0.2
 
 #: Below this width the raster is drawn supersampled without anti-aliasing and area-averaged
 #: down: OpenCV's anti-aliased discs are a fraction of a pixel off at small radii.
@@ -67,20 +71,33 @@ def _draw(
     fixed = np.round(pts * _ONE).astype(np.int64)
     d = np.diff(pts, axis=1)
     norm = np.linalg.norm(d, axis=-1, keepdims=True)
-    nrm = np.where(norm > 1e-9, np.stack([-d[..., 1], d[..., 0]], -1) / np.maximum(norm, 1e-9), 0.0)
-    nrm = nrm * r[:, None, None]
-    left = np.round((pts[:, :-1] + nrm) * _ONE).astype(np.int64)
-    right = np.round((pts[:, :-1] - nrm) * _ONE).astype(np.int64)
-    left2 = np.round((pts[:, 1:] + nrm) * _ONE).astype(np.int64)
-    right2 = np.round((pts[:, 1:] - nrm) * _ONE).astype(np.int64)
+    unit = np.where(norm > 1e-9, d / np.maximum(norm, 1e-9), 0.0)
+    nrm = np.stack([-unit[..., 1], unit[..., 0]], -1) * r[:, None, None]
+    # Segment bodies: quads between consecutive samples, all built at once (N, S, 4, 2).
+    quads = np.stack([pts[:, :-1] + nrm, pts[:, 1:] + nrm, pts[:, 1:] - nrm, pts[:, :-1] - nrm], axis=2)
+    quads = np.round(quads * _ONE).astype(np.int32)
+    # Joints: where the centre line turns, consecutive quads leave a thin wedge. Across a gentle
+    # turn the rectangle spanned by the two quads' end edges fills it (the arc it misses is under
+    # r·(1 − cos θ/2) ≈ 0.04 px at the turns our strokes make), for a sliver of the pixels a full
+    # disc paints; sharp turns get the disc.
+    turn = np.arccos(np.clip((unit[:, :-1] * unit[:, 1:]).sum(-1), -1.0, 1.0))  # (N, S-1)
+    joint_rect = np.stack([pts[:, 1:-1] + nrm[:, :-1], pts[:, 1:-1] + nrm[:, 1:],
+                           pts[:, 1:-1] - nrm[:, :-1], pts[:, 1:-1] - nrm[:, 1:]], axis=2)
+    joint_rect = np.round(joint_rect * _ONE).astype(np.int32)
+    sharp = turn > SHARP_TURN
     for i in range(len(ctrl)):
         color = tuple(int(c) for c in colors[i])
-        for j in range(n_samples + 1):
-            cv2.circle(canvas, (int(fixed[i, j, 0]), int(fixed[i, j, 1])), int(r_fixed[i]), color, -1,
-                       line_type, SHIFT)
+        rf = int(r_fixed[i])
+        for j in (0, n_samples):  # round ends
+            cv2.circle(canvas, (int(fixed[i, j, 0]), int(fixed[i, j, 1])), rf, color, -1, line_type, SHIFT)
         for j in range(n_samples):
-            quad = np.array([left[i, j], left2[i, j], right2[i, j], right[i, j]], dtype=np.int32)
-            cv2.fillConvexPoly(canvas, quad, color, line_type, SHIFT)
+            cv2.fillConvexPoly(canvas, quads[i, j], color, line_type, SHIFT)
+        for j in np.flatnonzero(turn[i] > 1e-6):
+            if sharp[i, j]:
+                cv2.circle(canvas, (int(fixed[i, j + 1, 0]), int(fixed[i, j + 1, 1])), rf, color, -1,
+                           line_type, SHIFT)
+            else:
+                cv2.fillConvexPoly(canvas, joint_rect[i, j], color, line_type, SHIFT)
     return canvas
 
 

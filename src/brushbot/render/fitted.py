@@ -15,9 +15,10 @@ from brushbot.core.brush import Brush
 from brushbot.render.raster import SEGMENTS, alpha_patches, patch_index, patch_size, to_pixels
 
 
-def best_colour(alpha: torch.Tensor, old: torch.Tensor, goal: torch.Tensor,
+def best_colour(alpha: torch.Tensor, old: torch.Tensor | None, goal: torch.Tensor,
                 weight: torch.Tensor | None = None, least_squares: bool = False) -> torch.Tensor:
-    """Colour ``(N, 3)`` for flattened patches: alpha ``(N, 1, P)``, old/goal ``(N, 3, P)``.
+    """Colours ``(N, 3[, K])`` for flattened patches: alpha ``(N, 1[, K], P)``, old/goal
+    ``(N, 3[, K], P)`` (``old``, the canvas under the stroke, matters only to the least-squares fit).
 
     By default the coverage-weighted target mean; ``least_squares`` gives the colour that
     minimises the squared error of the soft-edged render, Σ α(y − c(1 − α)) / Σ α² (what a
@@ -25,6 +26,8 @@ def best_colour(alpha: torch.Tensor, old: torch.Tensor, goal: torch.Tensor,
     """
     a = alpha if weight is None else alpha * weight
     if least_squares:
+        if old is None:
+            raise ValueError("the least-squares colour needs the canvas under the stroke")
         num = (a * (goal - old * (1.0 - alpha))).sum(-1)
         return (num / (a * alpha).sum(-1).clamp_min(1e-6)).clamp(0.0, 1.0)
     return ((a * goal).sum(-1) / a.sum(-1).clamp_min(1e-6)).clamp(0.0, 1.0)
@@ -53,18 +56,29 @@ def composite_fitted(
     # The target under every stroke of the bundle at once; only the canvas changes stroke by stroke.
     goals = target.reshape(b, 3, h * w).gather(2, idx.reshape(b, 1, k * n).expand(b, 3, k * n)).view(b, 3, k, n)
     wts = None if weight is None else weight.reshape(b, 1, h * w).gather(2, idx.reshape(b, 1, k * n)).view(b, 1, k, n)
-    colours = []
-    in_place = not (torch.is_grad_enabled() and (ctrl.requires_grad or canvas.requires_grad))
-    if in_place:  # nothing to differentiate: one copy of the canvas instead of one per stroke
-        flat = flat.clone()
+    # The colour depends on the target and coverage only, so the whole bundle's is fitted at once.
+    a_all = alpha.transpose(1, 2)  # (B, 1, K, n)
+    colours = best_colour(a_all, None, goals, wts)  # (B, 3, K)
+    if not (torch.is_grad_enabled() and (ctrl.requires_grad or canvas.requires_grad)):
+        return _paint_patches(canvas, alpha.view(b * k, 1, ph, pw), origin, colours), colours.transpose(1, 2)
     for i in range(k):
         ids = idx[:, i].expand(b, 3, n)
         a = alpha[:, i]
         old = flat.gather(2, ids)
-        goal = goals[:, :, i]
-        wt = None if wts is None else wts[:, :, i]
-        col = best_colour(a, old, goal, wt)
-        colours.append(col)
-        new = old + (col[..., None] - old) * a
-        flat = flat.scatter_(2, ids, new) if in_place else flat.scatter(2, ids, new)
-    return flat.view(b, 3, h, w), torch.stack(colours, dim=1)
+        col = colours[:, :, i, None]
+        flat = flat.scatter(2, ids, old + (col - old) * a)
+    return flat.view(b, 3, h, w), colours.transpose(1, 2)
+
+
+def _paint_patches(canvas: torch.Tensor, alpha: torch.Tensor, origin: torch.Tensor,
+                   colours: torch.Tensor) -> torch.Tensor:
+    """Nothing to differentiate: paint each stroke in place on a copy of the canvas, through a
+    view of its patch (a patch is a rectangle of the canvas), one operation per stroke instead of a
+    gather, a blend and a scatter. ``alpha`` ``(B·K, 1, ph, pw)``, ``colours`` ``(B, 3, K)``."""
+    b, _, k = colours.shape
+    ph, pw = alpha.shape[-2:]
+    out = canvas.clone()
+    cols = colours.transpose(1, 2).reshape(b * k, 3, 1, 1).unbind(0)
+    for j, ((ox, oy), col, a) in enumerate(zip(origin.tolist(), cols, alpha.unbind(0), strict=True)):
+        out[j // k, :, oy:oy + ph, ox:ox + pw].lerp_(col, a)
+    return out

@@ -9,6 +9,7 @@ flow to the control points and the colour.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import torch
@@ -20,12 +21,19 @@ from brushbot.core.brush import Brush
 SEGMENTS = 8
 
 
+@functools.lru_cache(maxsize=16)
+def bernstein(samples: int, dtype: torch.dtype, device: str) -> torch.Tensor:
+    """``(samples + 1, 3)`` weights of the three control points at evenly spaced parameters, so a
+    whole batch of curves is sampled by one matrix product (a dozen small operations otherwise,
+    which is what a painting's per-bundle time goes to)."""
+    t = torch.linspace(0.0, 1.0, samples + 1, dtype=torch.float64)[:, None]
+    u = 1.0 - t
+    return torch.cat([u * u, 2.0 * u * t, t * t], dim=1).to(dtype=dtype, device=device)
+
+
 def curve_samples(ctrl: torch.Tensor, segments: int = SEGMENTS) -> torch.Tensor:
     """Points along quadratic Béziers: ``(..., 3, 2)`` → ``(..., segments + 1, 2)``."""
-    t = torch.linspace(0.0, 1.0, segments + 1, dtype=ctrl.dtype, device=ctrl.device)[:, None]
-    u = 1.0 - t
-    p0, p1, p2 = ctrl[..., 0:1, :], ctrl[..., 1:2, :], ctrl[..., 2:3, :]
-    return u * u * p0 + 2.0 * u * t * p1 + t * t * p2
+    return bernstein(segments, ctrl.dtype, str(ctrl.device)) @ ctrl
 
 
 def _coverage_box(pts: torch.Tensor, radius_px: float) -> tuple[torch.Tensor, torch.Tensor]:
@@ -54,7 +62,7 @@ def patch_size(brush: Brush, width_px: int) -> int:
 
 def alpha_patches(
     ctrl_px: torch.Tensor, radius_px: float, patch: int, height: int, width: int,
-    segments: int = SEGMENTS, direct_below: int = 40_000,
+    segments: int = SEGMENTS, direct_below: int = 60_000,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Coverage of each stroke inside its patch.
 
@@ -79,30 +87,26 @@ def alpha_patches(
         lo, hi = _coverage_box(p, radius_px)
         # Shrink the patch to what these strokes need (a multiple of 4 px): short strokes, the
         # common case at paint time, then touch a fraction of the worst-case patch.
-        need = int(_needed_side(lo, hi).max()) if n else 2
+        need = int(math.ceil(float((hi - lo).amax()))) + 2 if n else 2  # = max of _needed_side
         fit = min(patch, -(-need // 4) * 4)
         ph, pw = min(fit, height), min(fit, width)
-        centre = (lo + hi) / 2.0
-        ox = (centre[:, 0] - pw / 2.0).round().clamp(0, width - pw).long()
-        oy = (centre[:, 1] - ph / 2.0).round().clamp(0, height - ph).long()
-        origin = torch.stack([ox, oy], dim=1)  # (N, 2)
+        half = torch.tensor([pw / 2.0, ph / 2.0], dtype=dt, device=dev)
+        top = torch.tensor([width - pw, height - ph], dtype=dt, device=dev)
+        origin = ((lo + hi) / 2.0 - half).round().clamp(min=torch.zeros_like(top), max=top).long()  # (N, 2)
     if n * segments * ph * pw < direct_below:
         return _direct_coverage(pts, origin, radius_px, ph, pw), origin
     with torch.no_grad():
-        seg_lo = torch.minimum(p[:, :-1], p[:, 1:]) - radius_px - 1.0  # (N, S, 2)
-        seg_hi = torch.maximum(p[:, :-1], p[:, 1:]) + radius_px + 1.0
-        extent = float((seg_hi - seg_lo).amax()) if n else 1.0
+        a, b = p[:, :-1], p[:, 1:]  # (N, S, 2) segment ends
+        extent = float((a - b).abs().amax()) + 2.0 * (radius_px + 1.0) if n else 1.0
         q = max(2, min(int(math.ceil(extent)) + 1, max(ph, pw)))
         qh, qw = min(q, ph), min(q, pw)
-        seg_c = (seg_lo + seg_hi) / 2.0 - origin[:, None, :].to(dt)
-        sx = (seg_c[..., 0] - qw / 2.0).round().clamp(0, pw - qw).long()  # (N, S) in the patch
-        sy = (seg_c[..., 1] - qh / 2.0).round().clamp(0, ph - qh).long()
-        ix = torch.arange(qw, device=dev)
-        iy = torch.arange(qh, device=dev)
-        win = ((sy[..., None, None] + iy.view(1, 1, qh, 1)) * pw
-               + sx[..., None, None] + ix.view(1, 1, 1, qw))  # (N, S, qh, qw) flat patch index
+        half = torch.tensor([qw / 2.0, qh / 2.0], dtype=dt, device=dev)
+        top = torch.tensor([pw - qw, ph - qh], dtype=dt, device=dev)
+        # each segment's window (x, y) inside the patch, centred on the segment
+        corner = ((a + b) / 2.0 - origin[:, None, :] - half).round().clamp(min=torch.zeros_like(top), max=top).long()
+        win = (corner[..., 1] * pw + corner[..., 0])[..., None] + _patch_offsets(qh, qw, pw, str(dev))  # (N, S, q²)
     # Geometry relative to each segment window, so the pixel grid is shared.
-    base = (origin[:, None, :] + torch.stack([sx, sy], dim=-1)).to(dt)  # (N, S, 2)
+    base = (origin[:, None, :] + corner).to(dt)  # (N, S, 2)
     dist = torch.sqrt(_segment_dist2(pts, base, qh, qw) + 1e-6)
     cov = (radius_px + 0.5 - dist).clamp(0.0, 1.0)  # (N, S, qh, qw)
     alpha = torch.zeros(n, ph * pw, device=dev, dtype=dt)
@@ -110,22 +114,32 @@ def alpha_patches(
     return alpha.view(n, ph, pw), origin
 
 
+@functools.lru_cache(maxsize=64)
+def _pixel_centres(qh: int, qw: int, dtype: torch.dtype, device: str) -> tuple[torch.Tensor, torch.Tensor]:
+    """x ``(1, 1, 1, qw)`` and y ``(1, 1, qh, 1)`` of the pixel centres of a ``qh × qw`` grid."""
+    gx = (torch.arange(qw, dtype=dtype, device=device) + 0.5).view(1, 1, 1, qw)
+    gy = (torch.arange(qh, dtype=dtype, device=device) + 0.5).view(1, 1, qh, 1)
+    return gx, gy
+
+
 def _segment_dist2(pts: torch.Tensor, base: torch.Tensor, qh: int, qw: int) -> torch.Tensor:
     """Squared distance ``(N, S, qh, qw)`` from each pixel centre of a ``qh × qw`` grid placed at
-    ``base`` ``(N, S, 2)`` to each polyline segment of ``pts`` ``(N, S+1, 2)``."""
-    dt = pts.dtype
-    a = pts[:, :-1, :] - base
-    ab = pts[:, 1:, :] - pts[:, :-1, :]
-    inv_len2 = 1.0 / (ab.pow(2).sum(-1) + 1e-9)
-    gx = (torch.arange(qw, device=pts.device, dtype=dt) + 0.5).view(1, 1, 1, qw)
-    gy = (torch.arange(qh, device=pts.device, dtype=dt) + 0.5).view(1, 1, qh, 1)
-    qx = gx - a[..., 0, None, None]
-    qy = gy - a[..., 1, None, None]
-    abx, aby = ab[..., 0, None, None], ab[..., 1, None, None]
-    t = ((qx * abx + qy * aby) * inv_len2[..., None, None]).clamp(0.0, 1.0)
-    dx = qx - t * abx
-    dy = qy - t * aby
-    return dx * dx + dy * dy
+    ``base`` ``(N, S, 2)`` to each polyline segment of ``pts`` ``(N, S+1, 2)``.
+
+    Written for few tensor operations (fused multiply-adds, the grid cached): a painting's
+    per-bundle time goes to the count of small operations, not to arithmetic."""
+    gx, gy = _pixel_centres(qh, qw, pts.dtype, str(pts.device))
+    start = pts[:, :-1]
+    ab = pts[:, 1:] - start
+    abn = ab / ((ab * ab).sum(-1, keepdim=True) + 1e-9)  # direction over squared length
+    ax, ay = (start - base)[..., None, None].unbind(2)  # (N, S, 1, 1) each
+    abx, aby = ab[..., None, None].unbind(2)
+    nx, ny = abn[..., None, None].unbind(2)
+    qx, qy = gx - ax, gy - ay
+    t = torch.addcmul(qx * nx, qy, ny).clamp(0.0, 1.0)  # where along the segment is nearest
+    dx = torch.addcmul(qx, t, abx, value=-1.0)
+    dy = torch.addcmul(qy, t, aby, value=-1.0)
+    return torch.addcmul(dx * dx, dy, dy)
 
 
 def _direct_coverage(pts: torch.Tensor, origin: torch.Tensor, radius_px: float, ph: int, pw: int) -> torch.Tensor:
@@ -135,13 +149,17 @@ def _direct_coverage(pts: torch.Tensor, origin: torch.Tensor, radius_px: float, 
     return (radius_px + 0.5 - dist).clamp(0.0, 1.0)
 
 
+@functools.lru_cache(maxsize=64)
+def _patch_offsets(ph: int, pw: int, width: int, device: str) -> torch.Tensor:
+    """Flat canvas offsets ``(ph·pw,)`` of a patch's pixels from its top-left pixel."""
+    iy = torch.arange(ph, device=device)[:, None] * width
+    return (iy + torch.arange(pw, device=device)[None, :]).reshape(-1)
+
+
 def patch_index(origin: torch.Tensor, ph: int, pw: int, width: int) -> torch.Tensor:
     """Flat canvas indices ``(N, ph·pw)`` of each patch's pixels."""
-    iy = torch.arange(ph, device=origin.device)
-    ix = torch.arange(pw, device=origin.device)
-    rows = (origin[:, 1, None] + iy[None, :]) * width  # (N, ph)
-    cols = origin[:, 0, None] + ix[None, :]  # (N, pw)
-    return (rows[:, :, None] + cols[:, None, :]).reshape(len(origin), ph * pw)
+    corner = origin[:, 1] * width + origin[:, 0]
+    return corner[:, None] + _patch_offsets(ph, pw, width, str(origin.device))
 
 
 def to_pixels(ctrl: torch.Tensor, width_px: int) -> torch.Tensor:
