@@ -31,6 +31,8 @@ def main() -> None:
     ap.add_argument("--samples", type=int, nargs="+", default=[1])
     ap.add_argument("--policies", nargs="+", default=list(BUNDLED))
     ap.add_argument("--search", nargs="+", default=["l2", "cm-l1"])
+    ap.add_argument("--search-single", type=int, default=0, metavar="N",
+                    help="also time the first search reward one image at a time on the first N images")
     args = ap.parse_args()
     targets = load_folder(args.faces, 128, limit=args.images).float() / 255
     from brushbot.learning.run import MASK_SHORT_SIDE
@@ -42,6 +44,7 @@ def main() -> None:
         for k in args.samples:
             planner = PolicyPlanner.from_name(name, samples=k)
             use = planner.policy.spec.use_mask
+            planner.plan(targets[:1], 10, Brush(), masks=masks[:1] if use else None)  # warm-up, not timed
             t = time.perf_counter()
             per = [planner.plan(targets[i : i + 1], args.strokes, Brush(),
                                 masks=masks[i : i + 1] if use else None).canvas for i in range(len(targets))]
@@ -58,13 +61,26 @@ def main() -> None:
         plan = SearchPlanner(loss=loss).plan(targets, args.strokes, Brush(), masks=masks)
         searched[loss] = (float(mse(plan.canvas, targets).mean()), (time.perf_counter() - t) / len(targets))
         rows.append((f"search {loss} (batch of all images)", *searched[loss]))
+    if args.search_single:
+        loss = args.search[0]
+        n = min(args.search_single, len(targets))
+        t = time.perf_counter()
+        for i in range(n):
+            SearchPlanner(loss=loss).plan(targets[i : i + 1], args.strokes, Brush(), masks=masks[i : i + 1])
+        rows.append((f"search {loss}, one image at a time (first {n})", float("nan"),
+                     (time.perf_counter() - t) / n))
     search_mse, search_s = searched[args.search[0]]
     print(f"torch threads: {torch.get_num_threads()}; {len(targets)} images from {args.faces}, "
           f"{args.strokes} strokes, 128², no tiling")
     print(f"ratios against search {args.search[0]}")
-    print(f"{'planner':52s} {'MSE':>8s} {'× search':>9s} {'s/image':>9s} {'speed-up':>9s}")
+    single = [s for name, _, s in rows if "one image at a time (first" in name]
+    print(f"{'planner':52s} {'MSE':>8s} {'× search':>9s} {'s/image':>9s} {'speed-up':>9s}"
+          + (f" {'vs single':>9s}" if single else ""))
     for name, m, s in rows:
-        print(f"{name:52s} {m:8.5f} {m / search_mse:9.2f} {s:9.3f} {search_s / s:9.0f}")
+        print(f"{name:52s} {m:8.5f} {m / search_mse:9.2f} {s:9.3f} {search_s / s:9.0f}"
+              + (f" {single[0] / s:9.0f}" if single else ""))
+    if single:
+        print("speed-up: against the batched search; vs single: against the search one image at a time")
 
 
 if __name__ == "__main__":

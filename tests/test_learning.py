@@ -182,3 +182,27 @@ def test_cell_suppression_matches_a_plain_loop():
             for c in range(GRID * GRID):
                 if abs(c // GRID - by) <= SUPPRESS and abs(c % GRID - bx) <= SUPPRESS:
                     s[c] = -1e9
+
+
+def test_actor_features_are_its_modules_applied_in_order():
+    """The actor's forward applies its layers as functions (fewer dispatches); it must compute what
+    its ``local`` and ``context`` modules compute, so policy files keep their meaning."""
+    torch.manual_seed(0)
+    actor = Actor(in_ch=10).eval()
+    x = torch.rand(2, 10, 64, 64)
+    feat, ctx = actor._features(x)
+    ref_feat = actor.local(x)
+    assert torch.allclose(feat, ref_feat, atol=1e-6)
+    assert torch.allclose(ctx, actor.context(ref_feat), atol=1e-6)
+
+
+def test_refreshed_observation_equals_a_fresh_one():
+    from brushbot.learning.env import refresh, static_obs
+
+    spec = EnvSpec(use_mask=True)
+    y, m = torch.rand(2, 3, 128, 128), torch.rand(2, 1, 128, 128)
+    st = static_obs(y, spec, m)
+    obs = observe(torch.ones(2, 3, 128, 128), y, torch.zeros(2), spec, static=st)
+    canvas = torch.rand(2, 3, 128, 128)
+    fresh = observe(canvas, y, torch.full((2,), 7), spec, static=st)
+    assert torch.equal(refresh(obs, canvas, 7, spec), fresh)

@@ -70,6 +70,15 @@ def observe(canvas: torch.Tensor, target: torch.Tensor, step: torch.Tensor, spec
     return torch.cat([downsample(canvas, s), static.target, t, static.rest], dim=1)
 
 
+def refresh(obs: torch.Tensor, canvas: torch.Tensor, step: int, spec: EnvSpec) -> torch.Tensor:
+    """Update an observation from :func:`observe` in place for the next step of a painting: only
+    the canvas and step channels change (no new tensor per step when painting, where a step's
+    time goes to the number of operations)."""
+    obs[:, 0:3] = downsample(canvas, spec.obs_size)
+    obs[:, 6].fill_(torch.tensor(float(step)) / spec.max_steps)  # float32 division, as observe does
+    return obs
+
+
 @dataclass
 class StaticObs:
     target: torch.Tensor  # (B, 3, obs, obs)

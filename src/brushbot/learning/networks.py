@@ -135,6 +135,21 @@ class Actor(nn.Module):
                                   nn.Linear(192, 6))
         self.to(memory_format=torch.channels_last)
 
+    def _features(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The ``local`` and ``context`` stacks, layer by layer as functions of their parameters:
+        the same arithmetic as calling the modules, without ~20 module dispatches per step, which
+        at one painting of 64² are a tenth of the actor's time (measured)."""
+        c0, n0, _, c1, n1, _, c2, _ = self.local
+        x = F.leaky_relu_(F.group_norm(F.conv2d(x, c0.weight, c0.bias, 2, 1), n0.num_groups, n0.weight, n0.bias,
+                                       n0.eps), 0.2)
+        x = F.leaky_relu_(F.group_norm(F.conv2d(x, c1.weight, c1.bias, 2, 1), n1.num_groups, n1.weight, n1.bias,
+                                       n1.eps), 0.2)
+        feat = F.leaky_relu_(F.conv2d(x, c2.weight, c2.bias, 1, 1), 0.2)
+        d0, _, d1, _, _, _, lin, _ = self.context
+        y = F.leaky_relu_(F.conv2d(feat, d0.weight, d0.bias, 2, 1), 0.2)
+        y = F.leaky_relu_(F.conv2d(y, d1.weight, d1.bias, 2, 1), 0.2)
+        return feat, F.leaky_relu_(F.linear(y.mean((2, 3)), lin.weight, lin.bias), 0.2)
+
     def error_map(self, obs: torch.Tensor) -> torch.Tensor:
         err = (obs[:, 0:3] - obs[:, 3:6]).abs().mean(1, keepdim=True)
         if self.in_ch > 9:
@@ -149,14 +164,16 @@ class Actor(nn.Module):
         k = self.strokes
         cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=self.sharpness)
         x = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
-        feat = self.local(x)
+        feat, ctx = self._features(x)  # (B, 2w, g, g), (B, 128)
         g = feat.shape[-1]
-        ctx = self.context(feat)  # (B, 128)
         if g != GRID:
             raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
         local = neighbourhoods(feat, cells)  # (B, k, 2w·9)
         slot = torch.eye(k, device=obs.device).expand(b, k, k)
-        logits = self.head(torch.cat([local, ctx[:, None].expand(b, k, -1), slot], -1))
+        h1, _, h2 = self.head
+        hidden = F.leaky_relu_(F.linear(torch.cat([local, ctx[:, None].expand(b, k, -1), slot], -1),
+                                        h1.weight, h1.bias), 0.2)
+        logits = F.linear(hidden, h2.weight, h2.bias)
         raw = torch.sigmoid(logits)
         centre = _cell_centres(g, str(obs.device))[cells]  # (B, k, 2)
         start = (centre + (raw[..., :2] - 0.5) * (2 * REACH_CELLS / g)).clamp(0.0, 1.0)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 
 from brushbot.learning.actions import decode
-from brushbot.learning.env import EnvSpec, observe, static_obs
+from brushbot.learning.env import EnvSpec, observe, refresh, static_obs
 from brushbot.learning.networks import Actor
 from brushbot.objectives.losses import image_loss
 from brushbot.render.fitted import composite_fitted
@@ -39,10 +39,16 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     ms = None if masks is None else (masks.repeat_interleave(samples, 0) if many else masks)
     static = static_obs(ys, spec, ms)
     pick = torch.arange(b, device=targets.device)
+    obs = None
     for t in range(steps):
-        step = torch.full((len(ys),), min(t, spec.max_steps - 1), device=targets.device)
+        step = min(t, spec.max_steps - 1)
         now = canvas.repeat_interleave(samples, 0) if many else canvas
-        action = actor(observe(now, ys, step, spec, static=static), generator=gen)
+        if obs is None:  # built once, in the actor's memory layout, then refreshed in place
+            step0 = torch.full((len(ys),), step, device=targets.device)
+            obs = observe(now, ys, step0, spec, static=static).contiguous(memory_format=torch.channels_last)
+        else:
+            refresh(obs, now, step, spec)
+        action = actor(obs, generator=gen)
         ctrl = decode(action, spec.brush)
         canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)
         if many:
