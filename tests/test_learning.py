@@ -206,3 +206,18 @@ def test_refreshed_observation_equals_a_fresh_one():
     canvas = torch.rand(2, 3, 128, 128)
     fresh = observe(canvas, y, torch.full((2,), 7), spec, static=st)
     assert torch.equal(refresh(obs, canvas, 7, spec), fresh)
+
+
+def test_finishing_sharpness_changes_only_the_second_half():
+    from brushbot.learning.rollout import finish_sharpness
+
+    torch.manual_seed(0)
+    spec = EnvSpec(max_steps=4)
+    actor = Actor(in_ch=spec.actor_channels)
+    y = torch.rand(2, 3, 64, 64)
+    plain, _, _ = rollout(actor, y, spec, seed=1)
+    soft, _, _ = rollout(actor, y, spec, seed=1, finish=0.0)
+    half = spec.max_steps // 2 * spec.strokes_per_step
+    assert torch.equal(plain[:, :half], soft[:, :half])
+    assert not torch.equal(plain[:, half:], soft[:, half:])
+    assert finish_sharpness(spec) is None and finish_sharpness(EnvSpec(use_mask=True)) == 1.0

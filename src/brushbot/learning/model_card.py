@@ -18,7 +18,7 @@ import torch
 from brushbot.core.atomic import write_text
 from brushbot.learning.data import load_folder
 from brushbot.learning.policy_file import load_policy
-from brushbot.learning.rollout import rollout
+from brushbot.learning.rollout import finish_sharpness, rollout
 from brushbot.objectives.losses import mse
 
 STROKES = (10, 30, 100, 200)
@@ -27,7 +27,8 @@ LICENCE = ("Trained on `faces/train` of the developers' data folder: CelebA-deri
            "check the CelebA terms before any other use.")
 
 
-def measure(policy_path: Path, val: Path, images: int) -> tuple[dict[int, float], float]:
+def measure(policy_path: Path, val: Path, images: int,
+            finish: float | None = None) -> tuple[dict[int, float], float]:
     pol = load_policy(policy_path)
     targets = load_folder(val, 128, limit=images).float() / 255
     masks = None
@@ -45,7 +46,7 @@ def measure(policy_path: Path, val: Path, images: int) -> tuple[dict[int, float]
             out[want[step]] = float(mse(canvas, targets).mean())
 
     start = time.perf_counter()
-    rollout(pol.actor, targets, pol.spec, steps=max(want), on_step=record, masks=masks)
+    rollout(pol.actor, targets, pol.spec, steps=max(want), on_step=record, masks=masks, finish=finish)
     return out, time.perf_counter() - start
 
 
@@ -69,6 +70,8 @@ def main() -> None:
     args = ap.parse_args()
     pol = load_policy(args.policy)
     scores, seconds = measure(args.policy, args.val, args.images)
+    finish = finish_sharpness(pol.spec)
+    painted = measure(args.policy, args.val, args.images, finish)[0] if finish is not None else None
     s = run_summary(args.run)
     size_mb = args.policy.stat().st_size / 1e6
     lines = [
@@ -95,6 +98,8 @@ def main() -> None:
         "| strokes | " + " | ".join(str(n) for n in STROKES) + " |",
         "|---|" + "---|" * len(STROKES),
         "| MSE | " + " | ".join(f"{scores.get(n, float('nan')):.4f}" for n in STROKES) + " |",
+        *([f"| MSE as `brushbot paint` paints (cell-choice sharpness {finish:g} in the finishing half) | "
+           + " | ".join(f"{painted.get(n, float('nan')):.4f}" for n in STROKES) + " |"] if painted else []),
         "",
         f"Painting all {args.images} images to 200 strokes took {seconds:.1f} s in one batch "
         f"({seconds / args.images * 1000:.0f} ms per painting) on {torch.get_num_threads()} CPU threads.",

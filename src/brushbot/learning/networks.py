@@ -157,12 +157,14 @@ class Actor(nn.Module):
         return err
 
     def forward(self, obs: torch.Tensor, with_logits: bool = False,
-                generator: torch.Generator | None = None):
+                generator: torch.Generator | None = None, sharpness: float | None = None):
         """Actions ``(B, k, 6)``; with ``with_logits`` also the head's pre-sigmoid outputs, which the
-        trainer keeps small so the sigmoids do not saturate (a saturated actor stops learning)."""
+        trainer keeps small so the sigmoids do not saturate (a saturated actor stops learning).
+        ``sharpness`` overrides the trained cell-choice sharpness (a paint-time setting)."""
         b = obs.shape[0]
         k = self.strokes
-        cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=self.sharpness)
+        s = self.sharpness if sharpness is None else sharpness
+        cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=s)
         x = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
         feat, ctx = self._features(x)  # (B, 2w, g, g), (B, 128)
         g = feat.shape[-1]

@@ -11,12 +11,25 @@ from brushbot.objectives.losses import image_loss
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank
 
+#: Cell-choice sharpness for the second half of the trained horizon, for policies that observe
+#: the content mask. Their error map is mask-weighted, and with the trained sharpness (2) the
+#: finishing strokes keep crowding the subject; a softer choice there paints the rest too.
+#: Measured on the first 200 faces/val images (docs/TRAINING.md): MSE at 200 strokes cm-l1
+#: 0.0168 → 0.0154, cm-l2 0.0151 → 0.0139, mask-weighted MSE no worse, the first 100 strokes
+#: unchanged; for l1 and l2 it is worse (0.0149 → 0.0154, 0.0112 → 0.0117), so they keep theirs.
+MASKED_FINISH_SHARPNESS = 1.0
+
+
+def finish_sharpness(spec: EnvSpec) -> float | None:
+    """The paint-time sharpness of the finishing half for a policy (None: the trained one)."""
+    return MASKED_FINISH_SHARPNESS if spec.use_mask else None
+
 
 @torch.no_grad()
 def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | None = None,
             canvas: torch.Tensor | None = None, on_step=None, seed: int = 0,
-            masks: torch.Tensor | None = None, samples: int = 1,
-            select_loss: str = "l2") -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+            masks: torch.Tensor | None = None, samples: int = 1, select_loss: str = "l2",
+            finish: float | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Paint ``targets`` ``(B, 3, H, W)`` (square) for ``steps`` bundles.
 
     Returns control points ``(B, steps·k, 3, 2)`` in canvas units, their colours ``(B, steps·k, 3)``
@@ -26,6 +39,9 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
 
     With ``samples`` > 1 every bundle is painted that many ways (the actor's cell choice is
     random) and the one that lowers ``select_loss`` most is kept: slower, better paintings.
+
+    ``finish`` is the cell-choice sharpness from half the trained horizon on (None: the trained
+    sharpness throughout; :func:`finish_sharpness` gives what ``brushbot paint`` uses).
     """
     gen = torch.Generator(device=targets.device).manual_seed(seed)
     was_training = actor.training
@@ -48,7 +64,8 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
             obs = observe(now, ys, step0, spec, static=static).contiguous(memory_format=torch.channels_last)
         else:
             refresh(obs, now, step, spec)
-        action = actor(obs, generator=gen)
+        late = finish is not None and t >= spec.max_steps // 2
+        action = actor(obs, generator=gen, sharpness=finish if late else None)
         ctrl = decode(action, spec.brush)
         canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)
         if many:

@@ -11,7 +11,7 @@ import torch.nn.functional as F
 from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
 from brushbot.learning.policy_file import LoadedPolicy, load_policy
-from brushbot.learning.rollout import rollout
+from brushbot.learning.rollout import finish_sharpness, rollout
 from brushbot.objectives.losses import PIXEL_LOSSES, uses_mask
 from brushbot.planners.base import Plan, Progress
 from brushbot.render.raster import blank
@@ -90,7 +90,7 @@ class PolicyPlanner:
         with torch.inference_mode():
             ctrl, rgb, final = rollout(self.policy.actor, targets, spec, steps=steps, canvas=start,
                                        on_step=on_step, masks=masks, seed=self.seed, samples=self.samples,
-                                       select_loss=self._selection_loss(masks))
+                                       select_loss=self._selection_loss(masks), finish=finish_sharpness(spec))
         ctrl, rgb = ctrl[:, :strokes], rgb[:, :strokes]
         scale = side / w  # policy canvas units → this canvas's units (width = 1)
         ctrl = ctrl * scale
