@@ -221,3 +221,12 @@ def test_finishing_sharpness_changes_only_the_second_half():
     assert torch.equal(plain[:, :half], soft[:, :half])
     assert not torch.equal(plain[:, half:], soft[:, half:])
     assert finish_sharpness(spec) is None and finish_sharpness(EnvSpec(use_mask=True)) == 1.0
+
+
+def test_training_can_use_the_finishing_sharpness():
+    t = make_trainer(tiny_config(finish_sharpness=1.0))
+    s = t._sharpness(torch.tensor([0, 1, 2, 3]))
+    assert s.shape == (4, 1, 1) and s.flatten().tolist() == [2.0, 2.0, 1.0, 1.0]
+    assert make_trainer(tiny_config())._sharpness(torch.tensor([3])) is None
+    t.train(max_updates=3)  # collects and updates with per-painting sharpness
+    assert t.updates == 3

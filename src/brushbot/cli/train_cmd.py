@@ -43,6 +43,9 @@ def train(
                                       help="Updates before the critic's gradient joins the actor's (fine-tunes: 300)."),
     lr_actor: float = typer.Option(2e-4, "--lr-actor", min=0.0,
                                    help="Actor learning rate (fine-tuning a converged policy: 5e-5)."),
+    finish_sharpness: float = typer.Option(None, "--finish-sharpness", min=0.0,
+                                           help="Cell-choice sharpness in the second half of each painting "
+                                                "(default: the trained 2 throughout)."),
     improve_samples: int = typer.Option(0, "--improve-samples", min=0, max=256,
                                         help="Also pull each actor stroke towards the best of this many exactly "
                                              "scored variations of it (local search; 0 = off)."),
@@ -61,7 +64,8 @@ def train(
         raise InputError("--device cuda: no CUDA device is available here")
     cfg = TrainConfig(reward=reward, seed=seed, device=device, envs=envs, batch=batch, val_every=val_every,
                       val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200),
-                      critic_warmup=critic_warmup, improve_samples=improve_samples, lr_actor=lr_actor)
+                      critic_warmup=critic_warmup, improve_samples=improve_samples, lr_actor=lr_actor,
+                      finish_sharpness=finish_sharpness)
     with progress_bar("preparing") as update:
         def status(what: str, i: int, n: int) -> None:
             update(i, n, description=what)

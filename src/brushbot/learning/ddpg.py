@@ -72,6 +72,9 @@ class TrainConfig:
     for the actor (local-search policy improvement, see learning/improve.py). 0 = off."""
     improve_weight: float = 10.0
     """Weight of that regression in the actor loss."""
+    finish_sharpness: float | None = None
+    """Cell-choice sharpness from half the horizon on, in training as at paint time (None: the
+    trained sharpness throughout; see learning/rollout.py: finish_sharpness)."""
     width: int = 16
     """Base channel count of the networks."""
     val_every: int = 500
@@ -152,6 +155,14 @@ class Trainer:
     def _scaled_reward(self, c0, c1, y, m) -> torch.Tensor:
         return self.objective.reward(c0, c1, y, m) * self.reward_scale
 
+    def _sharpness(self, step: torch.Tensor) -> torch.Tensor | None:
+        """Per-painting cell-choice sharpness ``(B, 1, 1)`` for these steps, or None (trained)."""
+        late = self.cfg.finish_sharpness
+        if late is None:
+            return None
+        s = torch.where(step >= self.cfg.max_steps // 2, late, self.actor.sharpness)
+        return s.float().view(-1, 1, 1)
+
     @torch.no_grad()
     def collect(self) -> None:
         """Advance every parallel painting by one bundle with exploration noise."""
@@ -159,7 +170,8 @@ class Trainer:
         y, m = self._targets(self.env_target)
         step = torch.full((c.envs,), self.env_t)
         self.actor.eval()
-        a = self.actor(observe(self.env_canvas, y, step, self.spec, m), generator=self.gen)
+        a = self.actor(observe(self.env_canvas, y, step, self.spec, m), generator=self.gen,
+                       sharpness=self._sharpness(step))
         self.actor.train()
         a = (a + c.noise * torch.randn(a.shape, generator=self.gen)).clamp(0, 1)
         new = transition(self.env_canvas, y, a, self.spec)
@@ -176,7 +188,8 @@ class Trainer:
         c0, c1, idx, t, a = self.buffer.sample(c.batch, self.gen)
         y, m = self._targets(idx)
         with torch.no_grad():  # critic target: γ · (r' + V'(s', π'(s'))) unless the episode ended
-            a1 = self.actor_t(observe(c1, y, t + 1, self.spec, m), generator=self.gen)
+            a1 = self.actor_t(observe(c1, y, t + 1, self.spec, m), generator=self.gen,
+                              sharpness=self._sharpness(t + 1))
             c2 = transition(c1, y, a1, self.spec)
             q_next = (self.critic_t(critic_input(c1, c2, y, t + 2, self.spec, m))
                       + self._scaled_reward(c1, c2, y, m))
@@ -189,7 +202,8 @@ class Trainer:
         self.opt_c.step()
 
         # actor: maximise r(s, π(s)) + V(s, trans(s, π(s))) through renderer, reward and critic
-        a_pi, logits = self.actor(observe(c0, y, t, self.spec, m), with_logits=True, generator=self.gen)
+        a_pi, logits = self.actor(observe(c0, y, t, self.spec, m), with_logits=True, generator=self.gen,
+                                  sharpness=self._sharpness(t))
         c1_pi = transition(c0, y, a_pi, self.spec)
         r_pi = self._scaled_reward(c0, c1_pi, y, m)
         q_pi = r_pi
@@ -247,7 +261,8 @@ class Trainer:
             if step in want:
                 out[f"val_mse_{want[step]}"] = float(mse(canvas, self.val).mean())
 
-        rollout(self.actor, self.val, self.spec, steps=max(want), on_step=record, masks=self.val_masks)
+        rollout(self.actor, self.val, self.spec, steps=max(want), on_step=record, masks=self.val_masks,
+                finish=self.cfg.finish_sharpness)
         return out
 
     # --- the loop ----------------------------------------------------------------------------

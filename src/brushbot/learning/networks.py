@@ -52,12 +52,14 @@ def _neighbour_table(grid: int, suppress: int, device: str) -> torch.Tensor:
 
 
 def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = SUPPRESS,
-                 generator: torch.Generator | None = None, sharpness: float = 2.0) -> torch.Tensor:
+                 generator: torch.Generator | None = None,
+                 sharpness: float | torch.Tensor = 2.0) -> torch.Tensor:
     """``k`` distinct cells of an error map ``(B, 1, H, W)`` → ``(B, k)`` flat cell indices.
 
     Cells are drawn with probability ∝ error^sharpness (Gumbel top-k, so distinct), after
     suppressing the neighbours of each pick; always taking the very worst cells made the agent
     repaint one spot it could not fix. Not differentiable (the learned offsets are).
+    ``sharpness`` may differ per map: a tensor ``(B, 1, 1)``.
     """
     f = error.shape[-1] // grid
     e = (F.avg_pool2d(error, f) if f * grid == error.shape[-1] else F.adaptive_avg_pool2d(error, grid))[:, 0]
@@ -157,7 +159,7 @@ class Actor(nn.Module):
         return err
 
     def forward(self, obs: torch.Tensor, with_logits: bool = False,
-                generator: torch.Generator | None = None, sharpness: float | None = None):
+                generator: torch.Generator | None = None, sharpness: float | torch.Tensor | None = None):
         """Actions ``(B, k, 6)``; with ``with_logits`` also the head's pre-sigmoid outputs, which the
         trainer keeps small so the sigmoids do not saturate (a saturated actor stops learning).
         ``sharpness`` overrides the trained cell-choice sharpness (a paint-time setting)."""
