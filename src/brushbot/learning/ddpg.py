@@ -16,12 +16,14 @@ from dataclasses import asdict, dataclass, field
 import torch
 import torch.nn.functional as F
 
+from brushbot.agent.actor import Actor
+from brushbot.agent.observation import EnvSpec, observe
+from brushbot.agent.rollout import rollout
 from brushbot.core.brush import Brush
-from brushbot.learning.env import EnvSpec, Objective, critic_input, observe, transition
+from brushbot.learning.critic import Critic
+from brushbot.learning.env import Objective, critic_input, transition
 from brushbot.learning.improve import improved_actions
-from brushbot.learning.networks import Actor, Critic
 from brushbot.learning.replay import ReplayBuffer
-from brushbot.learning.rollout import rollout
 from brushbot.objectives.discriminator import Discriminator, discriminator_step
 from brushbot.objectives.losses import mse, uses_mask
 from brushbot.render.raster import blank
@@ -74,7 +76,7 @@ class TrainConfig:
     """Weight of that regression in the actor loss."""
     finish_sharpness: float | None = None
     """Cell-choice sharpness from half the horizon on, in training as at paint time (None: the
-    trained sharpness throughout; see learning/rollout.py: finish_sharpness)."""
+    trained sharpness throughout; see agent/rollout.py: finish_sharpness)."""
     width: int = 16
     """Base channel count of the networks."""
     val_every: int = 500

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import torch
 
+from brushbot.agent.actions import decode
 from brushbot.core.brush import Brush
-from brushbot.learning.actions import decode
 from brushbot.planners.scoring import stroke_gains
 
 #: Perturbation scale per action number: start x, y (canvas units), direction (turns), length,

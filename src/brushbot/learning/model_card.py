@@ -15,10 +15,10 @@ from pathlib import Path
 
 import torch
 
+from brushbot.agent.policy_file import load_policy
+from brushbot.agent.rollout import finish_sharpness, rollout
 from brushbot.core.atomic import write_text
 from brushbot.learning.data import load_folder
-from brushbot.learning.policy_file import load_policy
-from brushbot.learning.rollout import finish_sharpness, rollout
 from brushbot.objectives.losses import mse
 
 STROKES = (10, 30, 100, 200)
@@ -33,7 +33,7 @@ def measure(policy_path: Path, val: Path, images: int,
     targets = load_folder(val, 128, limit=images).float() / 255
     masks = None
     if pol.spec.use_mask:
-        from brushbot.learning.run import MASK_SHORT_SIDE
+        from brushbot.agent.observation import MASK_SHORT_SIDE
         from brushbot.perception.content_mask import content_masks
 
         masks = content_masks(targets, short_side=MASK_SHORT_SIDE)

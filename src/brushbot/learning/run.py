@@ -15,15 +15,13 @@ from pathlib import Path
 import torch
 
 from brushbot import __version__
+from brushbot.agent.observation import MASK_SHORT_SIDE
+from brushbot.agent.policy_file import save_policy
 from brushbot.core.atomic import atomic_path
 from brushbot.core.errors import InputError
 from brushbot.learning.data import load_folder
 from brushbot.learning.ddpg import TrainConfig, Trainer
-from brushbot.learning.policy_file import save_policy
 from brushbot.objectives.losses import uses_mask
-
-#: Masks for training are computed with VGG seeing 128 px (3× cheaper than 224; see perception).
-MASK_SHORT_SIDE = 128
 
 LOG_FIELDS = ["updates", "env_steps", "seconds", "reward", "critic_loss", "actor_q", "d_loss", "lift",
               "val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"]

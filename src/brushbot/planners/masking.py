@@ -18,7 +18,7 @@ def needs_mask(planner: object, reward: str | None) -> bool:
 def photo_mask(image: np.ndarray) -> np.ndarray:
     """The VGG content mask of the whole working photo, as the policies saw it in training; tiles
     take their crop of it (importance relative to the whole picture)."""
-    from brushbot.learning.run import MASK_SHORT_SIDE
+    from brushbot.agent.observation import MASK_SHORT_SIDE
     from brushbot.perception.content_mask import content_mask
 
     return content_mask(image, image.shape[:2], precision="auto", short_side=MASK_SHORT_SIDE)

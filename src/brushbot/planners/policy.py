@@ -8,10 +8,10 @@ from pathlib import Path
 import torch
 import torch.nn.functional as F
 
+from brushbot.agent.policy_file import LoadedPolicy, load_policy
+from brushbot.agent.rollout import finish_sharpness, rollout
 from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
-from brushbot.learning.policy_file import LoadedPolicy, load_policy
-from brushbot.learning.rollout import finish_sharpness, rollout
 from brushbot.objectives.losses import PIXEL_LOSSES, uses_mask
 from brushbot.planners.base import Plan, Progress
 from brushbot.render.raster import blank
@@ -65,7 +65,7 @@ class PolicyPlanner:
         white paper; strokes that land only on the padding are dropped."""
         spec = self.policy.spec
         if spec.use_mask and masks is None:
-            from brushbot.learning.run import MASK_SHORT_SIDE
+            from brushbot.agent.observation import MASK_SHORT_SIDE
             from brushbot.perception.content_mask import content_masks
 
             masks = content_masks(targets, short_side=MASK_SHORT_SIDE)

@@ -1,8 +1,9 @@
-"""Actor and critic: small convolutional networks sized for two CPU cores.
+"""The actor: a small convolutional network sized for two CPU cores, and its structured choice of
+where each stroke starts.
 
-LearningToPaint used ResNet-18s at 128²; here both networks see a 64² observation and have well
-under 1 M parameters, which keeps a training update at a few tens of milliseconds on a laptop CPU
-while still seeing each stroke (3 px wide at 64²).
+LearningToPaint used ResNet-18s at 128²; here actor and critic (``learning/critic.py``) see a 64²
+observation and have well under 1 M parameters, which keeps a training update at a few tens of
+milliseconds on a laptop CPU while still seeing each stroke (3 px wide at 64²).
 """
 
 from __future__ import annotations
@@ -19,19 +20,6 @@ def coord_channels(batch: int, size: int, device: torch.device | str = "cpu") ->
     r = torch.linspace(0.0, 1.0, size, device=device)
     yy, xx = torch.meshgrid(r, r, indexing="ij")
     return torch.stack([xx, yy]).expand(batch, 2, size, size)
-
-
-def _trunk(in_ch: int, width: int, norm: bool) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    ch = in_ch
-    for mult in (1, 2, 4, 8):
-        out = width * mult
-        layers.append(nn.Conv2d(ch, out, 4, stride=2, padding=1))
-        if norm:
-            layers.append(nn.GroupNorm(8, out))
-        layers.append(nn.LeakyReLU(0.2, inplace=True))
-        ch = out
-    return nn.Sequential(*layers)
 
 
 #: The actor picks stroke locations on a grid of this many cells per side (4 px cells at 64²).
@@ -183,24 +171,3 @@ class Actor(nn.Module):
         start = (centre + (raw[..., :2] - 0.5) * (2 * REACH_CELLS / g)).clamp(0.0, 1.0)
         action = torch.cat([start, raw[..., 2:]], -1)
         return (action, logits) if with_logits else action
-
-
-class Critic(nn.Module):
-    """(canvas before, canvas after, target, step, coords: 12 × 64²) → value of what follows.
-
-    As in LearningToPaint the critic scores the state after the action; the immediate reward is
-    added outside, computed exactly through the renderer.
-    """
-
-    def __init__(self, width: int = 16, obs_size: int = 64, in_ch: int = 12) -> None:
-        super().__init__()
-        self.trunk = _trunk(in_ch, width, norm=False)
-        feat = width * 8 * (obs_size // 16) ** 2
-        self.head = nn.Sequential(nn.Flatten(), nn.Linear(feat, 256), nn.LeakyReLU(0.2, inplace=True),
-                                  nn.Linear(256, 1))
-
-        self.to(memory_format=torch.channels_last)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = x.contiguous(memory_format=torch.channels_last)
-        return self.head(self.trunk(x)).squeeze(-1)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import torch
 
-from brushbot.learning.actions import decode
-from brushbot.learning.env import EnvSpec, observe, refresh, static_obs
-from brushbot.learning.networks import Actor
+from brushbot.agent.actions import decode
+from brushbot.agent.actor import Actor
+from brushbot.agent.observation import EnvSpec, observe, refresh, static_obs
 from brushbot.objectives.losses import image_loss
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank

@@ -7,11 +7,11 @@ from typing import Any
 
 import torch
 
+from brushbot.agent.actor import Actor
+from brushbot.agent.observation import EnvSpec
 from brushbot.core.atomic import atomic_path
 from brushbot.core.brush import Brush
 from brushbot.core.errors import FormatError, InputError
-from brushbot.learning.env import EnvSpec
-from brushbot.learning.networks import Actor
 
 FORMAT = "brushbot.policy"
 VERSION = 1

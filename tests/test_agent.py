@@ -1,0 +1,112 @@
+"""The trained painter's paint-time pieces: stroke decoding, cell choice, actor, observations,
+rollout."""
+
+import torch
+
+from brushbot.agent.actions import decode, shorten
+from brushbot.agent.actor import Actor, select_cells
+from brushbot.agent.observation import EnvSpec, observe
+from brushbot.agent.rollout import rollout
+from brushbot.core.brush import Brush
+from brushbot.core.geometry import arc_length
+
+
+def test_decoded_actions_are_strokes_a_brush_can_make():
+    brush = Brush()
+    a = torch.rand(500, 6, generator=torch.Generator().manual_seed(0))
+    ctrl = decode(a, brush)
+    assert ctrl.shape == (500, 3, 2)
+    assert (arc_length(ctrl.numpy().astype("float64")) <= brush.max_length + 2e-3).all()
+    assert (ctrl[:, 0] >= 0).all() and (ctrl[:, 0] <= 1).all()
+
+
+def test_torch_shortening_matches_the_core_geometry():
+    from brushbot.core.geometry import shorten as np_shorten
+
+    ctrl = torch.tensor([[[0.0, 0.0], [1.5, 0.0], [0.0, 1.0]]], dtype=torch.float64)
+    a = shorten(ctrl, 0.5).numpy()
+    b = np_shorten(ctrl.numpy(), 0.5)
+    assert abs(arc_length(a)[0] - 0.5) < 5e-3 and abs(arc_length(b)[0] - 0.5) < 1e-3
+
+
+def test_cell_choice_is_distinct_and_follows_the_error():
+    err = torch.zeros(2, 1, 64, 64)
+    err[:, :, :16, :16] = 1.0  # only the top-left quarter is wrong
+    cells = select_cells(err, 5, generator=torch.Generator().manual_seed(0))
+    assert cells.shape == (2, 5)
+    for row in cells:
+        assert len(set(row.tolist())) == 5
+    rows, cols = cells // 16, cells % 16
+    assert (rows < 4).float().mean() > 0.5 and (cols < 4).float().mean() > 0.5
+
+
+def test_cell_neighbourhoods_match_unfold():
+    import torch.nn.functional as F
+
+    from brushbot.agent.actor import neighbourhoods
+
+    feat = torch.randn(3, 8, 16, 16)
+    cells = torch.tensor([[0, 15, 240, 255, 17]] * 3)
+    patches = F.unfold(F.pad(feat, (1, 1, 1, 1)), 3).view(3, -1, 256)
+    ref = patches.gather(2, cells[:, None, :].expand(-1, patches.shape[1], -1)).transpose(1, 2)
+    assert torch.equal(neighbourhoods(feat, cells), ref)
+
+
+def test_cell_suppression_matches_a_plain_loop():
+    """The cached neighbour table suppresses exactly the cells within SUPPRESS of each pick."""
+    from brushbot.agent.actor import GRID, SUPPRESS
+
+    err = torch.rand(3, 1, 64, 64)
+    got = select_cells(err, 5, generator=torch.Generator().manual_seed(4))
+    # reference: same Gumbel scores, neighbours masked cell by cell
+    e = torch.nn.functional.avg_pool2d(err, 64 // GRID)[:, 0]
+    u = torch.rand(e.shape, generator=torch.Generator().manual_seed(4)).clamp(1e-9, 1 - 1e-9)
+    score = (2.0 * torch.log(e.clamp_min(1e-6)) - torch.log(-torch.log(u))).reshape(3, -1).tolist()
+    for b in range(3):
+        s = score[b]
+        for i in range(5):
+            best = max(range(GRID * GRID), key=lambda c: s[c])
+            assert got[b, i].item() == best
+            by, bx = divmod(best, GRID)
+            for c in range(GRID * GRID):
+                if abs(c // GRID - by) <= SUPPRESS and abs(c % GRID - bx) <= SUPPRESS:
+                    s[c] = -1e9
+
+
+def test_actor_features_are_its_modules_applied_in_order():
+    """The actor's forward applies its layers as functions (fewer dispatches); it must compute what
+    its ``local`` and ``context`` modules compute, so policy files keep their meaning."""
+    torch.manual_seed(0)
+    actor = Actor(in_ch=10).eval()
+    x = torch.rand(2, 10, 64, 64)
+    feat, ctx = actor._features(x)
+    ref_feat = actor.local(x)
+    assert torch.allclose(feat, ref_feat, atol=1e-6)
+    assert torch.allclose(ctx, actor.context(ref_feat), atol=1e-6)
+
+
+def test_refreshed_observation_equals_a_fresh_one():
+    from brushbot.agent.observation import refresh, static_obs
+
+    spec = EnvSpec(use_mask=True)
+    y, m = torch.rand(2, 3, 128, 128), torch.rand(2, 1, 128, 128)
+    st = static_obs(y, spec, m)
+    obs = observe(torch.ones(2, 3, 128, 128), y, torch.zeros(2), spec, static=st)
+    canvas = torch.rand(2, 3, 128, 128)
+    fresh = observe(canvas, y, torch.full((2,), 7), spec, static=st)
+    assert torch.equal(refresh(obs, canvas, 7, spec), fresh)
+
+
+def test_finishing_sharpness_changes_only_the_second_half():
+    from brushbot.agent.rollout import finish_sharpness
+
+    torch.manual_seed(0)
+    spec = EnvSpec(max_steps=4)
+    actor = Actor(in_ch=spec.actor_channels)
+    y = torch.rand(2, 3, 64, 64)
+    plain, _, _ = rollout(actor, y, spec, seed=1)
+    soft, _, _ = rollout(actor, y, spec, seed=1, finish=0.0)
+    half = spec.max_steps // 2 * spec.strokes_per_step
+    assert torch.equal(plain[:, :half], soft[:, :half])
+    assert not torch.equal(plain[:, half:], soft[:, half:])
+    assert finish_sharpness(spec) is None and finish_sharpness(EnvSpec(use_mask=True)) == 1.0
