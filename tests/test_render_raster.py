@@ -105,3 +105,23 @@ def test_fitted_compositing_in_place_matches_the_differentiable_path():
     assert torch.allclose(rgb_fast, rgb_slow.detach(), atol=1e-6)
     assert not torch.equal(fast, start)  # it painted something, and left its input alone
     assert torch.equal(start, before)
+
+
+def test_gradients_still_flow_after_painting_in_inference_mode():
+    """Cached constant tensors first built under inference mode (painting) must not break
+    autograd later in the same process (training, refinement)."""
+    from brushbot.render.cache import cached_tensors
+
+    @cached_tensors()
+    def ramp(n: int) -> torch.Tensor:
+        return torch.arange(float(n))
+
+    with torch.inference_mode():
+        ramp(7)
+        composite(blank(1, 40, 40), torch.rand(1, 2, 3, 2), torch.rand(1, 2, 3), Brush())
+    x = torch.ones(7, requires_grad=True)
+    (ramp(7) * x).sum().backward()
+    assert torch.equal(x.grad, torch.arange(7.0))
+    ctrl = torch.rand(1, 2, 3, 2, requires_grad=True)
+    composite(blank(1, 40, 40), ctrl, torch.rand(1, 2, 3), Brush()).sum().backward()
+    assert ctrl.grad is not None and torch.isfinite(ctrl.grad).all()

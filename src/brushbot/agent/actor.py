@@ -8,11 +8,11 @@ milliseconds on a laptop CPU while still seeing each stroke (3 px wide at 64²).
 
 from __future__ import annotations
 
-import functools
-
 import torch
 import torch.nn.functional as F
 from torch import nn
+
+from brushbot.render.cache import cached_tensors
 
 
 def coord_channels(batch: int, size: int, device: torch.device | str = "cpu") -> torch.Tensor:
@@ -30,7 +30,7 @@ SUPPRESS = 1
 REACH_CELLS = 3.0
 
 
-@functools.lru_cache(maxsize=8)
+@cached_tensors(maxsize=8)
 def _neighbour_table(grid: int, suppress: int, device: str) -> torch.Tensor:
     """``(g², g²)`` booleans: row i marks the cells within ``suppress`` of cell i (itself too)."""
     yy, xx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
@@ -65,7 +65,7 @@ def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = 
     return torch.stack(picks, dim=1)
 
 
-@functools.lru_cache(maxsize=8)
+@cached_tensors(maxsize=8)
 def _window_table(grid: int, device: str) -> torch.Tensor:
     """``(g², 9)`` flat indices, in the zero-padded ``(g + 2)²`` grid, of each cell's 3×3
     neighbourhood (row-major, as ``F.unfold`` orders a window)."""
@@ -75,7 +75,7 @@ def _window_table(grid: int, device: str) -> torch.Tensor:
     return idx.reshape(grid * grid, 9).to(device)
 
 
-@functools.lru_cache(maxsize=8)
+@cached_tensors(maxsize=8)
 def _cell_centres(grid: int, device: str) -> torch.Tensor:
     """``(g², 2)`` (x, y) centre of each grid cell in canvas units."""
     cy, cx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")

@@ -9,19 +9,19 @@ flow to the control points and the colour.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import torch
 
 from brushbot.core.brush import Brush
+from brushbot.render.cache import cached_tensors
 
 #: Polyline segments approximating the curve. A curve ≤ half the canvas long bends little; with 8
 #: segments the chord error stays under a quarter pixel at 128 px.
 SEGMENTS = 8
 
 
-@functools.lru_cache(maxsize=16)
+@cached_tensors(maxsize=16)
 def bernstein(samples: int, dtype: torch.dtype, device: str) -> torch.Tensor:
     """``(samples + 1, 3)`` weights of the three control points at evenly spaced parameters, so a
     whole batch of curves is sampled by one matrix product (a dozen small operations otherwise,
@@ -114,7 +114,7 @@ def alpha_patches(
     return alpha.view(n, ph, pw), origin
 
 
-@functools.lru_cache(maxsize=64)
+@cached_tensors(maxsize=64)
 def _pixel_centres(qh: int, qw: int, dtype: torch.dtype, device: str) -> tuple[torch.Tensor, torch.Tensor]:
     """x ``(1, 1, 1, qw)`` and y ``(1, 1, qh, 1)`` of the pixel centres of a ``qh × qw`` grid."""
     gx = (torch.arange(qw, dtype=dtype, device=device) + 0.5).view(1, 1, 1, qw)
@@ -149,7 +149,7 @@ def _direct_coverage(pts: torch.Tensor, origin: torch.Tensor, radius_px: float, 
     return (radius_px + 0.5 - dist).clamp(0.0, 1.0)
 
 
-@functools.lru_cache(maxsize=64)
+@cached_tensors(maxsize=64)
 def _patch_offsets(ph: int, pw: int, width: int, device: str) -> torch.Tensor:
     """Flat canvas offsets ``(ph·pw,)`` of a patch's pixels from its top-left pixel."""
     iy = torch.arange(ph, device=device)[:, None] * width
