@@ -50,3 +50,10 @@ def test_stroke_palette_shares_follow_painted_area():
     pal = palette_for_strokes(rgb, area, k=2, seed=0)
     assert np.allclose(pal[0].rgb, (0.1, 0.2, 0.8), atol=0.01)
     assert abs(pal[0].share - 0.75) < 1e-9 and abs(pal[1].share - 0.25) < 1e-9
+
+
+def test_light_strokes_still_get_their_own_paint_when_there_is_room():
+    rgb = np.array([(0.9, 0.1, 0.1), (0.1, 0.8, 0.2), (0.1, 0.2, 0.8)])
+    pal = palette_for_strokes(rgb, np.array([1e-9, 5.0, 1e-9]), k=3, seed=0)
+    assert len(pal) == 3 and pal[0].share > 0.999
+    assert np.allclose(pal[0].rgb, (0.1, 0.8, 0.2), atol=0.01)

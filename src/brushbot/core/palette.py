@@ -27,7 +27,8 @@ def kmeans(points: np.ndarray, k: int, seed: int = 0,
 
     ``weight`` ``(N,)`` makes a point count that many times over: OpenCV's k-means takes no
     weights, so the points are repeated in proportion to their weight (about ``SAMPLE_PIXELS``
-    copies in all, rounded stochastically so that light points keep their expected share).
+    copies in all, rounded stochastically so that light points keep their expected share; each
+    point of positive weight at least once, so that it can still have a centre of its own).
     """
     pts = np.asarray(points, dtype=np.float32).reshape(len(points), -1)
     data = pts
@@ -37,8 +38,9 @@ def kmeans(points: np.ndarray, k: int, seed: int = 0,
             w = np.ones(len(pts))
         rng = np.random.default_rng(seed)
         reps = np.floor(w * (SAMPLE_PIXELS / w.sum()) + rng.random(len(w))).astype(np.int64)
+        reps[w > 0] = np.maximum(reps[w > 0], 1)  # every painted colour can still get a centre
         if not reps.any():
-            reps[np.argmax(w)] = 1
+            reps[:] = 1
         data = np.repeat(pts, reps, axis=0)
     k = int(min(k, len(np.unique(data, axis=0))))
     cv2.setRNGSeed(int(seed))
