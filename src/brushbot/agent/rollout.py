@@ -25,6 +25,11 @@ def finish_sharpness(spec: EnvSpec) -> float | None:
     return MASKED_FINISH_SHARPNESS if spec.use_mask else None
 
 
+def finishing(step, spec: EnvSpec):
+    """Whether a step (an int or a tensor of them) is in the finishing half of the horizon."""
+    return step >= spec.max_steps // 2
+
+
 @torch.no_grad()
 def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | None = None,
             canvas: torch.Tensor | None = None, on_step=None, seed: int = 0,
@@ -64,7 +69,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
             obs = observe(now, ys, step0, spec, static=static).contiguous(memory_format=torch.channels_last)
         else:
             refresh(obs, now, step, spec)
-        late = finish is not None and t >= spec.max_steps // 2
+        late = finish is not None and finishing(t, spec)
         action = actor(obs, generator=gen, sharpness=finish if late else None)
         ctrl = decode(action, spec.brush)
         canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)

@@ -18,7 +18,7 @@ import torch.nn.functional as F
 
 from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec, observe
-from brushbot.agent.rollout import rollout
+from brushbot.agent.rollout import finishing, rollout
 from brushbot.core.brush import Brush
 from brushbot.learning.critic import Critic
 from brushbot.learning.env import Objective, critic_input, transition
@@ -162,7 +162,7 @@ class Trainer:
         late = self.cfg.finish_sharpness
         if late is None:
             return None
-        s = torch.where(step >= self.cfg.max_steps // 2, late, self.actor.sharpness)
+        s = torch.where(finishing(step, self.spec), late, self.actor.sharpness)
         return s.float().view(-1, 1, 1)
 
     @torch.no_grad()

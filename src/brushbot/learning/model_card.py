@@ -28,7 +28,9 @@ LICENCE = ("Trained on `faces/train` of the developers' data folder: CelebA-deri
 
 
 def measure(policy_path: Path, val: Path, images: int,
-            finish: float | None = None) -> tuple[dict[int, float], float]:
+            finishes: tuple[float | None, ...] = (None,)) -> list[tuple[dict[int, float], float]]:
+    """MSE at each checkpoint and the painting time, once per finishing sharpness in ``finishes``
+    (the images and their content masks are loaded once for all)."""
     pol = load_policy(policy_path)
     targets = load_folder(val, 128, limit=images).float() / 255
     masks = None
@@ -39,15 +41,18 @@ def measure(policy_path: Path, val: Path, images: int,
         masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
     k = pol.spec.strokes_per_step
     want = {n // k: n for n in STROKES}
-    out: dict[int, float] = {}
+    results = []
+    for finish in finishes:
+        out: dict[int, float] = {}
 
-    def record(step: int, canvas: torch.Tensor) -> None:
-        if step in want:
-            out[want[step]] = float(mse(canvas, targets).mean())
+        def record(step: int, canvas: torch.Tensor, out: dict[int, float] = out) -> None:
+            if step in want:
+                out[want[step]] = float(mse(canvas, targets).mean())
 
-    start = time.perf_counter()
-    rollout(pol.actor, targets, pol.spec, steps=max(want), on_step=record, masks=masks, finish=finish)
-    return out, time.perf_counter() - start
+        start = time.perf_counter()
+        rollout(pol.actor, targets, pol.spec, steps=max(want), on_step=record, masks=masks, finish=finish)
+        results.append((out, time.perf_counter() - start))
+    return results
 
 
 def run_summary(run: Path) -> dict[str, str]:
@@ -69,9 +74,9 @@ def main() -> None:
     ap.add_argument("--machine", default="", help="how to describe the training machine")
     args = ap.parse_args()
     pol = load_policy(args.policy)
-    scores, seconds = measure(args.policy, args.val, args.images)
     finish = finish_sharpness(pol.spec)
-    painted = measure(args.policy, args.val, args.images, finish)[0] if finish is not None else None
+    runs = measure(args.policy, args.val, args.images, (None,) if finish is None else (None, finish))
+    (scores, seconds), painted = runs[0], (runs[1][0] if len(runs) > 1 else None)
     s = run_summary(args.run)
     size_mb = args.policy.stat().st_size / 1e6
     lines = [

@@ -31,7 +31,7 @@ def stroke_gains(ctrl: torch.Tensor, canvas: torch.Tensor, target: torch.Tensor,
     px = to_pixels(ctrl.reshape(m, 3, 2), w)
     radius = brush.radius * w
     need = stroke_extent(px, radius, segments)
-    owner = torch.arange(b).repeat_interleave(n) * (h * w)
+    owner = torch.arange(b, device=canvas.device).repeat_interleave(n) * (h * w)
     flat_c = canvas.transpose(0, 1).reshape(3, b * h * w)
     flat_y = target.transpose(0, 1).reshape(3, b * h * w)
     flat_w = None if weight is None else weight.reshape(b * h * w)
