@@ -110,3 +110,87 @@ def test_finishing_sharpness_changes_only_the_second_half():
     assert torch.equal(plain[:, :half], soft[:, :half])
     assert not torch.equal(plain[:, half:], soft[:, half:])
     assert finish_sharpness(spec) is None and finish_sharpness(EnvSpec(use_mask=True)) == 1.0
+
+
+def _stripes(vertical: bool, size: int = 64) -> torch.Tensor:
+    x = torch.zeros(1, 3, size, size)
+    if vertical:
+        x[..., ::8] = 1.0
+    else:
+        x[..., ::8, :] = 1.0
+    return x
+
+
+def test_structure_actor_follows_the_isophote_by_default():
+    """With its turn at the neutral 0.5, a structure actor paints along the stripes of the target,
+    whichever way they run, and the action stays the absolute 6-number one."""
+    torch.manual_seed(0)
+    actor = Actor(5, 8, 64, 9, direction="structure")
+    with torch.no_grad():
+        actor.head[-1].weight.zero_()
+        actor.head[-1].bias.zero_()
+    for vertical, along in ((True, 0.25), (False, 0.5)):
+        obs = torch.rand(1, 9, 64, 64)
+        obs[:, 3:6] = _stripes(vertical)
+        with torch.no_grad():
+            action = actor(obs)
+        assert action.shape == (1, 5, 6)
+        assert ((action >= 0) & (action <= 1)).all()
+        assert torch.allclose(action[..., 2], torch.full((1, 5), along), atol=1e-4)
+
+
+def test_structure_turn_is_learnable_and_absolute_actor_unchanged():
+    torch.manual_seed(0)
+    actor = Actor(5, 8, 64, 9, direction="structure")
+    obs = torch.rand(2, 9, 64, 64)
+    action = actor(obs)
+    action[..., 2].sum().backward()
+    assert actor.head[-1].weight.grad[2].abs().sum() > 0  # the turn's gradient reaches the head
+    plain = Actor(5, 8, 64, 9)
+    plain.load_state_dict(actor.state_dict())  # same parameters: the mode is not a weight
+    gen = torch.Generator().manual_seed(1)
+    with torch.no_grad():
+        raw = plain(obs, generator=gen)
+    assert not torch.allclose(raw[..., 2], action.detach()[..., 2])
+
+
+def test_unknown_direction_mode_is_refused():
+    import pytest
+
+    with pytest.raises(ValueError, match="direction"):
+        Actor(direction="sideways")
+
+
+def test_precomputed_isophote_turns_give_the_same_actions():
+    """A rollout computes the target's isophote field once per painting; the actions must be
+    those the actor computes from the observation itself."""
+    from brushbot.agent.actor import isophote_turns
+
+    torch.manual_seed(0)
+    actor = Actor(5, 8, 64, 9, direction="structure")
+    obs = torch.rand(3, 9, 64, 64)
+    with torch.no_grad():
+        a = actor(obs, generator=torch.Generator().manual_seed(2))
+        b = actor(obs, generator=torch.Generator().manual_seed(2), turns=isophote_turns(obs[:, 3:6]))
+    assert torch.equal(a, b)
+
+
+def test_centred_strokes_are_centred_on_the_learned_point():
+    """A centred actor's stroke runs from half its length before the point the network chose to
+    half its length after it (where the start is not clamped at the border)."""
+    import math
+
+    torch.manual_seed(0)
+    actor = Actor(5, 8, 64, 9, direction="centred", max_length=0.5)
+    plain = Actor(5, 8, 64, 9, direction="absolute")
+    plain.load_state_dict(actor.state_dict())
+    obs = torch.rand(4, 9, 64, 64)
+    with torch.no_grad():
+        a = actor(obs, generator=torch.Generator().manual_seed(3))
+        point = plain(obs, generator=torch.Generator().manual_seed(3))[..., :2]  # same cells and numbers
+    theta = a[..., 2] * 2 * math.pi
+    half = a[..., 3] * 0.25
+    mid = a[..., :2] + half[..., None] * torch.stack([theta.cos(), theta.sin()], -1)
+    free = ((a[..., :2] > 0) & (a[..., :2] < 1)).all(-1)
+    assert free.sum() >= 10
+    assert torch.allclose(mid[free], point[free], atol=1e-5)

@@ -64,6 +64,33 @@ def test_train_command_end_to_end_then_resume(tmp_path):
     assert torch.load(run / "checkpoint.pt", weights_only=False)["updates"] == 5
 
 
+def test_structure_policy_trains_and_fine_tunes_only_as_structure(tmp_path):
+    """`--direction structure` is kept by the policy file, and fine-tuning it as another stroke
+    placement is refused with one clear line (the weights would mean something else)."""
+    from brushbot.agent.policy_file import load_policy
+    from brushbot.cli.errors import run_guarded
+
+    data = tmp_path / "data"
+    data.mkdir()
+    rng = np.random.default_rng(1)
+    for i in range(4):
+        Image.fromarray(rng.integers(0, 255, (40, 40, 3), dtype=np.uint8)).save(data / f"{i}.png")
+    common = ["--data", str(data), "--val", str(data), "--updates", "2", "--warmup", "8", "--envs", "4",
+              "--batch", "4", "--val-images", "2", "--val-every", "2"]
+    r = runner.invoke(get_app(), ["train", "--reward", "l1", "--direction", "structure", "-o", str(tmp_path / "a"),
+                                  *common])
+    assert r.exit_code == 0, r.output
+    assert load_policy(tmp_path / "a" / "policy.pt").actor.direction == "structure"
+    init = ["--init", str(tmp_path / "a" / "checkpoint.pt")]
+    code = run_guarded(get_app(), ["train", "--reward", "l2", "-o", str(tmp_path / "b"), *init, *common])
+    assert code == 2
+    r = runner.invoke(get_app(), ["train", "--reward", "l2", "--direction", "structure", "-o", str(tmp_path / "c"),
+                                  *init, *common])
+    assert r.exit_code == 0, r.output
+    code = run_guarded(get_app(), ["train", "--direction", "diagonal", "-o", str(tmp_path / "d"), *common])
+    assert code == 2
+
+
 def test_samples_with_the_search_planner_is_a_clear_error(tmp_path):
     from brushbot.cli.errors import run_guarded
 

@@ -129,3 +129,15 @@ def test_training_can_use_the_finishing_sharpness():
     assert make_trainer(tiny_config())._sharpness(torch.tensor([3])) is None
     t.train(max_updates=3)  # collects and updates with per-painting sharpness
     assert t.updates == 3
+
+
+def test_policy_file_keeps_the_direction_mode(tmp_path):
+    from brushbot.agent.actor import Actor
+    from brushbot.agent.observation import EnvSpec
+
+    spec = EnvSpec()
+    actor = Actor(5, 8, 64, spec.actor_channels, direction="structure")
+    save_policy(tmp_path / "s.pt", actor, spec, 8, "l2")
+    assert load_policy(tmp_path / "s.pt").actor.direction == "structure"
+    save_policy(tmp_path / "a.pt", Actor(5, 8, 64, spec.actor_channels), spec, 8, "l2")
+    assert load_policy(tmp_path / "a.pt").actor.direction == "absolute"

@@ -8,10 +8,13 @@ milliseconds on a laptop CPU while still seeing each stroke (3 px wide at 64²).
 
 from __future__ import annotations
 
+import math
+
 import torch
 import torch.nn.functional as F
 from torch import nn
 
+from brushbot.perception.structure import isophote_angles
 from brushbot.render.cache import cached_tensors
 
 
@@ -28,6 +31,11 @@ GRID = 16
 SUPPRESS = 1
 #: How far (in cells) the learned offset can move a stroke's start from its cell's centre.
 REACH_CELLS = 3.0
+#: How the actor's numbers place a stroke. "absolute": the learned point is the stroke's start and
+#: the direction number a direction on the canvas. "centred": the point is the stroke's middle.
+#: "structure": centred, and the direction number a turn away from the target's isophote there
+#: (0.5 = along it).
+DIRECTIONS = ("absolute", "centred", "structure")
 
 
 @cached_tensors(maxsize=8)
@@ -94,6 +102,20 @@ def neighbourhoods(feat: torch.Tensor, cells: torch.Tensor) -> torch.Tensor:
     return vals.view(b, c, k, 9).permute(0, 2, 1, 3).reshape(b, k, c * 9)
 
 
+def isophote_turns(target: torch.Tensor) -> torch.Tensor:
+    """The isophote direction of each pixel of ``target`` ``(B, 3, s, s)`` as a fraction of a full
+    turn, flat ``(B, s²)``: what a structure actor turns its strokes away from. A painting's target
+    does not change, so a rollout computes this once (:meth:`Actor.forward`'s ``turns``)."""
+    return isophote_angles(target, smooth=3).flatten(1) / (2 * math.pi)
+
+
+def _turn_at(turns: torch.Tensor, points: torch.Tensor, size: int) -> torch.Tensor:
+    """``turns`` ``(B, s²)`` at ``points`` ``(B, k, 2)`` (canvas units) → ``(B, k, 1)``; the nearest
+    pixel's, so not differentiable in the points (the network's turn away from it is)."""
+    ij = (points * size).long().clamp(0, size - 1)
+    return turns.gather(1, ij[..., 1] * size + ij[..., 0])[..., None]
+
+
 class Actor(nn.Module):
     """Observation (canvas, target, step, coords[, mask]: 9–10 × 64²) → ``strokes × 6`` in [0, 1].
 
@@ -104,11 +126,23 @@ class Actor(nn.Module):
     features at that cell and of the whole picture, the exact start (an offset of up to
     ±``REACH_CELLS`` cells), direction, length and bend. The output is the same 6-number action as
     a plain actor's, so environment, critic and replay are unchanged.
+
+    With ``direction="structure"`` the learned point is the stroke's middle and the network's
+    direction number turns the stroke away from the target's isophote there (the way a painter
+    follows a form) instead of naming a direction outright: the bundled absolute-direction policies
+    had collapsed onto near-vertical strokes (90 % of directions within ±36° of straight up on 16 val
+    faces), which the exact search never paints. The action handed on is the plain one either way
+    (start, absolute direction, ...), so decoding, environment and critic do not change.
+    ``max_length`` (canvas units) is the brush's, to find the start of a centred stroke.
     """
 
-    def __init__(self, strokes: int = 5, width: int = 16, obs_size: int = 64, in_ch: int = 9) -> None:
+    def __init__(self, strokes: int = 5, width: int = 16, obs_size: int = 64, in_ch: int = 9,
+                 direction: str = "absolute", max_length: float = 0.5) -> None:
         super().__init__()
-        self.strokes, self.obs_size, self.in_ch = strokes, obs_size, in_ch
+        if direction not in DIRECTIONS:
+            raise ValueError(f"unknown direction mode {direction!r}; choose from {', '.join(DIRECTIONS)}")
+        self.strokes, self.obs_size, self.in_ch, self.direction = strokes, obs_size, in_ch, direction
+        self.max_length = max_length
         self.sharpness = 2.0  # how strongly the cell choice prefers the worst cells
         self.local = nn.Sequential(
             nn.Conv2d(in_ch, width, 4, stride=2, padding=1), nn.GroupNorm(8, width), nn.LeakyReLU(0.2, inplace=True),
@@ -147,10 +181,12 @@ class Actor(nn.Module):
         return err
 
     def forward(self, obs: torch.Tensor, with_logits: bool = False,
-                generator: torch.Generator | None = None, sharpness: float | torch.Tensor | None = None):
+                generator: torch.Generator | None = None, sharpness: float | torch.Tensor | None = None,
+                turns: torch.Tensor | None = None):
         """Actions ``(B, k, 6)``; with ``with_logits`` also the head's pre-sigmoid outputs, which the
         trainer keeps small so the sigmoids do not saturate (a saturated actor stops learning).
-        ``sharpness`` overrides the trained cell-choice sharpness (a paint-time setting)."""
+        ``sharpness`` overrides the trained cell-choice sharpness (a paint-time setting);
+        ``turns`` is :func:`isophote_turns` of the observed target, if already known."""
         b = obs.shape[0]
         k = self.strokes
         s = self.sharpness if sharpness is None else sharpness
@@ -168,6 +204,16 @@ class Actor(nn.Module):
         logits = F.linear(hidden, h2.weight, h2.bias)
         raw = torch.sigmoid(logits)
         centre = _cell_centres(g, str(obs.device))[cells]  # (B, k, 2)
-        start = (centre + (raw[..., :2] - 0.5) * (2 * REACH_CELLS / g)).clamp(0.0, 1.0)
-        action = torch.cat([start, raw[..., 2:]], -1)
+        point = (centre + (raw[..., :2] - 0.5) * (2 * REACH_CELLS / g)).clamp(0.0, 1.0)
+        turn = raw[..., 2:3]
+        if self.direction == "structure":
+            turns = isophote_turns(obs[:, 3:6]) if turns is None else turns
+            turn = torch.remainder(turn - 0.5 + _turn_at(turns, point.detach(), obs.shape[-1]), 1.0)
+        if self.direction == "absolute":
+            start = point
+        else:  # the point is the middle of the chord: step back half the stroke's length
+            theta = turn * (2 * math.pi)
+            half = raw[..., 3:4] * (self.max_length / 2)
+            start = (point - half * torch.cat([theta.cos(), theta.sin()], -1)).clamp(0.0, 1.0)
+        action = torch.cat([start, turn, raw[..., 3:]], -1)
         return (action, logits) if with_logits else action

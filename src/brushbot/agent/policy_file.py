@@ -23,7 +23,7 @@ def save_policy(path: str | Path, actor: Actor, spec: EnvSpec, width: int, rewar
         "format": FORMAT, "version": VERSION, "reward": reward,
         "actor": {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()},
         "arch": {"strokes": spec.strokes_per_step, "width": width, "obs_size": spec.obs_size,
-                 "use_mask": spec.use_mask},
+                 "use_mask": spec.use_mask, "direction": actor.direction},
         "spec": {"max_steps": spec.max_steps, "brush_width": spec.brush.width,
                  "brush_max_length": spec.brush.max_length},
         "meta": dict(meta or {}),
@@ -54,7 +54,8 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     arch, sp = doc["arch"], doc["spec"]
     spec = EnvSpec(Brush(sp["brush_width"], sp["brush_max_length"]), arch["strokes"], sp["max_steps"],
                    arch["obs_size"], bool(arch.get("use_mask", False)))
-    actor = Actor(arch["strokes"], arch["width"], arch["obs_size"], spec.actor_channels)
+    actor = Actor(arch["strokes"], arch["width"], arch["obs_size"], spec.actor_channels,
+                  direction=arch.get("direction", "absolute"), max_length=spec.brush.max_length)
     actor.load_state_dict(doc["actor"])
     actor.eval()
     return LoadedPolicy(actor, spec, doc["reward"], doc.get("meta", {}))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 
 from brushbot.agent.actions import decode
-from brushbot.agent.actor import Actor
+from brushbot.agent.actor import Actor, isophote_turns
 from brushbot.agent.observation import EnvSpec, observe, refresh, static_obs
 from brushbot.objectives.losses import image_loss
 from brushbot.render.fitted import composite_fitted
@@ -60,6 +60,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     ms = None if masks is None else (masks.repeat_interleave(samples, 0) if many else masks)
     static = static_obs(ys, spec, ms)
     pick = torch.arange(b, device=targets.device)
+    turns = isophote_turns(static.target) if actor.direction == "structure" else None
     obs = None
     for t in range(steps):
         step = min(t, spec.max_steps - 1)
@@ -70,7 +71,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
         else:
             refresh(obs, now, step, spec)
         late = finish is not None and finishing(t, spec)
-        action = actor(obs, generator=gen, sharpness=finish if late else None)
+        action = actor(obs, generator=gen, sharpness=finish if late else None, turns=turns)
         ctrl = decode(action, spec.brush)
         canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)
         if many:

@@ -46,6 +46,10 @@ def train(
     finish_sharpness: float = typer.Option(None, "--finish-sharpness", min=0.0,
                                            help="Cell-choice sharpness in the second half of each painting "
                                                 "(default: the trained 2 throughout)."),
+    direction: str = typer.Option("absolute", "--direction",
+                                  help="absolute (the learned point starts the stroke), centred (it is the "
+                                       "stroke's middle) or structure (centred, and strokes default to following "
+                                       "the target's isophotes; the actor learns the turn away from them)."),
     improve_samples: int = typer.Option(0, "--improve-samples", min=0, max=256,
                                         help="Also pull each actor stroke towards the best of this many exactly "
                                              "scored variations of it (local search; 0 = off)."),
@@ -60,12 +64,16 @@ def train(
 
     if reward not in ALL_LOSSES:
         raise InputError(f"unknown reward {reward!r}; choose from {', '.join(ALL_LOSSES)}")
+    from brushbot.agent.actor import DIRECTIONS
+
+    if direction not in DIRECTIONS:
+        raise InputError(f"unknown --direction {direction!r}; choose from {', '.join(DIRECTIONS)}")
     if device.startswith("cuda") and not torch.cuda.is_available():
         raise InputError("--device cuda: no CUDA device is available here")
     cfg = TrainConfig(reward=reward, seed=seed, device=device, envs=envs, batch=batch, val_every=val_every,
                       val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200),
                       critic_warmup=critic_warmup, improve_samples=improve_samples, lr_actor=lr_actor,
-                      finish_sharpness=finish_sharpness)
+                      finish_sharpness=finish_sharpness, direction=direction)
     with progress_bar("preparing") as update:
         def status(what: str, i: int, n: int) -> None:
             update(i, n, description=what)

@@ -79,6 +79,9 @@ class TrainConfig:
     trained sharpness throughout; see agent/rollout.py: finish_sharpness)."""
     width: int = 16
     """Base channel count of the networks."""
+    direction: str = "absolute"
+    """How the actor places strokes: "absolute", "centred" or "structure" (centred, turning away
+    from the target's isophote; see agent/actor.py)."""
     val_every: int = 500
     """Updates between validations."""
     val_images: int = 64
@@ -118,7 +121,8 @@ class Trainer:
         self.val = val_images  # float (V, 3, 128, 128)
         self.val_masks: torch.Tensor | None = None  # (V, 1, 128, 128) when the policy sees masks
         self.spec = cfg.spec
-        self.actor = Actor(cfg.strokes_per_step, cfg.width, cfg.obs_size, self.spec.actor_channels).to(dev)
+        self.actor = Actor(cfg.strokes_per_step, cfg.width, cfg.obs_size, self.spec.actor_channels,
+                           direction=cfg.direction, max_length=cfg.brush.max_length).to(dev)
         self.critic = Critic(cfg.width, cfg.obs_size, self.spec.critic_channels).to(dev)
         self.actor_t = copy.deepcopy(self.actor)
         self.critic_t = copy.deepcopy(self.critic)

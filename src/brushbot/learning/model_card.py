@@ -87,6 +87,7 @@ def main() -> None:
         f"step, trained for {pol.spec.max_steps} steps (= {pol.spec.max_steps * pol.spec.strokes_per_step} strokes), "
         f"64² observations, paper brush (width {pol.spec.brush.width:g}, length ≤ {pol.spec.brush.max_length:g} of the "
         f"canvas), white canvas. Content mask as input: {'yes' if pol.spec.use_mask else 'no'}. "
+        f"Stroke placement: `{pol.actor.direction}` (`agent/actor.py`). "
         f"File: {size_mb:.1f} MB.",
         "",
         "## Training",

@@ -92,6 +92,11 @@ class Run:
         """
         doc = torch.load(path, map_location="cpu", weights_only=False)
         t = self.trainer
+        saved = (doc.get("arch") if doc.get("format") == "brushbot.policy" else doc.get("config")) or {}
+        theirs = saved.get("direction", "absolute")
+        if theirs != self.cfg.direction:
+            raise InputError(f"--init {path} places strokes with --direction {theirs}; "
+                             f"fine-tune it with the same (this run: {self.cfg.direction})")
         if doc.get("format") == "brushbot.policy":
             pairs = [(t.actor, doc["actor"]), (t.actor_t, doc["actor"])]
         else:

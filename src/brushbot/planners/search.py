@@ -12,31 +12,13 @@ import math
 from dataclasses import dataclass
 
 import torch
-import torch.nn.functional as F
 
 from brushbot.core.brush import Brush
 from brushbot.objectives.losses import pixel_error
+from brushbot.perception.structure import isophote_angles
 from brushbot.planners.base import Plan, Progress
 from brushbot.planners.scoring import stroke_gains
 from brushbot.render.raster import SEGMENTS, blank
-
-
-def isophote_angles(targets: torch.Tensor, smooth: int = 5) -> torch.Tensor:
-    """Angle of the local isophote (the direction along which the image does not change) per
-    pixel, from the smoothed structure tensor of the grey image: ``(B, 3, H, W)`` → ``(B, H·W)``."""
-    grey = targets.mean(1, keepdim=True)
-    kx = torch.tensor([[-1.0, 0.0, 1.0], [-2.0, 0.0, 2.0], [-1.0, 0.0, 1.0]]).view(1, 1, 3, 3) / 8
-    gx = F.conv2d(F.pad(grey, (1, 1, 1, 1), mode="replicate"), kx)
-    gy = F.conv2d(F.pad(grey, (1, 1, 1, 1), mode="replicate"), kx.transpose(2, 3))
-    box = torch.ones(1, 1, smooth, smooth) / smooth**2
-    pad = (smooth // 2,) * 4
-
-    def blur(x: torch.Tensor) -> torch.Tensor:
-        return F.conv2d(F.pad(x, pad, mode="replicate"), box)
-
-    jxx, jyy, jxy = blur(gx * gx), blur(gy * gy), blur(gx * gy)
-    gradient = 0.5 * torch.atan2(2 * jxy, jxx - jyy)
-    return (gradient + math.pi / 2).flatten(1)
 
 
 @dataclass
@@ -68,7 +50,7 @@ class SearchPlanner:
         weight = masks if masks is not None and self.loss.startswith("cm-") else None
         ctrls, cols = [], []
         with torch.no_grad():
-            flow = isophote_angles(targets) if self.follow_structure else None
+            flow = isophote_angles(targets).flatten(1) if self.follow_structure else None
             for i in range(strokes):
                 ctrl, col = self._one_stroke(canvas, targets, weight, brush, gen, flow)
                 canvas = self._paint(canvas, ctrl, col, brush)
