@@ -29,7 +29,8 @@ def coord_channels(batch: int, size: int, device: torch.device | str = "cpu") ->
 GRID = 16
 #: A chosen cell suppresses its neighbours within this many cells, so a bundle spreads out.
 SUPPRESS = 1
-#: How far (in cells) the learned offset can move a stroke's start from its cell's centre.
+#: How far (in cells) the learned offset can move a stroke's point (its start, or its middle when
+#: centred) from its cell's centre.
 REACH_CELLS = 3.0
 #: How the actor's numbers place a stroke. "absolute": the learned point is the stroke's start and
 #: the direction number a direction on the canvas. "centred": the point is the stroke's middle.
@@ -129,9 +130,9 @@ class Actor(nn.Module):
 
     With ``direction="structure"`` the learned point is the stroke's middle and the network's
     direction number turns the stroke away from the target's isophote there (the way a painter
-    follows a form) instead of naming a direction outright: the bundled absolute-direction policies
-    had collapsed onto near-vertical strokes (90 % of directions within ±36° of straight up on 16 val
-    faces), which the exact search never paints. The action handed on is the plain one either way
+    follows a form) instead of naming a direction outright: the absolute-direction policies (bundled
+    until session 4) had collapsed onto near-vertical strokes (90 % of directions within ±36° of
+    straight up on 16 val faces), which the exact search never paints. The action handed on is the plain one either way
     (start, absolute direction, ...), so decoding, environment and critic do not change.
     ``max_length`` (canvas units) is the brush's, to find the start of a centred stroke.
     """
