@@ -131,9 +131,10 @@ class Actor(nn.Module):
     With ``direction="structure"`` the learned point is the stroke's middle and the network's
     direction number turns the stroke away from the target's isophote there (the way a painter
     follows a form) instead of naming a direction outright: the absolute-direction policies (bundled
-    until session 4) had collapsed onto near-vertical strokes (90 % of directions within ±36° of
-    straight up on 16 val faces), which the exact search never paints. The action handed on is the plain one either way
-    (start, absolute direction, ...), so decoding, environment and critic do not change.
+    until session 4) had collapsed onto near-vertical strokes (94 % of directions within ±36° of
+    straight up on 16 val faces), which the exact search never paints. The action handed on is the
+    plain one either way (start, absolute direction, ...), so decoding, environment and critic do
+    not change.
     ``max_length`` (canvas units) is the brush's, to find the start of a centred stroke.
     """
 
