@@ -92,16 +92,17 @@ class Run:
         """
         doc = torch.load(path, map_location="cpu", weights_only=False)
         t = self.trainer
-        saved = (doc.get("arch") if doc.get("format") == "brushbot.policy" else doc.get("config")) or {}
+        if doc.get("format") == "brushbot.policy":
+            saved = doc.get("arch", {})
+            pairs = [(t.actor, doc["actor"]), (t.actor_t, doc["actor"])]
+        else:
+            saved = doc.get("config", {})
+            pairs = [(t.actor, doc["actor"]), (t.actor_t, doc["actor_t"]), (t.critic, doc["critic"]),
+                     (t.critic_t, doc["critic_t"])]
         theirs = saved.get("direction", "absolute")
         if theirs != self.cfg.direction:
             raise InputError(f"--init {path} places strokes with --direction {theirs}; "
                              f"fine-tune it with the same (this run: {self.cfg.direction})")
-        if doc.get("format") == "brushbot.policy":
-            pairs = [(t.actor, doc["actor"]), (t.actor_t, doc["actor"])]
-        else:
-            pairs = [(t.actor, doc["actor"]), (t.actor_t, doc["actor_t"]), (t.critic, doc["critic"]),
-                     (t.critic_t, doc["critic_t"])]
         for net, state in pairs:
             net.load_state_dict(widen_inputs(state, net.state_dict()))
 
