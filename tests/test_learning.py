@@ -139,5 +139,19 @@ def test_policy_file_keeps_the_direction_mode(tmp_path):
     actor = Actor(5, 8, 64, spec.actor_channels, direction="structure")
     save_policy(tmp_path / "s.pt", actor, spec, 8, "l2")
     assert load_policy(tmp_path / "s.pt").actor.direction == "structure"
+    proposed = Actor(5, 8, 64, spec.actor_channels, direction="proposed")
+    save_policy(tmp_path / "p.pt", proposed, spec, 8, "l2")
+    loaded = load_policy(tmp_path / "p.pt").actor
+    assert loaded.direction == "proposed"
+    obs = torch.rand(2, spec.actor_channels, 64, 64)
+    with torch.no_grad():
+        assert torch.equal(loaded(obs), proposed.eval()(obs))
     save_policy(tmp_path / "a.pt", Actor(5, 8, 64, spec.actor_channels), spec, 8, "l2")
     assert load_policy(tmp_path / "a.pt").actor.direction == "absolute"
+
+
+def test_proposed_training_runs_and_logs_the_map_loss():
+    t = make_trainer(tiny_config(reward="cm-l1", direction="proposed", proposal_samples=8))
+    t.train(max_updates=3)
+    stats = t.update()
+    assert stats["proposal_loss"] > 0

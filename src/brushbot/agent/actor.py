@@ -14,6 +14,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from brushbot.agent.proposals import BINS, ProposalMap, bin_turn_length, select_proposals
 from brushbot.perception.structure import isophote_angles
 from brushbot.render.cache import cached_tensors
 
@@ -35,8 +36,11 @@ REACH_CELLS = 3.0
 #: How the actor's numbers place a stroke. "absolute": the learned point is the stroke's start and
 #: the direction number a direction on the canvas. "centred": the point is the stroke's middle.
 #: "structure": centred, and the direction number a turn away from the target's isophote there
-#: (0.5 = along it).
-DIRECTIONS = ("absolute", "centred", "structure")
+#: (0.5 = along it). "proposed": a learned proposal map (agent/proposals.py) picks each stroke's
+#: cell, direction and length; the head's numbers refine them (0.5 = as proposed).
+DIRECTIONS = ("absolute", "centred", "structure", "proposed")
+#: How far (in cells) a proposed stroke's middle can move from its cell's centre.
+PROPOSED_REACH_CELLS = 1.5
 
 
 @cached_tensors(maxsize=8)
@@ -135,6 +139,11 @@ class Actor(nn.Module):
     straight up on 16 val faces), which the exact search never paints. The action handed on is the
     plain one either way (start, absolute direction, ...), so decoding, environment and critic do
     not change.
+    With ``direction="proposed"`` the cells are not drawn at random from the error map: a learned
+    proposal map (:class:`~brushbot.agent.proposals.ProposalMap`, trained on exact gains) rates a
+    few straight strokes centred on every cell, the bundle takes the best-rated ones, and the
+    head, told which stroke was proposed, moves its middle (±``PROPOSED_REACH_CELLS``), turns,
+    lengthens and bends it (all 0.5 = as proposed).
     ``max_length`` (canvas units) is the brush's, to find the start of a centred stroke.
     """
 
@@ -157,8 +166,11 @@ class Actor(nn.Module):
             nn.Conv2d(width * 4, width * 8, 4, stride=2, padding=1), nn.LeakyReLU(0.2, inplace=True),
             nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(width * 8, 128), nn.LeakyReLU(0.2, inplace=True),
         )
-        self.head = nn.Sequential(nn.Linear(width * 2 * 9 + 128 + strokes, 192), nn.LeakyReLU(0.2, inplace=True),
-                                  nn.Linear(192, 6))
+        extra = BINS if direction == "proposed" else 0  # the chosen proposal's bin, one-hot
+        self.head = nn.Sequential(nn.Linear(width * 2 * 9 + 128 + strokes + extra, 192),
+                                  nn.LeakyReLU(0.2, inplace=True), nn.Linear(192, 6))
+        if direction == "proposed":
+            self.propose = ProposalMap(in_ch, GRID, max_length)
         self.to(memory_format=torch.channels_last)
 
     def _features(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -182,32 +194,50 @@ class Actor(nn.Module):
             err = err * (0.05 + obs[:, 9:10])  # content mask channel
         return err
 
+    def proposals(self, obs: torch.Tensor) -> torch.Tensor:
+        """The proposal map ``(B, BINS, g, g)``: predicted gain of each cell's straight strokes (in
+        the units of ``learning/proposal_loss.py``). Only for ``direction="proposed"``."""
+        return self.propose(obs)
+
     def forward(self, obs: torch.Tensor, with_logits: bool = False,
                 generator: torch.Generator | None = None, sharpness: float | torch.Tensor | None = None,
-                turns: torch.Tensor | None = None):
+                turns: torch.Tensor | None = None, explore: float = 0.0):
         """Actions ``(B, k, 6)``; with ``with_logits`` also the head's pre-sigmoid outputs, which the
         trainer keeps small so the sigmoids do not saturate (a saturated actor stops learning).
         ``sharpness`` overrides the trained cell-choice sharpness (a paint-time setting);
-        ``turns`` is :func:`isophote_turns` of the observed target, if already known."""
+        ``turns`` is :func:`isophote_turns` of the observed target, if already known.
+        A proposed actor chooses its cells greedily from its proposal map, ``explore`` is the scale
+        of the Gumbel noise it adds to them in training; it has no use for ``sharpness``."""
         b = obs.shape[0]
         k = self.strokes
-        s = self.sharpness if sharpness is None else sharpness
-        cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=s)
         x = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
         feat, ctx = self._features(x)  # (B, 2w, g, g), (B, 128)
         g = feat.shape[-1]
         if g != GRID:
             raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
+        extra: list[torch.Tensor] = []
+        if self.direction == "proposed":
+            cells, bins = select_proposals(self.propose(obs).detach(), k, explore=explore, generator=generator)
+            extra = [F.one_hot(bins, BINS).to(feat.dtype)]
+        else:
+            s = self.sharpness if sharpness is None else sharpness
+            cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=s)
         local = neighbourhoods(feat, cells)  # (B, k, 2w·9)
         slot = torch.eye(k, device=obs.device).expand(b, k, k)
         h1, _, h2 = self.head
-        hidden = F.leaky_relu_(F.linear(torch.cat([local, ctx[:, None].expand(b, k, -1), slot], -1),
+        hidden = F.leaky_relu_(F.linear(torch.cat([local, ctx[:, None].expand(b, k, -1), slot, *extra], -1),
                                         h1.weight, h1.bias), 0.2)
         logits = F.linear(hidden, h2.weight, h2.bias)
         raw = torch.sigmoid(logits)
         centre = _cell_centres(g, str(obs.device))[cells]  # (B, k, 2)
-        point = (centre + (raw[..., :2] - 0.5) * (2 * REACH_CELLS / g)).clamp(0.0, 1.0)
+        reach = PROPOSED_REACH_CELLS if self.direction == "proposed" else REACH_CELLS
+        point = (centre + (raw[..., :2] - 0.5) * (2 * reach / g)).clamp(0.0, 1.0)
         turn = raw[..., 2:3]
+        length = raw[..., 3:4]
+        if self.direction == "proposed":
+            base_turn, base_length = bin_turn_length(bins)
+            turn = torch.remainder(turn - 0.5 + base_turn, 1.0)
+            length = (base_length + length - 0.5).clamp(0.0, 1.0)
         if self.direction == "structure":
             turns = isophote_turns(obs[:, 3:6]) if turns is None else turns
             turn = torch.remainder(turn - 0.5 + _turn_at(turns, point.detach(), obs.shape[-1]), 1.0)
@@ -215,7 +245,7 @@ class Actor(nn.Module):
             start = point
         else:  # the point is the middle of the chord: step back half the stroke's length
             theta = turn * (2 * math.pi)
-            half = raw[..., 3:4] * (self.max_length / 2)
+            half = length * (self.max_length / 2)
             start = (point - half * torch.cat([theta.cos(), theta.sin()], -1)).clamp(0.0, 1.0)
-        action = torch.cat([start, turn, raw[..., 3:]], -1)
+        action = torch.cat([start, turn, length, raw[..., 4:]], -1)
         return (action, logits) if with_logits else action

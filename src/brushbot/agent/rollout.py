@@ -20,9 +20,15 @@ from brushbot.render.raster import blank
 MASKED_FINISH_SHARPNESS = 1.0
 
 
-def finish_sharpness(spec: EnvSpec) -> float | None:
-    """The paint-time sharpness of the finishing half for a policy (None: the trained one)."""
-    return MASKED_FINISH_SHARPNESS if spec.use_mask else None
+#: Gumbel noise (fraction of the map's best gain) on a proposed actor's cell choice when a bundle
+#: is painted several ways (``samples`` > 1): its greedy choice would paint them all alike.
+SAMPLE_EXPLORE = 0.1
+
+
+def finish_sharpness(spec: EnvSpec, direction: str = "absolute") -> float | None:
+    """The paint-time sharpness of the finishing half for a policy (None: the trained one; a
+    proposed actor's cell choice has no sharpness)."""
+    return MASKED_FINISH_SHARPNESS if spec.use_mask and direction != "proposed" else None
 
 
 def finishing(step, spec: EnvSpec):
@@ -71,7 +77,8 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
         else:
             refresh(obs, now, step, spec)
         late = finish is not None and finishing(t, spec)
-        action = actor(obs, generator=gen, sharpness=finish if late else None, turns=turns)
+        action = actor(obs, generator=gen, sharpness=finish if late else None, turns=turns,
+                       explore=SAMPLE_EXPLORE if many else 0.0)
         ctrl = decode(action, spec.brush)
         canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)
         if many:

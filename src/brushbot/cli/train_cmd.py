@@ -48,8 +48,10 @@ def train(
                                                 "(default: the trained 2 throughout)."),
     direction: str = typer.Option("absolute", "--direction",
                                   help="absolute (the learned point starts the stroke), centred (it is the "
-                                       "stroke's middle) or structure (centred, and strokes default to following "
-                                       "the target's isophotes; the actor learns the turn away from them)."),
+                                       "stroke's middle), structure (centred, and strokes default to following "
+                                       "the target's isophotes; the actor learns the turn away from them) or "
+                                       "proposed (experimental: a learned map of each cell's best strokes, "
+                                       "trained on exact gains, picks them; the actor refines them)."),
     improve_samples: int = typer.Option(0, "--improve-samples", min=0, max=256,
                                         help="Also pull each actor stroke towards the best of this many exactly "
                                              "scored variations of it (local search; 0 = off)."),

@@ -23,6 +23,7 @@ from brushbot.core.brush import Brush
 from brushbot.learning.critic import Critic
 from brushbot.learning.env import Objective, critic_input, transition
 from brushbot.learning.improve import improved_actions
+from brushbot.learning.proposal_loss import proposal_loss
 from brushbot.learning.replay import ReplayBuffer
 from brushbot.objectives.discriminator import Discriminator, discriminator_step
 from brushbot.objectives.losses import mse, uses_mask
@@ -77,6 +78,16 @@ class TrainConfig:
     finish_sharpness: float | None = None
     """Cell-choice sharpness from half the horizon on, in training as at paint time (None: the
     trained sharpness throughout; see agent/rollout.py: finish_sharpness)."""
+    proposal_samples: int = 64
+    """Proposals scored exactly per state each update to train a proposed actor's map."""
+    proposal_weight: float = 1.0
+    """Weight of the proposal map's regression in the actor loss."""
+    lr_proposal: float = 2e-3
+    """Learning rate of a proposed actor's map (a supervised regression: it takes a larger step
+    than the actor's policy-gradient part; measured 1e-3–3e-3 alike, 2e-4 several times slower)."""
+    explore: float = 0.1
+    """Gumbel noise on a proposed actor's cell choice while training, as a fraction of the map's
+    best gain."""
     width: int = 16
     """Base channel count of the networks."""
     direction: str = "absolute"
@@ -126,7 +137,7 @@ class Trainer:
         self.critic = Critic(cfg.width, cfg.obs_size, self.spec.critic_channels).to(dev)
         self.actor_t = copy.deepcopy(self.actor)
         self.critic_t = copy.deepcopy(self.critic)
-        self.opt_a = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor)
+        self.opt_a = torch.optim.Adam(self._actor_groups(), lr=cfg.lr_actor)
         self.opt_c = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr_critic)
         self.disc = Discriminator().to(dev) if cfg.reward == "gan" else None
         self.opt_d = (torch.optim.Adam(self.disc.parameters(), lr=3e-4, betas=(0.5, 0.999))
@@ -177,7 +188,7 @@ class Trainer:
         step = torch.full((c.envs,), self.env_t)
         self.actor.eval()
         a = self.actor(observe(self.env_canvas, y, step, self.spec, m), generator=self.gen,
-                       sharpness=self._sharpness(step))
+                       sharpness=self._sharpness(step), explore=c.explore)
         self.actor.train()
         a = (a + c.noise * torch.randn(a.shape, generator=self.gen)).clamp(0, 1)
         new = transition(self.env_canvas, y, a, self.spec)
@@ -208,15 +219,20 @@ class Trainer:
         self.opt_c.step()
 
         # actor: maximise r(s, π(s)) + V(s, trans(s, π(s))) through renderer, reward and critic
-        a_pi, logits = self.actor(observe(c0, y, t, self.spec, m), with_logits=True, generator=self.gen,
-                                  sharpness=self._sharpness(t))
+        obs0 = observe(c0, y, t, self.spec, m)
+        a_pi, logits = self.actor(obs0, with_logits=True, generator=self.gen, sharpness=self._sharpness(t),
+                                  explore=c.explore)
         c1_pi = transition(c0, y, a_pi, self.spec)
         r_pi = self._scaled_reward(c0, c1_pi, y, m)
         q_pi = r_pi
         if self.updates >= c.critic_warmup:
             q_pi = q_pi + self.critic(critic_input(c0, c1_pi, y, t + 1, self.spec, m))
         actor_loss = -q_pi.mean() + c.logit_penalty * logits.pow(2).mean()
-        lift = 0.0
+        lift, p_loss = 0.0, 0.0
+        if self.actor.direction == "proposed":
+            loss_p = self._proposal_loss(obs0, c0, y, m)
+            actor_loss = actor_loss + c.proposal_weight * loss_p
+            p_loss = float(loss_p.detach())
         if c.improve_samples and c.reward != "gan":
             imitation, lift = self._imitation(a_pi, c0, y, m)
             actor_loss = actor_loss + c.improve_weight * imitation
@@ -232,7 +248,15 @@ class Trainer:
         self.updates += 1
         self._schedule()
         return {"critic_loss": float(critic_loss.detach()), "actor_q": float(q_pi.detach().mean()),
-                "reward": float(r_pi.detach().mean()) / self.reward_scale, "d_loss": d_loss, "lift": lift}
+                "reward": float(r_pi.detach().mean()) / self.reward_scale, "d_loss": d_loss, "lift": lift,
+                "proposal_loss": p_loss}
+
+    def _proposal_loss(self, obs0: torch.Tensor, c0: torch.Tensor, y: torch.Tensor,
+                       m: torch.Tensor | None) -> torch.Tensor:
+        c = self.cfg
+        loss = c.reward if c.reward != "gan" else "l2"  # the discriminator's gain is not per stroke
+        weight = m if uses_mask(c.reward) else None
+        return proposal_loss(self.actor.proposals(obs0), c0, y, weight, loss, c.brush, c.proposal_samples, self.gen)
 
     def _imitation(self, a_pi: torch.Tensor, c0: torch.Tensor, y: torch.Tensor,
                    m: torch.Tensor | None) -> tuple[torch.Tensor, float]:
@@ -247,12 +271,21 @@ class Trainer:
         better = (lift > 0).float()
         return (sq * better).mean(), float(lift.mean()) / (c0.shape[-1] * c0.shape[-2] * 3)
 
+    def _actor_groups(self) -> list[dict]:
+        """The actor's parameter groups: a proposed actor's map learns at its own rate."""
+        mapped = {id(p) for p in self.actor.propose.parameters()} if hasattr(self.actor, "propose") else set()
+        groups = [{"params": [p for p in self.actor.parameters() if id(p) not in mapped], "base_lr": self.cfg.lr_actor}]
+        if mapped:
+            groups.append({"params": list(self.actor.propose.parameters()), "base_lr": self.cfg.lr_proposal,
+                           "lr": self.cfg.lr_proposal})
+        return groups
+
     def _schedule(self) -> None:
         """LearningToPaint's step schedule, in fractions of the run: ÷3 at 50 %, ÷10 at 80 %."""
         frac = self.progress_fraction
         scale = 1.0 if frac < 0.5 else (1 / 3 if frac < 0.8 else 0.1)
         for g in self.opt_a.param_groups:
-            g["lr"] = self.cfg.lr_actor * scale
+            g["lr"] = g["base_lr"] * scale
         for g in self.opt_c.param_groups:
             g["lr"] = self.cfg.lr_critic * scale
 

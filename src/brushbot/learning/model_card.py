@@ -74,7 +74,7 @@ def main() -> None:
     ap.add_argument("--machine", default="", help="how to describe the training machine")
     args = ap.parse_args()
     pol = load_policy(args.policy)
-    finish = finish_sharpness(pol.spec)
+    finish = finish_sharpness(pol.spec, pol.actor.direction)
     runs = measure(args.policy, args.val, args.images, (None,) if finish is None else (None, finish))
     (scores, seconds), painted = runs[0], (runs[1][0] if len(runs) > 1 else None)
     s = run_summary(args.run)

@@ -24,7 +24,7 @@ from brushbot.learning.ddpg import TrainConfig, Trainer
 from brushbot.objectives.losses import uses_mask
 
 LOG_FIELDS = ["updates", "env_steps", "seconds", "reward", "critic_loss", "actor_q", "d_loss", "lift",
-              "val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"]
+              "proposal_loss", "val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"]
 
 
 def dataset_masks(images_u8: torch.Tensor, progress: Callable[[int, int], None] | None = None) -> torch.Tensor:

@@ -90,7 +90,8 @@ class PolicyPlanner:
         with torch.inference_mode():
             ctrl, rgb, final = rollout(self.policy.actor, targets, spec, steps=steps, canvas=start,
                                        on_step=on_step, masks=masks, seed=self.seed, samples=self.samples,
-                                       select_loss=self._selection_loss(masks), finish=finish_sharpness(spec))
+                                       select_loss=self._selection_loss(masks),
+                                       finish=finish_sharpness(spec, self.policy.actor.direction))
         ctrl, rgb = ctrl[:, :strokes], rgb[:, :strokes]
         scale = side / w  # policy canvas units → this canvas's units (width = 1)
         ctrl = ctrl * scale

@@ -1,0 +1,144 @@
+"""Learned stroke proposals: a dense map of predicted gains over a discrete set of strokes.
+
+The error-weighted random cell choice left the actor's head to find a good stroke from one
+cell's features, and its strokes were worth less than a handful of random candidates scored
+exactly. A proposal map instead predicts, for every grid cell and every one of :data:`BINS`
+straight strokes centred there (:data:`ANGLES` directions × :data:`LENGTHS`), how much that stroke
+would lower the loss — what the search planner finds by scoring hundreds of candidates, here one
+forward pass. The actor paints the best proposals, and its DDPG-trained head refines each one
+(offset, turn, length, bend). The map is trained by regression on exact gains
+(``learning/proposal_loss.py``).
+
+Experimental: its ceiling (``benchmarks/bench_proposal_ceiling.py``: the exact gains of this
+set, top 5 per bundle, 4 faces/val at 128², 200 strokes) is MSE 0.00313 with L2 gains and
+0.00570 with cm-l1 gains, against 0.00169 / 0.00277 for the search planner, and the map trained
+on this CPU budget stays far from exact (docs/TRAINING.md, session 5), so no bundled policy uses it.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from brushbot.render.cache import cached_tensors
+
+#: Directions over half a turn: a straight stroke centred on a point and its reverse are the same.
+ANGLES = 8
+#: Stroke lengths as fractions of the brush's limit.
+LENGTHS = (1.0, 0.6, 0.3)
+BINS = ANGLES * len(LENGTHS)
+
+
+def bin_turn_length(bins: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Direction (fraction of a full turn) and length fraction ``(..., 1)`` of proposal bins."""
+    lengths = torch.tensor(LENGTHS, device=bins.device)
+    turn = (bins // len(LENGTHS)).float() / (2 * ANGLES)
+    return turn[..., None], lengths[bins % len(LENGTHS)][..., None]
+
+
+@cached_tensors(maxsize=8)
+def _neighbours(grid: int, suppress: int, device: str) -> torch.Tensor:
+    yy, xx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
+    y, x = yy.flatten(), xx.flatten()
+    return (((y[:, None] - y[None]).abs() <= suppress) & ((x[:, None] - x[None]).abs() <= suppress)).to(device)
+
+
+def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: float = 0.0,
+                     generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """The ``k`` best proposals of a map ``(B, BINS, g, g)``, one per cell, neighbours of each pick
+    suppressed so a bundle spreads out: flat cells ``(B, k)`` and their bins ``(B, k)``.
+
+    ``explore`` > 0 adds Gumbel noise to each cell's best gain, scaled by ``explore`` × the map's
+    best (gains shrink as a painting fills in, so a fixed scale would swamp the late ones): the
+    trainer's exploration. Painting is greedy (0).
+    """
+    b, _, g, _ = gains.shape
+    best, arg = gains.flatten(2).max(1)  # (B, g²) per cell: its best bin
+    score = best
+    if explore > 0:
+        u = torch.rand(score.shape, generator=generator, device=score.device).clamp(1e-9, 1 - 1e-9)
+        scale = explore * best.amax(1, keepdim=True).clamp_min(1e-6)
+        score = score - scale * torch.log(-torch.log(u))
+    near = _neighbours(g, suppress, str(gains.device))
+    picks = []
+    for _ in range(k):
+        flat = score.argmax(dim=1)
+        picks.append(flat)
+        score = score.masked_fill(near[flat], -1e9)
+    cells = torch.stack(picks, 1)
+    return cells, arg.gather(1, cells)
+
+
+def proposal_actions(cells: torch.Tensor, bins: torch.Tensor, grid: int, max_length: float) -> torch.Tensor:
+    """The 6-number actions ``(B, n, 6)`` of proposals: straight strokes centred on their cells."""
+    cy, cx = cells // grid, cells % grid
+    centre = (torch.stack([cx, cy], -1).float() + 0.5) / grid
+    turn, length = bin_turn_length(bins)
+    theta = turn * (2 * torch.pi)
+    half = length * (max_length / 2)
+    start = (centre - half * torch.cat([theta.cos(), theta.sin()], -1)).clamp(0.0, 1.0)
+    flat = torch.full_like(turn, 0.5)
+    return torch.cat([start, turn, length, flat, flat], -1)
+
+
+#: Samples per line integral of the longest stroke (its length spans this many steps).
+LINE_SAMPLES = 16
+
+
+@cached_tensors(maxsize=8)
+def _line_points(grid: int, max_length: float, device: str) -> torch.Tensor:
+    """Sample points ``(g²·ANGLES·LINE_SAMPLES, 2)`` in [-1, 1] (grid_sample's units): for each cell
+    and direction, points along the longest stroke centred there, nearest the centre first."""
+    cy, cx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
+    centre = (torch.stack([cx, cy], -1).reshape(-1, 1, 1, 2).double() + 0.5) / grid
+    theta = torch.arange(ANGLES).double() * torch.pi / ANGLES
+    direction = torch.stack([theta.cos(), theta.sin()], -1).view(1, ANGLES, 1, 2)
+    j = torch.arange(LINE_SAMPLES)
+    s = ((j // 2).double() + 0.5) * torch.where(j % 2 == 0, 1.0, -1.0) * (max_length / LINE_SAMPLES)
+    pts = centre + s.view(1, 1, -1, 1) * direction
+    return (pts * 2 - 1).float().reshape(-1, 2).to(device)
+
+
+def _length_counts() -> list[int]:
+    """How many of the nearest-first line samples each of :data:`LENGTHS` covers."""
+    return [max(2, round(f * LINE_SAMPLES / 2) * 2) for f in LENGTHS]
+
+
+class ProposalMap(nn.Module):
+    """Observation → predicted gain of every proposal ``(B, BINS, g, g)``.
+
+    The gain of an opaque stroke with its best colour is a function of a few sums along the
+    stroke (of the error, of the target and its square, of the mask), so the map is built that
+    way: a small network computes per-pixel features at half the observation's resolution, their
+    means along each proposal's line are read by bilinear sampling (one gather for all cells,
+    directions and lengths), and a small per-proposal network turns those means (and their
+    squares, for the colour-variance term) into a gain, scaled by the stroke's length. A plain
+    CNN regressing the same map chose far worse after the same training (600 supervised steps,
+    4 held-out states: the proposal it rated best was worth 39 % less than the truly best one,
+    against 12 % for this map; correlation with the exact gains 0.54 and 0.56).
+    """
+
+    def __init__(self, in_ch: int, grid: int, max_length: float, features: int = 8, hidden: int = 32) -> None:
+        super().__init__()
+        self.grid, self.max_length, self.features = grid, max_length, features
+        self.pixel = nn.Sequential(nn.Conv2d(in_ch, 16, 3, padding=1), nn.LeakyReLU(0.2, inplace=True),
+                                   nn.Conv2d(16, features, 3, padding=1))
+        self.mix = nn.Linear(2 * features, hidden)
+        self.bin_bias = nn.Parameter(torch.zeros(BINS, hidden))
+        self.out = nn.Linear(hidden, 1)
+        self.register_buffer("length", torch.tensor(LENGTHS).repeat(ANGLES), persistent=False)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        b = obs.shape[0]
+        g = self.grid
+        phi = self.pixel(F.avg_pool2d(obs, 2))  # (B, f, s/2, s/2)
+        pts = _line_points(g, self.max_length, str(obs.device))
+        vals = F.grid_sample(phi, pts.view(1, 1, -1, 2).expand(b, 1, -1, 2), align_corners=False)
+        vals = vals.view(b, self.features, g * g, ANGLES, LINE_SAMPLES).cumsum(-1)
+        counts = _length_counts()
+        means = torch.stack([vals[..., n - 1] / n for n in counts], -1)  # (B, f, g², ANGLES, nL)
+        means = means.flatten(3).permute(0, 2, 3, 1)  # (B, g², BINS, f): bin = angle · nL + length
+        h = F.leaky_relu(self.mix(torch.cat([means, means * means], -1)) + self.bin_bias, 0.2)
+        gain = self.out(h)[..., 0] * self.length  # (B, g², BINS)
+        return gain.transpose(1, 2).reshape(b, BINS, g, g)
