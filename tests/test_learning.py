@@ -1,3 +1,4 @@
+import pytest
 import torch
 
 from brushbot.agent.actions import decode
@@ -155,3 +156,18 @@ def test_proposed_training_runs_and_logs_the_map_loss():
     t.train(max_updates=3)
     stats = t.update()
     assert stats["proposal_loss"] > 0
+
+
+def test_a_checkpoint_from_before_the_proposal_map_resumes():
+    """Checkpoints written before the actor's optimiser had per-group base rates still load and
+    follow the learning-rate schedule."""
+    t = make_trainer(tiny_config())
+    t.train(max_updates=2)
+    state = t.state_dict()
+    for g in state["opt_a"]["param_groups"]:
+        del g["base_lr"]
+    fresh = make_trainer(tiny_config())
+    fresh.load_state_dict(state)
+    fresh.progress_fraction = 0.9
+    fresh._schedule()
+    assert fresh.opt_a.param_groups[0]["lr"] == pytest.approx(fresh.cfg.lr_actor * 0.1)

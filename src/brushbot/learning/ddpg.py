@@ -83,8 +83,8 @@ class TrainConfig:
     proposal_weight: float = 1.0
     """Weight of the proposal map's regression in the actor loss."""
     lr_proposal: float = 2e-3
-    """Learning rate of a proposed actor's map (a supervised regression: it takes a larger step
-    than the actor's policy-gradient part; measured 1e-3–3e-3 alike, 2e-4 several times slower)."""
+    """Learning rate of a proposed actor's map: a supervised regression takes a larger step than
+    the actor's policy-gradient part (supervised tests at 1e-3 and 3e-3 learned alike)."""
     explore: float = 0.1
     """Gumbel noise on a proposed actor's cell choice while training, as a fraction of the map's
     best gain."""
@@ -285,7 +285,7 @@ class Trainer:
         frac = self.progress_fraction
         scale = 1.0 if frac < 0.5 else (1 / 3 if frac < 0.8 else 0.1)
         for g in self.opt_a.param_groups:
-            g["lr"] = g["base_lr"] * scale
+            g["lr"] = g.setdefault("base_lr", self.cfg.lr_actor) * scale  # checkpoints before session 5: one group
         for g in self.opt_c.param_groups:
             g["lr"] = self.cfg.lr_critic * scale
 

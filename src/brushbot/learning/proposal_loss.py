@@ -17,8 +17,8 @@ from brushbot.agent.proposals import BINS, proposal_actions
 from brushbot.core.brush import Brush
 from brushbot.planners.scoring import stroke_gains
 
-#: Map units: loss decrease per pixel and channel, × 1000 (a long stroke on a blank canvas is a
-#: few units).
+#: Map units: loss decrease per pixel and channel, × 1000 (on a blank 64² canvas, cm-l1 gains of
+#: random proposals measured up to 2.5 units, 1 at the 90th percentile).
 GAIN_UNITS = 1000.0
 
 
