@@ -4,7 +4,10 @@ scored exactly on the canvas), the best proposals per bundle as the actor would 
 compare with the search planner and a bundled policy on the same faces (128², 200 strokes).
 
 A learned map can at best match the exact one, so this is the ceiling of that design before the
-head's refinements. Slow (every bundle scores ~6000 strokes exactly): a few faces only.
+head's refinements. Slow (every bundle scores ~6000 strokes exactly): a few faces only; `--no-exact`
+leaves those rows out. A row with no learning at all shows how far line means alone get: each
+proposal's L2 gain computed from the means of the error², the target² and the target along its
+line (the structure the learned map has), on features pooled to 32².
 Run: `python benchmarks/bench_proposal_ceiling.py --faces ../shared/data/faces/val --images 4`.
 """
 
@@ -15,9 +18,19 @@ import time
 from pathlib import Path
 
 import torch
+import torch.nn.functional as F
 
 from brushbot.agent.actions import decode
-from brushbot.agent.proposals import BINS, proposal_actions, select_proposals
+from brushbot.agent.proposals import (
+    ANGLES,
+    BINS,
+    LENGTHS,
+    LINE_SAMPLES,
+    length_counts,
+    line_points,
+    proposal_actions,
+    select_proposals,
+)
 from brushbot.core.brush import Brush
 from brushbot.learning.data import load_folder
 from brushbot.objectives.losses import mse
@@ -47,12 +60,37 @@ def exact_proposals(targets: torch.Tensor, masks: torch.Tensor | None, loss: str
     return canvas
 
 
+def line_mean_gains(canvas: torch.Tensor, targets: torch.Tensor, brush: Brush, pool: int = 4) -> torch.Tensor:
+    """L2 gain map ``(B, BINS, g, g)`` of a hard stroke painted with the mean target colour,
+    n·(mean e² − Σ_c var y_c), from means along each proposal's line of features pooled ``pool``×."""
+    b = len(targets)
+    feats = torch.cat([((canvas - targets) ** 2).sum(1, keepdim=True), (targets**2).sum(1, keepdim=True), targets], 1)
+    phi = F.avg_pool2d(feats, pool)
+    pts = line_points(GRID, brush.max_length, str(targets.device))
+    v = F.grid_sample(phi, pts.view(1, 1, -1, 2).expand(b, 1, -1, 2), align_corners=False)
+    v = v.view(b, 5, GRID * GRID, ANGLES, LINE_SAMPLES).cumsum(-1)
+    m = torch.stack([v[..., n - 1] / n for n in length_counts()], -1).flatten(3)  # (B, 5, g², BINS)
+    gain = (m[:, 0] - m[:, 1] + (m[:, 2:] ** 2).sum(1)) * torch.tensor(LENGTHS).repeat(ANGLES)
+    return gain.transpose(1, 2).reshape(b, BINS, GRID, GRID)
+
+
+def line_mean_painting(targets: torch.Tensor, strokes: int, k: int, brush: Brush) -> torch.Tensor:
+    canvas = blank(len(targets), *targets.shape[-2:])
+    with torch.no_grad():
+        for _ in range(-(-strokes // k)):
+            c, bn = select_proposals(line_mean_gains(canvas, targets, brush), k)
+            ctrl = decode(proposal_actions(c, bn, GRID, brush.max_length), brush)
+            canvas, _ = composite_fitted(canvas, ctrl, targets, brush)
+    return canvas
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--faces", type=Path, required=True)
     ap.add_argument("--images", type=int, default=4)
     ap.add_argument("--strokes", type=int, default=200)
     ap.add_argument("--policy", default="cm-l1")
+    ap.add_argument("--no-exact", action="store_true", help="leave out the (slow) exact-proposal rows")
     args = ap.parse_args()
     targets = load_folder(args.faces, 128, limit=args.images).float() / 255
     from brushbot.agent.observation import MASK_SHORT_SIDE
@@ -61,7 +99,7 @@ def main() -> None:
     masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
     brush = Brush()
     rows = []
-    for loss in ("l2", "cm-l1"):
+    for loss in () if args.no_exact else ("l2", "cm-l1"):
         t = time.perf_counter()
         canvas = exact_proposals(targets, masks if loss.startswith("cm-") else None, loss, args.strokes, 5, brush)
         rows.append((f"exact proposals, {loss} gains, 5 per bundle", float(mse(canvas, targets).mean()),
@@ -71,11 +109,18 @@ def main() -> None:
         plan = SearchPlanner(loss=loss).plan(targets, args.strokes, brush, masks=masks)
         seconds = (time.perf_counter() - t) / len(targets)
         rows.append((f"search {loss}", float(mse(plan.canvas, targets).mean()), seconds))
+    line_mean_painting(targets[:1], 10, 5, brush)  # warm-up
+    t = time.perf_counter()
+    per = [line_mean_painting(targets[i : i + 1], args.strokes, 5, brush) for i in range(len(targets))]
+    rows.append(("line means, no learning, one at a time", float(mse(torch.cat(per), targets).mean()),
+                 (time.perf_counter() - t) / len(targets)))
     planner = PolicyPlanner.from_name(args.policy)
     t = time.perf_counter()
-    canvas = planner.plan(targets, args.strokes, brush, masks=masks).canvas
-    rows.append((f"policy {args.policy}", float(mse(canvas, targets).mean()), (time.perf_counter() - t) / len(targets)))
-    base = rows[2][1]
+    per = [planner.plan(targets[i : i + 1], args.strokes, brush, masks=masks[i : i + 1]).canvas
+           for i in range(len(targets))]
+    rows.append((f"policy {args.policy}, one at a time", float(mse(torch.cat(per), targets).mean()),
+                 (time.perf_counter() - t) / len(targets)))
+    base = next(m for name, m, _ in rows if name == "search l2")
     print(f"torch threads: {torch.get_num_threads()}; {len(targets)} images from {args.faces}, {args.strokes} "
           f"strokes, 128², no tiling; {GRID}² cells × {BINS} proposals")
     print(f"{'painter':44s} {'MSE':>8s} {'× search l2':>12s} {'s/image':>9s}")

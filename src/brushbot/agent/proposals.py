@@ -87,7 +87,7 @@ LINE_SAMPLES = 16
 
 
 @cached_tensors(maxsize=8)
-def _line_points(grid: int, max_length: float, device: str) -> torch.Tensor:
+def line_points(grid: int, max_length: float, device: str) -> torch.Tensor:
     """Sample points ``(g²·ANGLES·LINE_SAMPLES, 2)`` in [-1, 1] (grid_sample's units): for each cell
     and direction, points along the longest stroke centred there, nearest the centre first."""
     cy, cx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
@@ -100,7 +100,7 @@ def _line_points(grid: int, max_length: float, device: str) -> torch.Tensor:
     return (pts * 2 - 1).float().reshape(-1, 2).to(device)
 
 
-def _length_counts() -> list[int]:
+def length_counts() -> list[int]:
     """How many of the nearest-first line samples each of :data:`LENGTHS` covers."""
     return [max(2, round(f * LINE_SAMPLES / 2) * 2) for f in LENGTHS]
 
@@ -133,10 +133,10 @@ class ProposalMap(nn.Module):
         b = obs.shape[0]
         g = self.grid
         phi = self.pixel(F.avg_pool2d(obs, 2))  # (B, f, s/2, s/2)
-        pts = _line_points(g, self.max_length, str(obs.device))
+        pts = line_points(g, self.max_length, str(obs.device))
         vals = F.grid_sample(phi, pts.view(1, 1, -1, 2).expand(b, 1, -1, 2), align_corners=False)
         vals = vals.view(b, self.features, g * g, ANGLES, LINE_SAMPLES).cumsum(-1)
-        counts = _length_counts()
+        counts = length_counts()
         means = torch.stack([vals[..., n - 1] / n for n in counts], -1)  # (B, f, g², ANGLES, nL)
         means = means.flatten(3).permute(0, 2, 3, 1)  # (B, g², BINS, f): bin = angle · nL + length
         h = F.leaky_relu(self.mix(torch.cat([means, means * means], -1)) + self.bin_bias, 0.2)
