@@ -102,3 +102,63 @@ def test_a_neutral_head_paints_exactly_the_proposals():
         cells, bins = select_proposals(actor.proposals(obs), 5)
     assert torch.allclose(a, proposal_actions(cells, bins, 16, 0.5), atol=1e-5)
 
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 40))
+def test_closed_form_gain_is_the_weighted_gain_of_the_mean_colour(seed, n):
+    """Line means of the closed-form features give exactly mean(w·e²) − mean(w·(y − c)²) over the
+    same pixels, with c their mean target colour."""
+    from brushbot.agent.proposals import closed_form_features, closed_form_gain
+
+    g = torch.Generator().manual_seed(seed)
+    obs = torch.rand(1, 10, 1, n, generator=g, dtype=torch.float64)
+    feats = closed_form_features(obs)[0, :, 0]  # (9, n)
+    got = closed_form_gain(feats.mean(-1))
+    canvas, y, w = obs[0, 0:3, 0], obs[0, 3:6, 0], obs[0, 9, 0]
+    c = y.mean(-1, keepdim=True)
+    want = (w * (canvas - y).pow(2).sum(0)).mean() - (w * (y - c).pow(2).sum(0)).mean()
+    assert torch.allclose(got, want, atol=1e-9)
+
+
+def test_an_untrained_map_already_ranks_proposals_like_the_exact_gains():
+    """The closed-form prior alone: on a blank canvas its ratings follow the exact gains, and the
+    proposal it rates best is nearly the best one."""
+    from brushbot.agent.observation import EnvSpec, observe
+    from brushbot.agent.proposals import ProposalMap
+
+    torch.manual_seed(0)
+    yy, xx = torch.meshgrid(torch.linspace(0, 1, 64), torch.linspace(0, 1, 64), indexing="ij")
+    inside = ((xx - 0.45) / 0.25) ** 2 + ((yy - 0.5) / 0.35) ** 2 < 1
+    y = torch.where(inside, torch.tensor([0.8, 0.5, 0.4]).view(3, 1, 1), torch.tensor([0.1, 0.2, 0.3]).view(3, 1, 1))
+    y = y[None]
+    canvas = blank(1, 64, 64)
+    obs = observe(canvas, y, torch.zeros(1), EnvSpec())
+    with torch.no_grad():
+        pred = ProposalMap(9, 16, 0.5)(obs).permute(0, 2, 3, 1).reshape(1, -1)
+    cells = torch.arange(256).repeat_interleave(BINS)[None]
+    bins = torch.arange(BINS).repeat(256)[None]
+    exact = gain_targets(cells, bins, canvas, y, None, "l2", Brush(), 16)
+    corr = torch.corrcoef(torch.stack([pred[0], exact[0]]))[0, 1]
+    assert corr > 0.9
+    assert exact[0, pred[0].argmax()] > 0.8 * exact[0].max()
+
+
+def test_a_map_that_learned_nothing_is_saved_as_its_prior_alone(tmp_path):
+    """Saving drops a proposal map's correction while it is still exactly zero: the file is
+    smaller, the actions the same; a map that learned keeps it."""
+    from brushbot.agent.observation import EnvSpec
+    from brushbot.agent.policy_file import load_policy, save_policy
+
+    torch.manual_seed(0)
+    spec = EnvSpec(use_mask=True)
+    actor = Actor(5, 8, 64, spec.actor_channels, direction="proposed").eval()
+    save_policy(tmp_path / "p.pt", actor, spec, 8, "cm-l1")
+    loaded = load_policy(tmp_path / "p.pt").actor
+    assert loaded.propose.features == 0
+    obs = torch.rand(3, spec.actor_channels, 64, 64)
+    with torch.no_grad():
+        assert torch.allclose(loaded(obs), actor(obs), atol=1e-6)
+        actor.propose.out.bias.fill_(0.1)  # as if the regression had moved it
+    save_policy(tmp_path / "q.pt", actor, spec, 8, "cm-l1")
+    assert load_policy(tmp_path / "q.pt").actor.propose.features == 8

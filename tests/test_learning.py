@@ -171,3 +171,13 @@ def test_a_checkpoint_from_before_the_proposal_map_resumes():
     fresh.progress_fraction = 0.9
     fresh._schedule()
     assert fresh.opt_a.param_groups[0]["lr"] == pytest.approx(fresh.cfg.lr_actor * 0.1)
+
+
+def test_a_proposal_map_with_no_weight_stays_at_its_prior_while_the_head_learns():
+    t = make_trainer(tiny_config(reward="cm-l1", direction="proposed", proposal_weight=0.0))
+    before = {k: v.clone() for k, v in t.actor.propose.state_dict().items()}
+    head = t.actor.head[2].weight.clone()
+    t.train(max_updates=4)
+    assert all(torch.equal(v, t.actor.propose.state_dict()[k]) for k, v in before.items())
+    assert not torch.equal(head, t.actor.head[2].weight)
+    assert t.update()["proposal_loss"] == 0.0

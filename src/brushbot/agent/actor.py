@@ -144,11 +144,12 @@ class Actor(nn.Module):
     few straight strokes centred on every cell, the bundle takes the best-rated ones, and the
     head, told which stroke was proposed, moves its middle (±``PROPOSED_REACH_CELLS``), turns,
     lengthens and bends it (all 0.5 = as proposed).
-    ``max_length`` (canvas units) is the brush's, to find the start of a centred stroke.
+    ``max_length`` (canvas units) is the brush's, to find the start of a centred stroke;
+    ``map_features`` the learned features of a proposal map (0: its closed-form prior alone).
     """
 
     def __init__(self, strokes: int = 5, width: int = 16, obs_size: int = 64, in_ch: int = 9,
-                 direction: str = "absolute", max_length: float = 0.5) -> None:
+                 direction: str = "absolute", max_length: float = 0.5, map_features: int = 8) -> None:
         super().__init__()
         if direction not in DIRECTIONS:
             raise ValueError(f"unknown direction mode {direction!r}; choose from {', '.join(DIRECTIONS)}")
@@ -170,7 +171,7 @@ class Actor(nn.Module):
         self.head = nn.Sequential(nn.Linear(width * 2 * 9 + 128 + strokes + extra, 192),
                                   nn.LeakyReLU(0.2, inplace=True), nn.Linear(192, 6))
         if direction == "proposed":
-            self.propose = ProposalMap(in_ch, GRID, max_length)
+            self.propose = ProposalMap(in_ch, GRID, max_length, features=map_features)
         self.to(memory_format=torch.channels_last)
 
     def _features(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

@@ -17,13 +17,28 @@ FORMAT = "brushbot.policy"
 VERSION = 1
 
 
+def without_unused_map(actor: Actor) -> Actor:
+    """A proposed actor whose map never learned a correction (trained with no regression weight,
+    so the correction is still exactly zero) as the same actor with a prior-only map: the same
+    actions, without computing at paint time a correction that is zero."""
+    if actor.direction != "proposed" or not actor.propose.features or actor.propose.learns():
+        return actor
+    lean = Actor(actor.strokes, actor.local[0].out_channels, actor.obs_size, actor.in_ch, direction="proposed",
+                 max_length=actor.max_length, map_features=0)
+    lean.load_state_dict({k: v for k, v in actor.state_dict().items()
+                          if not k.startswith("propose.") or k == "propose.prior_scale"})
+    return lean.train(actor.training)
+
+
 def save_policy(path: str | Path, actor: Actor, spec: EnvSpec, width: int, reward: str,
                 meta: dict[str, Any] | None = None) -> None:
+    actor = without_unused_map(actor)
     doc = {
         "format": FORMAT, "version": VERSION, "reward": reward,
         "actor": {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()},
         "arch": {"strokes": spec.strokes_per_step, "width": width, "obs_size": spec.obs_size,
-                 "use_mask": spec.use_mask, "direction": actor.direction},
+                 "use_mask": spec.use_mask, "direction": actor.direction,
+                 **({"map_features": actor.propose.features} if actor.direction == "proposed" else {})},
         "spec": {"max_steps": spec.max_steps, "brush_width": spec.brush.width,
                  "brush_max_length": spec.brush.max_length},
         "meta": dict(meta or {}),
@@ -55,7 +70,8 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     spec = EnvSpec(Brush(sp["brush_width"], sp["brush_max_length"]), arch["strokes"], sp["max_steps"],
                    arch["obs_size"], bool(arch.get("use_mask", False)))
     actor = Actor(arch["strokes"], arch["width"], arch["obs_size"], spec.actor_channels,
-                  direction=arch.get("direction", "absolute"), max_length=spec.brush.max_length)
+                  direction=arch.get("direction", "absolute"), max_length=spec.brush.max_length,
+                  map_features=arch.get("map_features", 8))
     actor.load_state_dict(doc["actor"])
     actor.eval()
     return LoadedPolicy(actor, spec, doc["reward"], doc.get("meta", {}))

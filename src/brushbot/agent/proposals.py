@@ -105,40 +105,96 @@ def length_counts() -> list[int]:
     return [max(2, round(f * LINE_SAMPLES / 2) * 2) for f in LENGTHS]
 
 
+@cached_tensors(maxsize=8)
+def _averaging(device: str) -> torch.Tensor:
+    """``(LINE_SAMPLES, len(LENGTHS))``: column l averages the nearest ``length_counts()[l]`` samples."""
+    m = torch.zeros(LINE_SAMPLES, len(LENGTHS))
+    for col, n in enumerate(length_counts()):
+        m[:n, col] = 1.0 / n
+    return m.to(device)
+
+
+#: Channels of the closed-form features: w·Σe², w·Σy², w·y (3), w, y (3), with w the content mask
+#: (1 without one), e = canvas − target, y the target.
+CLOSED_FORM = 9
+
+
+def closed_form_features(x: torch.Tensor) -> torch.Tensor:
+    """The per-pixel quantities a stroke's weighted L2 gain is made of, from an observation
+    ``(B, 9[+1], s, s)`` → ``(B, CLOSED_FORM, s, s)``."""
+    canvas, target = x[:, 0:3], x[:, 3:6]
+    w = x[:, 9:10] if x.shape[1] > 9 else torch.ones_like(x[:, :1])
+    e2 = (canvas - target).pow(2).sum(1, keepdim=True)
+    y2 = target.pow(2).sum(1, keepdim=True)
+    return torch.cat([w * e2, w * y2, w * target, w, target], 1)
+
+
+def closed_form_gain(m: torch.Tensor) -> torch.Tensor:
+    """Weighted L2 gain per covered pixel of a hard stroke painted with the mean target colour c,
+    mean(w·e²) − mean(w·(y − c)²), from line means ``(..., CLOSED_FORM)`` of
+    :func:`closed_form_features`: Σ w(y − c)² = Σ w y² − 2c Σ w y + c² Σ w, c = mean(y)."""
+    wy, w, y = m[..., 2:5], m[..., 5:6], m[..., 6:9]
+    return m[..., 0] - m[..., 1] + (2 * y * wy - y * y * w).sum(-1)
+
+
 class ProposalMap(nn.Module):
     """Observation → predicted gain of every proposal ``(B, BINS, g, g)``.
 
     The gain of an opaque stroke with its best colour is a function of a few sums along the
     stroke (of the error, of the target and its square, of the mask), so the map is built that
-    way: a small network computes per-pixel features at half the observation's resolution, their
-    means along each proposal's line are read by bilinear sampling (one gather for all cells,
-    directions and lengths), and a small per-proposal network turns those means (and their
-    squares, for the colour-variance term) into a gain, scaled by the stroke's length. A plain
-    CNN regressing the same map chose far worse after the same training (600 supervised steps,
-    4 held-out states: the proposal it rated best was worth 39 % less than the truly best one,
-    against 12 % for this map; correlation with the exact gains 0.54 and 0.56).
+    way: per-pixel features at half the observation's resolution (a 6-px stroke's gain at 128²
+    is a band's, and 4-px features measured best), their means along each proposal's line read
+    by bilinear sampling (one gather for all cells, directions and lengths), and from those means:
+
+    - a closed-form prior, the weighted L2 gain of a hard stroke with the mean colour
+      (:func:`closed_form_gain`), times a learned scale per proposal — with no learning at all it
+      paints 3.7 × the search planner's MSE at policy speed (``benchmarks/bench_proposal_ceiling.py``);
+    - a learned correction (the reward's own loss, soft edges, borders): a small per-proposal
+      network over the means of learned and closed-form features and their squares, zero at
+      the start, so a new map begins at the prior.
+
+    Without the prior, the learned map alone stayed far from exact in training (docs/TRAINING.md,
+    session 5).
     """
 
-    def __init__(self, in_ch: int, grid: int, max_length: float, features: int = 8, hidden: int = 32) -> None:
+    def __init__(self, in_ch: int, grid: int, max_length: float, features: int = 8, hidden: int = 32,
+                 brush_width: float = 0.05) -> None:
         super().__init__()
         self.grid, self.max_length, self.features = grid, max_length, features
-        self.pixel = nn.Sequential(nn.Conv2d(in_ch, 16, 3, padding=1), nn.LeakyReLU(0.2, inplace=True),
-                                   nn.Conv2d(16, features, 3, padding=1))
-        self.mix = nn.Linear(2 * features, hidden)
-        self.bin_bias = nn.Parameter(torch.zeros(BINS, hidden))
-        self.out = nn.Linear(hidden, 1)
-        self.register_buffer("length", torch.tensor(LENGTHS).repeat(ANGLES), persistent=False)
+        self.channels = features + CLOSED_FORM
+        if features:  # features=0: the prior alone (what a map trained with no regression weight is)
+            self.pixel = nn.Sequential(nn.Conv2d(in_ch, 16, 3, padding=1), nn.LeakyReLU(0.2, inplace=True),
+                                       nn.Conv2d(16, features, 3, padding=1))
+            self.mix = nn.Linear(2 * self.channels, hidden)
+            self.bin_bias = nn.Parameter(torch.zeros(BINS, hidden))
+            self.out = nn.Linear(hidden, 1)
+            nn.init.zeros_(self.out.weight)
+            nn.init.zeros_(self.out.bias)
+        self.prior_scale = nn.Parameter(torch.ones(BINS))
+        length = torch.tensor(LENGTHS).repeat(ANGLES)
+        self.register_buffer("length", length, persistent=False)
+        # map units (learning/proposal_loss.GAIN_UNITS per pixel and channel) of a per-pixel gain
+        # over a stroke's area: length · width of the canvas, over 3 channels
+        self.register_buffer("area_units", length * max_length * brush_width * 1000.0 / 3, persistent=False)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         b = obs.shape[0]
         g = self.grid
-        phi = self.pixel(F.avg_pool2d(obs, 2))  # (B, f, s/2, s/2)
+        x = F.avg_pool2d(obs, 2)
+        closed = closed_form_features(x)
+        phi = torch.cat([self.pixel(x), closed], 1) if self.features else closed  # (B, f + 9, s/2, s/2)
         pts = line_points(g, self.max_length, str(obs.device))
-        vals = F.grid_sample(phi, pts.view(1, 1, -1, 2).expand(b, 1, -1, 2), align_corners=False)
-        vals = vals.view(b, self.features, g * g, ANGLES, LINE_SAMPLES).cumsum(-1)
-        counts = length_counts()
-        means = torch.stack([vals[..., n - 1] / n for n in counts], -1)  # (B, f, g², ANGLES, nL)
-        means = means.flatten(3).permute(0, 2, 3, 1)  # (B, g², BINS, f): bin = angle · nL + length
-        h = F.leaky_relu(self.mix(torch.cat([means, means * means], -1)) + self.bin_bias, 0.2)
-        gain = self.out(h)[..., 0] * self.length  # (B, g², BINS)
+        # plain layout: grid_sample on a channels-last input measured several times slower
+        vals = F.grid_sample(phi.contiguous(), pts.view(1, 1, -1, 2).expand(b, 1, -1, 2), align_corners=False)
+        vals = vals.view(b, self.channels, g * g, ANGLES, LINE_SAMPLES)
+        means = vals @ _averaging(str(obs.device))  # (B, C, g², ANGLES, nL): the nearest n samples' mean
+        means = means.flatten(3).permute(0, 2, 3, 1)  # (B, g², BINS, C): bin = angle · nL + length
+        gain = closed_form_gain(means[..., -CLOSED_FORM:]) * self.area_units * self.prior_scale
+        if self.features:
+            h = F.leaky_relu(self.mix(torch.cat([means, means * means], -1)) + self.bin_bias, 0.2)
+            gain = gain + self.out(h)[..., 0] * self.length  # (B, g², BINS)
         return gain.transpose(1, 2).reshape(b, BINS, g, g)
+
+    def learns(self) -> bool:
+        """Whether the learned correction can be non-zero (it starts at exactly zero)."""
+        return bool(self.features) and bool(self.out.weight.any() or self.out.bias.any())

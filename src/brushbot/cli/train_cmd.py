@@ -52,6 +52,9 @@ def train(
                                        "the target's isophotes; the actor learns the turn away from them) or "
                                        "proposed (experimental: a learned map of each cell's best strokes, "
                                        "trained on exact gains, picks them; the actor refines them)."),
+    proposal_weight: float = typer.Option(1.0, "--proposal-weight", min=0.0,
+                                          help="With --direction proposed: weight of the proposal map's regression "
+                                               "on exact gains (0 = keep the map at its closed-form prior)."),
     improve_samples: int = typer.Option(0, "--improve-samples", min=0, max=256,
                                         help="Also pull each actor stroke towards the best of this many exactly "
                                              "scored variations of it (local search; 0 = off)."),
@@ -75,7 +78,8 @@ def train(
     cfg = TrainConfig(reward=reward, seed=seed, device=device, envs=envs, batch=batch, val_every=val_every,
                       val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200),
                       critic_warmup=critic_warmup, improve_samples=improve_samples, lr_actor=lr_actor,
-                      finish_sharpness=finish_sharpness, direction=direction)
+                      finish_sharpness=finish_sharpness, direction=direction,
+                      proposal_weight=proposal_weight)
     with progress_bar("preparing") as update:
         def status(what: str, i: int, n: int) -> None:
             update(i, n, description=what)

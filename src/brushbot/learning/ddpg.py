@@ -81,7 +81,8 @@ class TrainConfig:
     proposal_samples: int = 64
     """Proposals scored exactly per state each update to train a proposed actor's map."""
     proposal_weight: float = 1.0
-    """Weight of the proposal map's regression in the actor loss."""
+    """Weight of the proposal map's regression in the actor loss (0: the map stays at its
+    closed-form prior and only the head learns)."""
     lr_proposal: float = 2e-3
     """Learning rate of a proposed actor's map: a supervised regression takes a larger step than
     the actor's policy-gradient part (supervised tests at 1e-3 and 3e-3 learned alike)."""
@@ -229,7 +230,7 @@ class Trainer:
             q_pi = q_pi + self.critic(critic_input(c0, c1_pi, y, t + 1, self.spec, m))
         actor_loss = -q_pi.mean() + c.logit_penalty * logits.pow(2).mean()
         lift, p_loss = 0.0, 0.0
-        if self.actor.direction == "proposed":
+        if self.actor.direction == "proposed" and c.proposal_weight > 0:
             loss_p = self._proposal_loss(obs0, c0, y, m)
             actor_loss = actor_loss + c.proposal_weight * loss_p
             p_loss = float(loss_p.detach())
