@@ -1,4 +1,4 @@
-"""Learned stroke proposals: a dense map of predicted gains over a discrete set of strokes.
+"""Stroke proposals: a dense map of predicted gains over a discrete set of strokes.
 
 The error-weighted random cell choice left the actor's head to find a good stroke from one
 cell's features, and its strokes were worth less than a handful of random candidates scored
@@ -6,13 +6,14 @@ exactly. A proposal map instead predicts, for every grid cell and every one of :
 straight strokes centred there (:data:`ANGLES` directions × :data:`LENGTHS`), how much that stroke
 would lower the loss — what the search planner finds by scoring hundreds of candidates, here one
 forward pass. The actor paints the best proposals, and its DDPG-trained head refines each one
-(offset, turn, length, bend). The map is trained by regression on exact gains
-(``learning/proposal_loss.py``).
+(offset, turn, length, bend). The map is a closed-form prior plus a correction that can be
+trained by regression on exact gains (``learning/proposal_loss.py``).
 
-Experimental: its ceiling (``benchmarks/bench_proposal_ceiling.py``: the exact gains of this
-set, top 5 per bundle, 4 faces/val at 128², 200 strokes) is MSE 0.00313 with L2 gains and
-0.00570 with cm-l1 gains, against 0.00169 / 0.00277 for the search planner, and the map trained
-on this CPU budget stays far from exact (docs/TRAINING.md, session 5), so no bundled policy uses it.
+Its ceiling (``benchmarks/bench_proposal_ceiling.py``: the exact gains of this set, top 5 per
+bundle, 4 faces/val at 128², 200 strokes) is MSE 0.00313 with L2 gains and 0.00570 with cm-l1
+gains, against 0.00169 / 0.00277 for the search planner. A map regressed on exact gains stayed
+far from them on this CPU budget; the bundled cm-l1 keeps the map at its closed-form prior
+(:class:`ProposalMap`) and learns the refinements (docs/TRAINING.md, session 5).
 """
 
 from __future__ import annotations

@@ -50,8 +50,8 @@ def train(
                                   help="absolute (the learned point starts the stroke), centred (it is the "
                                        "stroke's middle), structure (centred, and strokes default to following "
                                        "the target's isophotes; the actor learns the turn away from them) or "
-                                       "proposed (experimental: a learned map of each cell's best strokes, "
-                                       "trained on exact gains, picks them; the actor refines them)."),
+                                       "proposed (a map of each cell's best strokes, a closed-form prior plus a "
+                                       "correction trained on exact gains, picks them; the actor refines them)."),
     proposal_weight: float = typer.Option(1.0, "--proposal-weight", min=0.0,
                                           help="With --direction proposed: weight of the proposal map's regression "
                                                "on exact gains (0 = keep the map at its closed-form prior)."),
