@@ -185,7 +185,7 @@ class ProposalMap(nn.Module):
         closed = closed_form_features(x)
         phi = torch.cat([self.pixel(x), closed], 1) if self.features else closed  # (B, f + 9, s/2, s/2)
         pts = line_points(g, self.max_length, str(obs.device))
-        # plain layout: grid_sample on a channels-last input measured several times slower
+        # grid_sample reads a plain (not channels-last, as the actor's observation is) layout
         vals = F.grid_sample(phi.contiguous(), pts.view(1, 1, -1, 2).expand(b, 1, -1, 2), align_corners=False)
         vals = vals.view(b, self.channels, g * g, ANGLES, LINE_SAMPLES)
         means = vals @ _averaging(str(obs.device))  # (B, C, g², ANGLES, nL): the nearest n samples' mean
