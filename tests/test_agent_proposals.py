@@ -162,3 +162,26 @@ def test_a_map_that_learned_nothing_is_saved_as_its_prior_alone(tmp_path):
         actor.propose.out.bias.fill_(0.1)  # as if the regression had moved it
     save_policy(tmp_path / "q.pt", actor, spec, 8, "cm-l1")
     assert load_policy(tmp_path / "q.pt").actor.propose.features == 8
+
+
+def test_a_prior_only_policy_file_can_start_a_run_whose_map_learns(tmp_path):
+    from brushbot.agent.observation import EnvSpec
+    from brushbot.agent.policy_file import save_policy
+    from brushbot.learning.run import Run
+
+    spec = EnvSpec(use_mask=True)
+    lean = Actor(5, 8, 64, spec.actor_channels, direction="proposed", map_features=0).eval()
+    save_policy(tmp_path / "lean.pt", lean, spec, 8, "cm-l1")
+
+    class Bare(Run):  # only what _init_from needs
+        def __init__(self, trainer, cfg):
+            self.trainer, self.cfg = trainer, cfg
+
+    from test_learning import make_trainer, tiny_config
+
+    cfg = tiny_config(reward="cm-l1", direction="proposed")
+    t = make_trainer(cfg)
+    Bare(t, cfg)._init_from(tmp_path / "lean.pt")
+    obs = torch.rand(2, spec.actor_channels, 64, 64)
+    with torch.no_grad():
+        assert torch.allclose(t.actor.eval()(obs), lean(obs), atol=1e-6)

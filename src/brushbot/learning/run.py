@@ -104,7 +104,15 @@ class Run:
             raise InputError(f"--init {path} places strokes with --direction {theirs}; "
                              f"fine-tune it with the same (this run: {self.cfg.direction})")
         for net, state in pairs:
-            net.load_state_dict(widen_inputs(state, net.state_dict()))
+            own = net.state_dict()
+            # a policy saved with a prior-only proposal map (its correction was exactly zero) fits a
+            # map that can learn one: the fresh correction is zero too, so the actions are the same
+            state = {**{k: v for k, v in own.items() if k.startswith("propose.") and k not in state}, **state}
+            try:
+                net.load_state_dict(widen_inputs(state, own))
+            except RuntimeError:
+                raise InputError(f"--init {path}: its networks do not fit this run's (different sizes or "
+                                 "modes)") from None
 
 
     # --- files -------------------------------------------------------------------------------
