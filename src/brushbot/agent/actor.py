@@ -14,6 +14,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from brushbot.agent.cells import cell_centres, spread_top_k
 from brushbot.agent.proposals import BINS, ProposalMap, bin_turn_length, select_proposals
 from brushbot.perception.structure import isophote_angles
 from brushbot.render.cache import cached_tensors
@@ -43,15 +44,6 @@ DIRECTIONS = ("absolute", "centred", "structure", "proposed")
 PROPOSED_REACH_CELLS = 1.5
 
 
-@cached_tensors(maxsize=8)
-def _neighbour_table(grid: int, suppress: int, device: str) -> torch.Tensor:
-    """``(g², g²)`` booleans: row i marks the cells within ``suppress`` of cell i (itself too)."""
-    yy, xx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
-    y, x = yy.flatten(), xx.flatten()
-    near = ((y[:, None] - y[None, :]).abs() <= suppress) & ((x[:, None] - x[None, :]).abs() <= suppress)
-    return near.to(device)
-
-
 def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = SUPPRESS,
                  generator: torch.Generator | None = None,
                  sharpness: float | torch.Tensor = 2.0) -> torch.Tensor:
@@ -68,14 +60,7 @@ def select_cells(error: torch.Tensor, k: int, grid: int = GRID, suppress: int = 
     logp = sharpness * torch.log(e.clamp_min(1e-6))
     u = torch.rand(logp.shape, generator=generator, device=e.device).clamp(1e-9, 1 - 1e-9)
     score = logp - torch.log(-torch.log(u))  # Gumbel perturbation
-    near = _neighbour_table(grid, suppress, str(e.device))  # (g², g²): which cells a pick suppresses
-    score = score.reshape(b, -1)
-    picks = []
-    for _ in range(k):
-        flat = score.argmax(dim=1)
-        picks.append(flat)
-        score = score.masked_fill(near[flat], -1e9)
-    return torch.stack(picks, dim=1)
+    return spread_top_k(score.reshape(b, -1), k, grid, suppress)
 
 
 @cached_tensors(maxsize=8)
@@ -86,13 +71,6 @@ def _window_table(grid: int, device: str) -> torch.Tensor:
     off = torch.arange(3)
     idx = (cy.reshape(-1, 1, 1) + off.view(3, 1)) * (grid + 2) + cx.reshape(-1, 1, 1) + off.view(1, 3)
     return idx.reshape(grid * grid, 9).to(device)
-
-
-@cached_tensors(maxsize=8)
-def _cell_centres(grid: int, device: str) -> torch.Tensor:
-    """``(g², 2)`` (x, y) centre of each grid cell in canvas units."""
-    cy, cx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
-    return ((torch.stack([cx, cy], -1).reshape(-1, 2).double() + 0.5) / grid).float().to(device)
 
 
 def neighbourhoods(feat: torch.Tensor, cells: torch.Tensor) -> torch.Tensor:
@@ -230,7 +208,7 @@ class Actor(nn.Module):
                                         h1.weight, h1.bias), 0.2)
         logits = F.linear(hidden, h2.weight, h2.bias)
         raw = torch.sigmoid(logits)
-        centre = _cell_centres(g, str(obs.device))[cells]  # (B, k, 2)
+        centre = cell_centres(g, str(obs.device))[cells]  # (B, k, 2)
         reach = PROPOSED_REACH_CELLS if self.direction == "proposed" else REACH_CELLS
         point = (centre + (raw[..., :2] - 0.5) * (2 * reach / g)).clamp(0.0, 1.0)
         turn = raw[..., 2:3]

@@ -22,6 +22,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from brushbot.agent.cells import cell_centres, spread_top_k
 from brushbot.render.cache import cached_tensors
 
 #: Directions over half a turn: a straight stroke centred on a point and its reverse are the same.
@@ -36,13 +37,6 @@ def bin_turn_length(bins: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     lengths = torch.tensor(LENGTHS, device=bins.device)
     turn = (bins // len(LENGTHS)).float() / (2 * ANGLES)
     return turn[..., None], lengths[bins % len(LENGTHS)][..., None]
-
-
-@cached_tensors(maxsize=8)
-def _neighbours(grid: int, suppress: int, device: str) -> torch.Tensor:
-    yy, xx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
-    y, x = yy.flatten(), xx.flatten()
-    return (((y[:, None] - y[None]).abs() <= suppress) & ((x[:, None] - x[None]).abs() <= suppress)).to(device)
 
 
 def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: float = 0.0,
@@ -61,20 +55,13 @@ def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: fl
         u = torch.rand(score.shape, generator=generator, device=score.device).clamp(1e-9, 1 - 1e-9)
         scale = explore * best.amax(1, keepdim=True).clamp_min(1e-6)
         score = score - scale * torch.log(-torch.log(u))
-    near = _neighbours(g, suppress, str(gains.device))
-    picks = []
-    for _ in range(k):
-        flat = score.argmax(dim=1)
-        picks.append(flat)
-        score = score.masked_fill(near[flat], -1e9)
-    cells = torch.stack(picks, 1)
+    cells = spread_top_k(score, k, g, suppress)
     return cells, arg.gather(1, cells)
 
 
 def proposal_actions(cells: torch.Tensor, bins: torch.Tensor, grid: int, max_length: float) -> torch.Tensor:
     """The 6-number actions ``(B, n, 6)`` of proposals: straight strokes centred on their cells."""
-    cy, cx = cells // grid, cells % grid
-    centre = (torch.stack([cx, cy], -1).float() + 0.5) / grid
+    centre = cell_centres(grid, str(cells.device))[cells]
     turn, length = bin_turn_length(bins)
     theta = turn * (2 * torch.pi)
     half = length * (max_length / 2)
