@@ -7,7 +7,9 @@ A learned map can at best match the exact one, so this is the ceiling of that de
 head's refinements. Slow (every bundle scores ~6000 strokes exactly): a few faces only; `--no-exact`
 leaves those rows out. A row with no learning at all shows how far line means alone get: each
 proposal's L2 gain computed from the means of the error², the target² and the target along its
-line (the structure the learned map has), on features pooled to 32².
+line (the structure the learned map has), on features pooled to 32². A last one paints with the
+fine map of `--direction refined` and its local round (agent/proposals.py) through an actor whose
+head changes nothing: what that mode has before any learning.
 Run: `python benchmarks/bench_proposal_ceiling.py --faces ../shared/data/faces/val --images 4`.
 """
 
@@ -84,6 +86,28 @@ def line_mean_painting(targets: torch.Tensor, strokes: int, k: int, brush: Brush
     return canvas
 
 
+def _neutral_refined(targets: torch.Tensor, masks: torch.Tensor, strokes: int) -> tuple[str, float, float]:
+    """Paint one at a time with a refined actor (cm mask observed, as cm-l1) whose head outputs
+    exactly "as proposed": the fine map and its local round alone."""
+    from brushbot.agent.actor import Actor
+    from brushbot.agent.observation import EnvSpec
+    from brushbot.agent.rollout import rollout
+
+    spec = EnvSpec(use_mask=True)
+    actor = Actor(spec.strokes_per_step, 16, spec.obs_size, spec.actor_channels, direction="refined",
+                  map_features=0).eval()
+    with torch.no_grad():
+        actor.head[2].weight.zero_()
+        actor.head[2].bias.zero_()
+    steps = -(-strokes // spec.strokes_per_step)
+    rollout(actor, targets[:1], spec, steps=2, masks=masks[:1])  # warm-up
+    t = time.perf_counter()
+    per = [rollout(actor, targets[i : i + 1], spec, steps=steps, masks=masks[i : i + 1])[2]
+           for i in range(len(targets))]
+    return ("refined map + local round, no learning", float(mse(torch.cat(per), targets).mean()),
+            (time.perf_counter() - t) / len(targets))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--faces", type=Path, required=True)
@@ -114,6 +138,7 @@ def main() -> None:
     per = [line_mean_painting(targets[i : i + 1], args.strokes, 5, brush) for i in range(len(targets))]
     rows.append(("line means, no learning, one at a time", float(mse(torch.cat(per), targets).mean()),
                  (time.perf_counter() - t) / len(targets)))
+    rows.append(_neutral_refined(targets, masks, args.strokes))
     planner = PolicyPlanner.from_name(args.policy)
     t = time.perf_counter()
     per = [planner.plan(targets[i : i + 1], args.strokes, brush, masks=masks[i : i + 1]).canvas

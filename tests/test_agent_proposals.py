@@ -1,5 +1,7 @@
 """The proposal map (agent/proposals.py) and its training target (learning/proposal_loss.py)."""
 
+import math
+
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -185,3 +187,108 @@ def test_a_prior_only_policy_file_can_start_a_run_whose_map_learns(tmp_path):
     obs = torch.rand(2, spec.actor_channels, 64, 64)
     with torch.no_grad():
         assert torch.allclose(t.actor.eval()(obs), lean(obs), atol=1e-6)
+
+
+# --- the fine map and its local round (direction="refined") -----------------------------------
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(0.3, 0.7), st.floats(0.3, 0.7), st.floats(0.0, 1.0), st.floats(0.05, 0.4),
+       st.floats(-2.0, 2.0), st.floats(-2.0, 2.0))
+def test_line_means_of_a_linear_ramp_are_its_value_at_the_middle(cx, cy, turn, length, a, b):
+    """Bilinear samples of a plane are exact and symmetric about the middle, so the mean along any
+    line inside the canvas is the plane's value there."""
+    from brushbot.agent.proposals import line_means
+
+    s = 64
+    coords = (torch.arange(s, dtype=torch.float64) + 0.5) / s
+    yy, xx = torch.meshgrid(coords, coords, indexing="ij")
+    phi = (a * xx + b * yy + 1.0)[None, None]
+    got = line_means(phi, torch.tensor([[[cx, cy]]], dtype=torch.float64),
+                     torch.tensor([[[turn]]], dtype=torch.float64), torch.tensor([[[length]]], dtype=torch.float64))
+    assert abs(float(got) - (a * cx + b * cy + 1.0)) < 1e-6
+
+
+def _bar_target(centre=(0.50, 0.55), turn=0.09, length=0.4, width=0.07):
+    """A dark straight bar on white, placed off the proposal grid and between its directions."""
+    yy, xx = torch.meshgrid(*(2 * [(torch.arange(64) + 0.5) / 64]), indexing="ij")
+    th = turn * 2 * math.pi
+    u = (xx - centre[0]) * math.cos(th) + (yy - centre[1]) * math.sin(th)
+    v = -(xx - centre[0]) * math.sin(th) + (yy - centre[1]) * math.cos(th)
+    bar = (u.abs() < length / 2) & (v.abs() < width / 2)
+    return torch.where(bar, 0.1, 1.0).expand(1, 3, 64, 64).clone()
+
+
+def test_the_local_round_moves_a_pick_onto_the_stroke_the_target_has():
+    from brushbot.agent.observation import EnvSpec, observe
+    from brushbot.agent.proposals import ProposalMap
+
+    y = _bar_target()
+    obs = observe(blank(1, 64, 64), y, torch.zeros(1), EnvSpec())
+    fine = ProposalMap(9, 16, 0.5, features=0, fine=True)
+    with torch.no_grad():
+        phi = fine.pixel_features(obs)
+        cells, bins = select_proposals(fine.rate(phi), 1)
+        mid, turn, length = fine.refine(phi, cells, bins)
+    coarse_mid = ((torch.stack([cells % 16, cells // 16], -1).float() + 0.5) / 16)[0, 0]
+    coarse_turn, _ = bin_turn_length(bins)
+    bar = torch.tensor([0.50, 0.55])
+
+    def off(t):  # direction error of a straight stroke (half a turn is the same stroke)
+        return abs((float(t) - 0.09 + 0.25) % 0.5 - 0.25)
+
+    assert (mid[0, 0] - bar).norm() < (coarse_mid - bar).norm()
+    assert off(turn) < off(coarse_turn)
+    assert abs(float(length) * 0.5 - 0.4) <= 0.08  # the local lengths are 0.075 apart here
+
+
+def test_a_refined_actor_with_a_neutral_head_paints_better_than_a_proposed_one():
+    """The fine map's local round is what the refined mode adds before any learning: painted with
+    heads that change nothing, it lowers the error more on the same target (measured 0.0011 vs
+    0.0021 here; the first few bundles are about alike)."""
+    from brushbot.agent.observation import EnvSpec
+    from brushbot.agent.rollout import rollout
+    from brushbot.objectives.losses import mse
+
+    torch.manual_seed(0)
+    yy, xx = torch.meshgrid(*(2 * [torch.linspace(0, 1, 128)]), indexing="ij")
+    y = torch.stack([0.5 + 0.4 * torch.sin(6 * xx + 2 * yy), 0.5 + 0.4 * torch.cos(5 * yy), 0.4 + 0.3 * xx])[None]
+    spec = EnvSpec()  # 40 bundles of 5
+    errors = {}
+    for mode in ("proposed", "refined"):
+        actor = Actor(5, 8, 64, 9, direction=mode, map_features=0)
+        with torch.no_grad():
+            actor.head[2].weight.zero_()
+            actor.head[2].bias.zero_()
+        errors[mode] = float(mse(rollout(actor, y, spec)[2], y).mean())
+    assert errors["refined"] < 0.7 * errors["proposed"]
+
+
+def test_a_refined_policy_file_keeps_its_mode_and_actions(tmp_path):
+    from brushbot.agent.observation import EnvSpec
+    from brushbot.agent.policy_file import load_policy, save_policy
+
+    torch.manual_seed(0)
+    spec = EnvSpec(use_mask=True)
+    actor = Actor(5, 8, 64, spec.actor_channels, direction="refined").eval()
+    save_policy(tmp_path / "r.pt", actor, spec, 8, "cm-l1")
+    loaded = load_policy(tmp_path / "r.pt").actor
+    assert loaded.direction == "refined" and loaded.propose.fine and loaded.propose.features == 0
+    obs = torch.rand(2, spec.actor_channels, 64, 64)
+    with torch.no_grad():
+        assert torch.allclose(loaded(obs), actor(obs), atol=1e-6)
+
+
+def test_nested_line_means_are_the_line_means_of_each_length():
+    """One set of nearest-first samples gives every local length: the nearest m of them are m
+    evenly spaced samples along a line m / LINE_SAMPLES of the longest."""
+    from brushbot.agent.proposals import LINE_SAMPLES, LOCAL_COUNTS, line_means, nested_line_means
+
+    g = torch.Generator().manual_seed(3)
+    phi = torch.rand(2, 4, 64, 64, generator=g, dtype=torch.float64)
+    centre = 0.3 + 0.4 * torch.rand(2, 5, 2, generator=g, dtype=torch.float64)
+    turn = torch.rand(2, 5, 1, generator=g, dtype=torch.float64)
+    got = nested_line_means(phi, centre, turn, 0.5)
+    assert got.shape == (2, 5, len(LOCAL_COUNTS), 4)
+    for col, m in enumerate(LOCAL_COUNTS):
+        want = line_means(phi, centre, turn, torch.full_like(turn, 0.5 * m / LINE_SAMPLES), samples=m)
+        assert torch.allclose(got[:, :, col], want, atol=1e-6)

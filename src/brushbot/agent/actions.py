@@ -30,10 +30,14 @@ def _arc_cumulative(ctrl: torch.Tensor, samples: int = 16) -> tuple[torch.Tensor
 
 def shorten(ctrl: torch.Tensor, max_length: float) -> torch.Tensor:
     """Torch twin of :func:`brushbot.core.geometry.shorten` for ``(..., 3, 2)`` control points."""
+    with torch.no_grad():  # a curve is never longer than its control polygon: most need no arc length
+        legs = (ctrl[..., 1:, :] - ctrl[..., :-1, :]).norm(dim=-1).sum(-1)
+        if not bool((legs > max_length).any()):
+            return ctrl
     t, cum = _arc_cumulative(ctrl)
     with torch.no_grad():
         total = cum[..., -1]
-        if not bool((total > max_length).any()):  # the common case: nothing to shorten (exact, also for gradients)
+        if not bool((total > max_length).any()):  # nothing to shorten (exact, also for gradients)
             return ctrl
         # parameter where the cumulative length reaches max_length (piecewise-linear inverse)
         j = torch.searchsorted(cum.detach().contiguous(), torch.full_like(total, max_length)[..., None])

@@ -15,7 +15,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from brushbot.agent.cells import cell_centres, spread_top_k
-from brushbot.agent.proposals import BINS, ProposalMap, bin_turn_length, select_proposals
+from brushbot.agent.proposals import ANGLES, BINS, ProposalMap, bin_turn_length, select_proposals
 from brushbot.perception.structure import isophote_angles
 from brushbot.render.cache import cached_tensors
 
@@ -38,8 +38,11 @@ REACH_CELLS = 3.0
 #: the direction number a direction on the canvas. "centred": the point is the stroke's middle.
 #: "structure": centred, and the direction number a turn away from the target's isophote there
 #: (0.5 = along it). "proposed": a learned proposal map (agent/proposals.py) picks each stroke's
-#: cell, direction and length; the head's numbers refine them (0.5 = as proposed).
-DIRECTIONS = ("absolute", "centred", "structure", "proposed")
+#: cell, direction and length; the head's numbers refine them (0.5 = as proposed). "refined": as
+#: proposed, with the fine map, whose local round refines each pick before the head does.
+DIRECTIONS = ("absolute", "centred", "structure", "proposed", "refined")
+#: The modes whose strokes come from a proposal map.
+PROPOSING = ("proposed", "refined")
 #: How far (in cells) a proposed stroke's middle can move from its cell's centre.
 PROPOSED_REACH_CELLS = 1.5
 
@@ -145,11 +148,15 @@ class Actor(nn.Module):
             nn.Conv2d(width * 4, width * 8, 4, stride=2, padding=1), nn.LeakyReLU(0.2, inplace=True),
             nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(width * 8, 128), nn.LeakyReLU(0.2, inplace=True),
         )
-        extra = BINS if direction == "proposed" else 0  # the chosen proposal's bin, one-hot
+        # a proposal's bin, one-hot; refined: also its local round's shift (cells), turn (bins) and length
+        extra = {"proposed": BINS, "refined": BINS + 4}.get(direction, 0)
         self.head = nn.Sequential(nn.Linear(width * 2 * 9 + 128 + strokes + extra, 192),
                                   nn.LeakyReLU(0.2, inplace=True), nn.Linear(192, 6))
-        if direction == "proposed":
-            self.propose = ProposalMap(in_ch, GRID, max_length, features=map_features)
+        if direction in PROPOSING:
+            self.propose = ProposalMap(in_ch, GRID, max_length, features=map_features, fine=direction == "refined")
+        if direction == "refined":  # start as proposed: a random head only spoils the refined strokes
+            nn.init.zeros_(self.head[2].weight)
+            nn.init.zeros_(self.head[2].bias)
         self.to(memory_format=torch.channels_last)
 
     def _features(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -195,9 +202,18 @@ class Actor(nn.Module):
         if g != GRID:
             raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
         extra: list[torch.Tensor] = []
-        if self.direction == "proposed":
-            cells, bins = select_proposals(self.propose(obs).detach(), k, explore=explore, generator=generator)
+        centre = None
+        if self.direction in PROPOSING:
+            phi = self.propose.pixel_features(obs)
+            cells, bins = select_proposals(self.propose.rate(phi).detach(), k, explore=explore, generator=generator)
+            base_turn, base_length = bin_turn_length(bins)
             extra = [F.one_hot(bins, BINS).to(feat.dtype)]
+            if self.direction == "refined":
+                centre, fine_turn, base_length = self.propose.refine(phi.detach(), cells, bins)
+                shift = (centre - cell_centres(g, str(obs.device))[cells]) * g
+                twist = torch.remainder(fine_turn - base_turn + 0.5, 1.0) - 0.5  # a turn fraction
+                extra.append(torch.cat([shift, twist * (2 * ANGLES), base_length], -1))
+                base_turn = fine_turn
         else:
             s = self.sharpness if sharpness is None else sharpness
             cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=s)
@@ -208,13 +224,13 @@ class Actor(nn.Module):
                                         h1.weight, h1.bias), 0.2)
         logits = F.linear(hidden, h2.weight, h2.bias)
         raw = torch.sigmoid(logits)
-        centre = cell_centres(g, str(obs.device))[cells]  # (B, k, 2)
-        reach = PROPOSED_REACH_CELLS if self.direction == "proposed" else REACH_CELLS
+        if centre is None:
+            centre = cell_centres(g, str(obs.device))[cells]  # (B, k, 2)
+        reach = PROPOSED_REACH_CELLS if self.direction in PROPOSING else REACH_CELLS
         point = (centre + (raw[..., :2] - 0.5) * (2 * reach / g)).clamp(0.0, 1.0)
         turn = raw[..., 2:3]
         length = raw[..., 3:4]
-        if self.direction == "proposed":
-            base_turn, base_length = bin_turn_length(bins)
+        if self.direction in PROPOSING:
             turn = torch.remainder(turn - 0.5 + base_turn, 1.0)
             length = (base_length + length - 0.5).clamp(0.0, 1.0)
         if self.direction == "structure":

@@ -7,7 +7,7 @@ from typing import Any
 
 import torch
 
-from brushbot.agent.actor import Actor
+from brushbot.agent.actor import PROPOSING, Actor
 from brushbot.agent.observation import EnvSpec
 from brushbot.core.atomic import atomic_path
 from brushbot.core.brush import Brush
@@ -21,9 +21,9 @@ def without_unused_map(actor: Actor) -> Actor:
     """A proposed actor whose map never learned a correction (trained with no regression weight,
     so the correction is still exactly zero) as the same actor with a prior-only map: the same
     actions, without computing at paint time a correction that is zero."""
-    if actor.direction != "proposed" or not actor.propose.features or actor.propose.learns():
+    if actor.direction not in PROPOSING or not actor.propose.features or actor.propose.learns():
         return actor
-    lean = Actor(actor.strokes, actor.local[0].out_channels, actor.obs_size, actor.in_ch, direction="proposed",
+    lean = Actor(actor.strokes, actor.local[0].out_channels, actor.obs_size, actor.in_ch, direction=actor.direction,
                  max_length=actor.max_length, map_features=0)
     lean.load_state_dict({k: v for k, v in actor.state_dict().items()
                           if not k.startswith("propose.") or k == "propose.prior_scale"})
@@ -38,7 +38,7 @@ def save_policy(path: str | Path, actor: Actor, spec: EnvSpec, width: int, rewar
         "actor": {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()},
         "arch": {"strokes": spec.strokes_per_step, "width": width, "obs_size": spec.obs_size,
                  "use_mask": spec.use_mask, "direction": actor.direction,
-                 **({"map_features": actor.propose.features} if actor.direction == "proposed" else {})},
+                 **({"map_features": actor.propose.features} if actor.direction in PROPOSING else {})},
         "spec": {"max_steps": spec.max_steps, "brush_width": spec.brush.width,
                  "brush_max_length": spec.brush.max_length},
         "meta": dict(meta or {}),

@@ -14,9 +14,20 @@ bundle, 4 faces/val at 128², 200 strokes) is MSE 0.00313 with L2 gains and 0.00
 gains, against 0.00169 / 0.00277 for the search planner. A map regressed on exact gains stayed
 far from them on this CPU budget; the bundled cm-l1 keeps the map at its closed-form prior
 (:class:`ProposalMap`) and learns the refinements (docs/TRAINING.md, session 5).
+
+A *fine* map (``direction="refined"``, session 6) rates the same set better and then refines
+each pick before the head sees it: features at the observation's full resolution blurred to the
+brush's width (a line's mean of them is then a mean over the stroke's band, not over one thin
+line), areas with the round ends counted (short strokes were under-rated), and two local rounds
+that rate nearby strokes of every pick — :data:`LOCAL_VARIANTS` shifted, turned, of any of
+:data:`LOCAL_LENGTHS`, then finer ones around the best — the same closed-form way and keep the
+best. With no learning at all this paints 0.0032 against 0.0089 for the coarse map (MSE at 200
+strokes, 16 faces/val, 128²; the search planner about 0.002) (docs/TRAINING.md, session 6).
 """
 
 from __future__ import annotations
+
+import warnings
 
 import torch
 import torch.nn.functional as F
@@ -32,11 +43,17 @@ LENGTHS = (1.0, 0.6, 0.3)
 BINS = ANGLES * len(LENGTHS)
 
 
+@cached_tensors(maxsize=8)
+def _bin_table(device: str) -> torch.Tensor:
+    """``(BINS, 2)``: each bin's direction (fraction of a full turn) and length fraction."""
+    turn = (torch.arange(BINS) // len(LENGTHS)).float() / (2 * ANGLES)
+    length = torch.tensor(LENGTHS).repeat(ANGLES)
+    return torch.stack([turn, length], -1).to(device)
+
+
 def bin_turn_length(bins: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Direction (fraction of a full turn) and length fraction ``(..., 1)`` of proposal bins."""
-    lengths = torch.tensor(LENGTHS, device=bins.device)
-    turn = (bins // len(LENGTHS)).float() / (2 * ANGLES)
-    return turn[..., None], lengths[bins % len(LENGTHS)][..., None]
+    return _bin_table(str(bins.device))[bins].split(1, -1)
 
 
 def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: float = 0.0,
@@ -88,18 +105,43 @@ def line_points(grid: int, max_length: float, device: str) -> torch.Tensor:
     return (pts * 2 - 1).float().reshape(-1, 2).to(device)
 
 
+@cached_tensors(maxsize=8)
+def line_mean_matrix(grid: int, max_length: float, size: int, device: str) -> torch.Tensor:
+    """The means along every proposal's line as one sparse matrix ``(g²·BINS, size²)`` (CSR): row
+    (cell, bin) holds the bilinear weights — exactly ``grid_sample``'s, zero outside the
+    picture — of the nearest ``length_counts()`` samples of :func:`line_points` on a ``size``²
+    feature map, over their count. One sparse product then reads all of them at once, twice as
+    fast as sampling the points and averaging them (measured at batch 1 and 64)."""
+    pix = (line_points(grid, max_length, "cpu").double() + 1) / 2 * size - 0.5  # pixel units, centres at k
+    base = pix.floor()
+    frac = pix - base
+    cols, weights = [], []
+    for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
+        x, y = base[:, 0] + dx, base[:, 1] + dy
+        w = (frac[:, 0] if dx else 1 - frac[:, 0]) * (frac[:, 1] if dy else 1 - frac[:, 1])
+        inside = (x >= 0) & (x < size) & (y >= 0) & (y < size)
+        cols.append((y.clamp(0, size - 1) * size + x.clamp(0, size - 1)).long())
+        weights.append(w * inside)
+    cols = torch.stack(cols, -1).view(grid * grid * ANGLES, LINE_SAMPLES, 4)
+    weights = torch.stack(weights, -1).view(grid * grid * ANGLES, LINE_SAMPLES, 4)
+    rows, idx, vals = [], [], []
+    for col, n in enumerate(length_counts()):
+        row = torch.arange(grid * grid * ANGLES) * len(LENGTHS) + col  # bin = angle · nL + length
+        rows.append(row[:, None, None].expand(-1, n, 4).reshape(-1))
+        idx.append(cols[:, :n].reshape(-1))
+        vals.append(weights[:, :n].reshape(-1) / n)
+    rows, idx, vals = torch.cat(rows), torch.cat(idx), torch.cat(vals)
+    keep = vals != 0
+    m = torch.sparse_coo_tensor(torch.stack([rows[keep], idx[keep]]), vals[keep],
+                                (grid * grid * BINS, size * size), check_invariants=True).coalesce()
+    with warnings.catch_warnings():  # "CSR support is in beta": the product we use is tested here
+        warnings.simplefilter("ignore", UserWarning)
+        return m.float().to_sparse_csr().to(device)
+
+
 def length_counts() -> list[int]:
     """How many of the nearest-first line samples each of :data:`LENGTHS` covers."""
     return [max(2, round(f * LINE_SAMPLES / 2) * 2) for f in LENGTHS]
-
-
-@cached_tensors(maxsize=8)
-def _averaging(device: str) -> torch.Tensor:
-    """``(LINE_SAMPLES, len(LENGTHS))``: column l averages the nearest ``length_counts()[l]`` samples."""
-    m = torch.zeros(LINE_SAMPLES, len(LENGTHS))
-    for col, n in enumerate(length_counts()):
-        m[:n, col] = 1.0 / n
-    return m.to(device)
 
 
 #: Channels of the closed-form features: w·Σe², w·Σy², w·y (3), w, y (3), with w the content mask
@@ -122,7 +164,123 @@ def closed_form_gain(m: torch.Tensor) -> torch.Tensor:
     mean(w·e²) − mean(w·(y − c)²), from line means ``(..., CLOSED_FORM)`` of
     :func:`closed_form_features`: Σ w(y − c)² = Σ w y² − 2c Σ w y + c² Σ w, c = mean(y)."""
     wy, w, y = m[..., 2:5], m[..., 5:6], m[..., 6:9]
-    return m[..., 0] - m[..., 1] + (2 * y * wy - y * y * w).sum(-1)
+    # written for few tensor operations: a painting's time goes to their count
+    return (y * torch.addcmul(2 * wy, y, w, value=-1.0)).sum(-1) + (m[..., 0] - m[..., 1])
+
+
+#: The local round of a fine map: centre shifts (cells), turns (fractions of a full turn) and
+#: lengths (fractions of the brush's limit) tried around every pick, all combinations.
+LOCAL_SHIFTS = tuple((dx, dy) for dy in (-0.35, 0.0, 0.35) for dx in (-0.35, 0.0, 0.35))
+LOCAL_TURNS = (-1 / 32, -1 / 64, 0.0, 1 / 64, 1 / 32)
+#: The first round reads each (shift, turn) line once, :data:`LINE_SAMPLES` samples nearest the
+#: middle first, and every length from the same samples: the nearest 4, 6, …, 16 of them.
+LOCAL_COUNTS = (4, 6, 8, 10, 12, 14, 16)
+LOCAL_LENGTHS = tuple(n / LINE_SAMPLES for n in LOCAL_COUNTS)
+LOCAL_LINES = len(LOCAL_SHIFTS) * len(LOCAL_TURNS)
+LOCAL_VARIANTS = LOCAL_LINES * len(LOCAL_LENGTHS)
+#: A second, finer round around the first one's winner: shifts (cells), turns and length changes
+#: (fractions of the limit), all relative to it. Measured: 0.0034 → 0.0032 (MSE at 200 strokes,
+#: 16 faces/val, no learning); bends tried there as well gained 2 % more at 5× the variants.
+FINE_SHIFTS = tuple((dx, dy) for dy in (-0.15, 0.0, 0.15) for dx in (-0.15, 0.0, 0.15))
+FINE_TURNS = (-1 / 128, 0.0, 1 / 128)
+FINE_LENGTHS = (-0.06, 0.0, 0.06)
+#: Features of a fine map are box-blurred over this many pixels of the 64² observation: the
+#: brush's width (0.05 of the canvas, 3.2 px there). Measured: no blur 0.0082, 3 px 0.0053
+#: (MSE, 8 faces, no local round, round ends not counted).
+FINE_BLUR = 3
+
+
+@cached_tensors(maxsize=8)
+def _box_blur(size: int, device: str) -> torch.Tensor:
+    """``(size, size)``: ``B @ x @ Bᵀ`` is the mean over each pixel's :data:`FINE_BLUR`² box, as
+    far as it lies in the picture (a separable average with the padding not counted)."""
+    i = torch.arange(size)
+    band = ((i[:, None] - i[None, :]).abs() <= FINE_BLUR // 2).double()
+    return (band / band.sum(1, keepdim=True)).float().to(device)
+
+
+def line_means(phi: torch.Tensor, centre: torch.Tensor, turn: torch.Tensor, length: torch.Tensor,
+               samples: int = LINE_SAMPLES) -> torch.Tensor:
+    """Means of features ``phi`` ``(B, C, s, s)`` along straight lines ``(B, n, …)`` given by their
+    middle (canvas units), direction (fraction of a turn) and length (canvas units), ``samples``
+    evenly spaced points each: ``(B, n, C)``."""
+    b, n = turn.shape[:2]
+    theta = turn * (2 * torch.pi)
+    step = torch.cat([theta.cos(), theta.sin()], -1).mul_(length)  # (B, n, 2): the whole chord
+    # in grid_sample's units (2 · canvas − 1), in one fused step: a painting's time goes to the count
+    pts = torch.addcmul((centre * 2 - 1)[:, :, None], _chord_steps(samples, str(phi.device)), step[:, :, None])
+    vals = F.grid_sample(phi, pts.view(b, n * samples, 1, 2), align_corners=False)
+    return vals.view(b, -1, n, samples).mean(-1).transpose(1, 2)
+
+
+@cached_tensors(maxsize=8)
+def _chord_steps(samples: int, device: str) -> torch.Tensor:
+    """``(1, 1, samples, 1)``: where a line's samples lie along its chord, in grid_sample's units
+    (twice the fraction of the chord from its middle)."""
+    frac = (torch.arange(samples, dtype=torch.float64) + 0.5) / samples - 0.5
+    return (2 * frac).float().view(1, 1, -1, 1).to(device)
+
+
+def stroke_area_units(length: torch.Tensor, brush_width: float, caps: bool) -> torch.Tensor:
+    """Map units (learning/proposal_loss.GAIN_UNITS per pixel and channel, over 3 channels) of a
+    per-pixel gain over the area of a stroke ``length`` long (canvas units): its band, and with
+    ``caps`` its two round ends (a disc of the brush's width)."""
+    area = length * brush_width + (torch.pi * (brush_width / 2) ** 2 if caps else 0.0)
+    return area * 1000.0 / 3
+
+
+def _variant_table(shifts, turns, lengths, grid: int) -> torch.Tensor:
+    """Every combination of shifts (cells), turns and lengths as rows ``(n, 4)``: x, y shift in
+    canvas units, turn, length."""
+    shift = torch.tensor(shifts, dtype=torch.float64) / grid
+    ns, nt, nl = len(shifts), len(turns), len(lengths)
+    table = torch.cat([shift.view(ns, 1, 1, 2).expand(ns, nt, nl, 2),
+                       torch.tensor(turns, dtype=torch.float64).view(1, nt, 1, 1).expand(ns, nt, nl, 1),
+                       torch.tensor(lengths, dtype=torch.float64).view(1, 1, nl, 1).expand(ns, nt, nl, 1)], -1)
+    return table.reshape(ns * nt * nl, 4).float()
+
+
+@cached_tensors(maxsize=8)
+def _local_variants(grid: int, device: str) -> tuple[torch.Tensor, torch.Tensor]:
+    """The first round's lines as offsets ``(LOCAL_LINES, 3)`` (shift, turn) from the pick, the
+    second round's variants as offsets ``(n, 4)`` (shift, turn, length) from the first's winner."""
+    return (_variant_table(LOCAL_SHIFTS, LOCAL_TURNS, (0.0,), grid)[:, :3].contiguous().to(device),
+            _variant_table(FINE_SHIFTS, FINE_TURNS, FINE_LENGTHS, grid).to(device))
+
+
+@cached_tensors(maxsize=8)
+def _nested_samples(max_length: float, device: str) -> tuple[torch.Tensor, torch.Tensor]:
+    """Where the nearest-first samples of a longest line lie along it, ``(1, 1, LINE_SAMPLES, 1)``
+    in grid_sample's units per unit of direction, and the matrix ``(LINE_SAMPLES,
+    len(LOCAL_COUNTS))`` whose column l averages the nearest ``LOCAL_COUNTS[l]`` of them."""
+    j = torch.arange(LINE_SAMPLES)
+    s = ((j // 2).double() + 0.5) * torch.where(j % 2 == 0, 1.0, -1.0) * (max_length / LINE_SAMPLES)
+    avg = torch.zeros(LINE_SAMPLES, len(LOCAL_COUNTS), dtype=torch.float64)
+    for col, n in enumerate(LOCAL_COUNTS):
+        avg[:n, col] = 1.0 / n
+    return (2 * s).float().view(1, 1, -1, 1).to(device), avg.float().to(device)
+
+
+@cached_tensors(maxsize=8)
+def _local_lengths(max_length: float, brush_width: float, caps: bool, device: str) -> tuple[torch.Tensor, torch.Tensor]:
+    """:data:`LOCAL_LENGTHS` ``(n,)`` and the map units of their areas ``(n,)``."""
+    lengths = torch.tensor(LOCAL_LENGTHS)
+    return lengths.to(device), stroke_area_units(lengths * max_length, brush_width, caps).to(device)
+
+
+def nested_line_means(phi: torch.Tensor, centre: torch.Tensor, turn: torch.Tensor, max_length: float) -> torch.Tensor:
+    """Means of ``phi`` ``(B, C, s, s)`` along lines ``(B, n, …)`` (middle, direction) of every
+    length in :data:`LOCAL_LENGTHS` (fractions of ``max_length``), from one set of samples per
+    line: ``(B, n, len(LOCAL_LENGTHS), C)``. The nearest ``m`` of the nearest-first samples are
+    ``m`` evenly spaced ones along a line ``m / LINE_SAMPLES`` long, so each is
+    :func:`line_means` of its length with ``m`` samples, at a sixth of the samples for all seven."""
+    b, n = turn.shape[:2]
+    along, avg = (t.to(phi.dtype) for t in _nested_samples(max_length, str(phi.device)))
+    theta = turn * (2 * torch.pi)
+    direction = torch.cat([theta.cos(), theta.sin()], -1)[:, :, None]  # (B, n, 1, 2)
+    pts = torch.addcmul((centre * 2 - 1)[:, :, None], along, direction)  # (B, n, S, 2)
+    vals = F.grid_sample(phi, pts.view(b, n * LINE_SAMPLES, 1, 2), align_corners=False)
+    return (vals.view(b, phi.shape[1], n, LINE_SAMPLES) @ avg).permute(0, 2, 3, 1)
 
 
 class ProposalMap(nn.Module):
@@ -146,9 +304,10 @@ class ProposalMap(nn.Module):
     """
 
     def __init__(self, in_ch: int, grid: int, max_length: float, features: int = 8, hidden: int = 32,
-                 brush_width: float = 0.05) -> None:
+                 brush_width: float = 0.05, fine: bool = False) -> None:
         super().__init__()
-        self.grid, self.max_length, self.features = grid, max_length, features
+        self.grid, self.max_length, self.features, self.fine = grid, max_length, features, fine
+        self.brush_width = brush_width
         self.channels = features + CLOSED_FORM
         if features:  # features=0: the prior alone (what a map trained with no regression weight is)
             self.pixel = nn.Sequential(nn.Conv2d(in_ch, 16, 3, padding=1), nn.LeakyReLU(0.2, inplace=True),
@@ -161,27 +320,79 @@ class ProposalMap(nn.Module):
         self.prior_scale = nn.Parameter(torch.ones(BINS))
         length = torch.tensor(LENGTHS).repeat(ANGLES)
         self.register_buffer("length", length, persistent=False)
-        # map units (learning/proposal_loss.GAIN_UNITS per pixel and channel) of a per-pixel gain
-        # over a stroke's area: length · width of the canvas, over 3 channels
-        self.register_buffer("area_units", length * max_length * brush_width * 1000.0 / 3, persistent=False)
+        self.register_buffer("area_units", stroke_area_units(length * max_length, brush_width, fine),
+                             persistent=False)
+
+    def pixel_features(self, obs: torch.Tensor) -> torch.Tensor:
+        """What the map reads along lines: ``(B, f + CLOSED_FORM, s', s')``, at half the
+        observation's resolution, or (fine) at its own, blurred to the brush's width."""
+        x = obs.contiguous()  # per-pixel arithmetic on the actor's channels-last layout is ~3× slower
+        x = x if self.fine else F.avg_pool2d(x, 2)
+        closed = closed_form_features(x)
+        phi = torch.cat([self.pixel(x), closed], 1) if self.features else closed
+        if self.fine:  # a box blur, as two small matrix products (5× faster than pooling)
+            band = _box_blur(phi.shape[-1], str(phi.device))
+            phi = band @ phi @ band.t()
+        return phi.contiguous()
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        b = obs.shape[0]
+        return self.rate(self.pixel_features(obs))
+
+    def rate(self, phi: torch.Tensor) -> torch.Tensor:
+        """The gain map ``(B, BINS, g, g)`` from :meth:`pixel_features`."""
+        b, c, size, _ = phi.shape
         g = self.grid
-        x = F.avg_pool2d(obs, 2)
-        closed = closed_form_features(x)
-        phi = torch.cat([self.pixel(x), closed], 1) if self.features else closed  # (B, f + 9, s/2, s/2)
-        pts = line_points(g, self.max_length, str(obs.device))
-        # grid_sample reads a plain (not channels-last, as the actor's observation is) layout
-        vals = F.grid_sample(phi.contiguous(), pts.view(1, 1, -1, 2).expand(b, 1, -1, 2), align_corners=False)
-        vals = vals.view(b, self.channels, g * g, ANGLES, LINE_SAMPLES)
-        means = vals @ _averaging(str(obs.device))  # (B, C, g², ANGLES, nL): the nearest n samples' mean
-        means = means.flatten(3).permute(0, 2, 3, 1)  # (B, g², BINS, C): bin = angle · nL + length
-        gain = closed_form_gain(means[..., -CLOSED_FORM:]) * self.area_units * self.prior_scale
+        lines = line_mean_matrix(g, self.max_length, size, str(phi.device))
+        means = (lines @ phi.reshape(b * c, size * size).t()).view(g * g, BINS, b, c)  # bin = angle · nL + length
+        gain = closed_form_gain(means[..., -CLOSED_FORM:]) * (self.area_units * self.prior_scale)[:, None]
         if self.features:
-            h = F.leaky_relu(self.mix(torch.cat([means, means * means], -1)) + self.bin_bias, 0.2)
-            gain = gain + self.out(h)[..., 0] * self.length  # (B, g², BINS)
-        return gain.transpose(1, 2).reshape(b, BINS, g, g)
+            h = F.leaky_relu(self.mix(torch.cat([means, means * means], -1)) + self.bin_bias[:, None], 0.2)
+            gain = gain + self.out(h)[..., 0] * self.length[:, None]  # (g², BINS, B)
+        return gain.permute(2, 1, 0).reshape(b, BINS, g, g)
+
+    @torch.no_grad()
+    def refine(self, phi: torch.Tensor, cells: torch.Tensor, bins: torch.Tensor
+               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The local rounds: of every pick ``(B, k)`` and its :data:`LOCAL_VARIANTS` neighbours
+        (shifted, turned, of every local length), the one the closed-form prior rates best, then
+        the same around it on a finer scale; as its middle ``(B, k, 2)`` (canvas units),
+        direction ``(B, k, 1)`` (fraction of a turn) and length ``(B, k, 1)`` (fraction of the
+        limit). Not differentiable (the head's refinements of it are)."""
+        coarse, fine = _local_variants(self.grid, str(phi.device))
+        dev = str(phi.device)
+        pick = torch.cat([cell_centres(self.grid, dev)[cells], _bin_table(dev)[bins]], -1)  # (B, k, 4)
+        best = self._best_nested(phi, pick, coarse)
+        best = self._best_variant(phi, best, fine)
+        mid, turn, length = best.split((2, 1, 1), -1)
+        return mid, turn.remainder(1.0), length
+
+    def _best_nested(self, phi: torch.Tensor, pick: torch.Tensor, lines: torch.Tensor) -> torch.Tensor:
+        """The first round: of every pick's :data:`LOCAL_LINES` shifted, turned lines and each of
+        :data:`LOCAL_LENGTHS` along them (one set of samples per line), the best rated per pick
+        ``(B, k, 4)``: middle, turn, length fraction."""
+        b, k, _ = pick.shape
+        var = pick[:, :, None, :3] + lines  # (B, k, n, 3): middle, turn
+        means = nested_line_means(phi[:, -CLOSED_FORM:], var[..., :2].reshape(b, -1, 2),
+                                  var[..., 2:].reshape(b, -1, 1), self.max_length)
+        lengths, units = _local_lengths(self.max_length, self.brush_width, self.fine, str(phi.device))
+        gain = closed_form_gain(means) * units  # (B, k·n, lengths)
+        best = gain.view(b, k, -1).argmax(-1)  # (B, k) over line · lengths
+        line, length = best // len(LOCAL_LENGTHS), best % len(LOCAL_LENGTHS)
+        won = var.gather(2, line[..., None, None].expand(b, k, 1, 3))[:, :, 0]
+        return torch.cat([won, lengths[length][..., None]], -1)
+
+    def _best_variant(self, phi: torch.Tensor, base: torch.Tensor, table: torch.Tensor) -> torch.Tensor:
+        """Of ``base + table`` (strokes ``(B, k, 4)``: middle, turn, length fraction) the best rated
+        per stroke ``(B, k, 4)``."""
+        b, k, _ = base.shape
+        n = table.shape[0]
+        var = (base[:, :, None] + table).view(b, k * n, 4)
+        var[..., 3].clamp_(0.05, 1.0)
+        chord = var[..., 3:] * self.max_length
+        means = line_means(phi[:, -CLOSED_FORM:], var[..., :2], var[..., 2:3], chord)
+        gain = closed_form_gain(means) * stroke_area_units(chord[..., 0], self.brush_width, self.fine)
+        best = gain.view(b, k, n).argmax(-1)  # (B, k)
+        return var.view(b, k, n, 4).gather(2, best[..., None, None].expand(b, k, 1, 4))[:, :, 0]
 
     def learns(self) -> bool:
         """Whether the learned correction can be non-zero (it starts at exactly zero)."""

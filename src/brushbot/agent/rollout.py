@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 
 from brushbot.agent.actions import decode
-from brushbot.agent.actor import Actor, isophote_turns
+from brushbot.agent.actor import PROPOSING, Actor, isophote_turns
 from brushbot.agent.observation import EnvSpec, observe, refresh, static_obs
 from brushbot.objectives.losses import image_loss
 from brushbot.render.fitted import composite_fitted
@@ -28,7 +28,7 @@ SAMPLE_EXPLORE = 0.1
 def finish_sharpness(spec: EnvSpec, direction: str = "absolute") -> float | None:
     """The paint-time sharpness of the finishing half for a policy (None: the trained one; a
     proposed actor's cell choice has no sharpness)."""
-    return MASKED_FINISH_SHARPNESS if spec.use_mask and direction != "proposed" else None
+    return MASKED_FINISH_SHARPNESS if spec.use_mask and direction not in PROPOSING else None
 
 
 def finishing(step, spec: EnvSpec):

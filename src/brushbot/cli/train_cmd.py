@@ -51,10 +51,12 @@ def train(
                                        "stroke's middle), structure (centred, and strokes default to following "
                                        "the target's isophotes; the actor learns the turn away from them) or "
                                        "proposed (a map of each cell's best strokes, a closed-form prior plus a "
-                                       "correction trained on exact gains, picks them; the actor refines them)."),
+                                       "correction trained on exact gains, picks them; the actor refines them) or "
+                                       "refined (proposed, with a finer map whose local round refines each pick "
+                                       "first)."),
     proposal_weight: float = typer.Option(1.0, "--proposal-weight", min=0.0,
-                                          help="With --direction proposed: weight of the proposal map's regression "
-                                               "on exact gains (0 = keep the map at its closed-form prior)."),
+                                          help="With --direction proposed or refined: weight of the proposal map's "
+                                               "regression on exact gains (0 = keep the map at its prior)."),
     improve_samples: int = typer.Option(0, "--improve-samples", min=0, max=256,
                                         help="Also pull each actor stroke towards the best of this many exactly "
                                              "scored variations of it (local search; 0 = off)."),

@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass, field
 import torch
 import torch.nn.functional as F
 
-from brushbot.agent.actor import Actor
+from brushbot.agent.actor import PROPOSING, Actor
 from brushbot.agent.observation import EnvSpec, observe
 from brushbot.agent.rollout import finishing, rollout
 from brushbot.core.brush import Brush
@@ -230,7 +230,7 @@ class Trainer:
             q_pi = q_pi + self.critic(critic_input(c0, c1_pi, y, t + 1, self.spec, m))
         actor_loss = -q_pi.mean() + c.logit_penalty * logits.pow(2).mean()
         lift, p_loss = 0.0, 0.0
-        if self.actor.direction == "proposed" and c.proposal_weight > 0:
+        if self.actor.direction in PROPOSING and c.proposal_weight > 0:
             loss_p = self._proposal_loss(obs0, c0, y, m)
             actor_loss = actor_loss + c.proposal_weight * loss_p
             p_loss = float(loss_p.detach())
