@@ -292,3 +292,19 @@ def test_nested_line_means_are_the_line_means_of_each_length():
     for col, m in enumerate(LOCAL_COUNTS):
         want = line_means(phi, centre, turn, torch.full_like(turn, 0.5 * m / LINE_SAMPLES), samples=m)
         assert torch.allclose(got[:, :, col], want, atol=1e-6)
+
+
+def test_the_fine_blur_is_a_box_average_over_the_pixels_in_the_picture():
+    """The fine map blurs by two matrix products; that is a 3 × 3 box mean with the padding not
+    counted (what pooling computes, 4–6 × slower)."""
+    import torch.nn.functional as F
+
+    from brushbot.agent.proposals import FINE_BLUR, ProposalMap, closed_form_features
+
+    fine = ProposalMap(10, 16, 0.5, features=0, fine=True)
+    obs = torch.rand(3, 10, 64, 64, generator=torch.Generator().manual_seed(5))
+    with torch.no_grad():
+        got = fine.pixel_features(obs)
+    want = F.avg_pool2d(closed_form_features(obs), FINE_BLUR, stride=1, padding=FINE_BLUR // 2,
+                        count_include_pad=False)
+    assert torch.allclose(got, want, atol=1e-6)

@@ -181,3 +181,14 @@ def test_a_proposal_map_with_no_weight_stays_at_its_prior_while_the_head_learns(
     assert all(torch.equal(v, t.actor.propose.state_dict()[k]) for k, v in before.items())
     assert not torch.equal(head, t.actor.head[2].weight)
     assert t.update()["proposal_loss"] == 0.0
+
+
+def test_a_refined_actor_starts_neutral_and_its_head_learns():
+    """The refined head starts at exactly "as proposed" (a zero output layer) and training moves
+    it; the closed-form map has nothing to learn with no regression weight."""
+    t = make_trainer(tiny_config(reward="cm-l1", direction="refined", proposal_weight=0.0))
+    assert not t.actor.head[2].weight.any() and not t.actor.head[2].bias.any()
+    before = {k: v.clone() for k, v in t.actor.propose.state_dict().items()}
+    t.train(max_updates=4)
+    assert t.actor.head[2].weight.any()
+    assert all(torch.equal(v, t.actor.propose.state_dict()[k]) for k, v in before.items())

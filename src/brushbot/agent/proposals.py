@@ -21,8 +21,9 @@ brush's width (a line's mean of them is then a mean over the stroke's band, not 
 line), areas with the round ends counted (short strokes were under-rated), and two local rounds
 that rate nearby strokes of every pick — :data:`LOCAL_VARIANTS` shifted, turned, of any of
 :data:`LOCAL_LENGTHS`, then finer ones around the best — the same closed-form way and keep the
-best. With no learning at all this paints 0.0032 against 0.0089 for the coarse map (MSE at 200
-strokes, 16 faces/val, 128²; the search planner about 0.002) (docs/TRAINING.md, session 6).
+best. With no learning at all (head neutral, cm-l1 mask weighting) this paints 16 faces/val to
+MSE 0.0032 at 200 strokes against 0.0120 for the coarse map (the search planner: about 0.002;
+docs/TRAINING.md, session 6).
 """
 
 from __future__ import annotations
@@ -330,8 +331,8 @@ class ProposalMap(nn.Module):
         x = x if self.fine else F.avg_pool2d(x, 2)
         closed = closed_form_features(x)
         phi = torch.cat([self.pixel(x), closed], 1) if self.features else closed
-        if self.fine:  # a box blur, as two small matrix products (5× faster than pooling)
-            band = _box_blur(phi.shape[-1], str(phi.device))
+        if self.fine:  # the box blur as two small matrix products: 4–6× faster than pooling
+            band = _box_blur(phi.shape[-1], str(phi.device))  # (measured at batch 1 and 25)
             phi = band @ phi @ band.t()
         return phi.contiguous()
 
