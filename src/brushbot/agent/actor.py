@@ -124,7 +124,9 @@ class Actor(nn.Module):
     proposal map (:class:`~brushbot.agent.proposals.ProposalMap`, trained on exact gains) rates a
     few straight strokes centred on every cell, the bundle takes the best-rated ones, and the
     head, told which stroke was proposed, moves its middle (±``PROPOSED_REACH_CELLS``), turns,
-    lengthens and bends it (all 0.5 = as proposed).
+    lengthens and bends it (all 0.5 = as proposed). With ``direction="refined"`` the map is the
+    fine one, whose local rounds move, turn and resize each pick before the head refines it (the
+    head starts at exactly "as proposed").
     ``max_length`` (canvas units) is the brush's, to find the start of a centred stroke;
     ``map_features`` the learned features of a proposal map (0: its closed-form prior alone).
     """

@@ -12,8 +12,8 @@ trained by regression on exact gains (``learning/proposal_loss.py``).
 Its ceiling (``benchmarks/bench_proposal_ceiling.py``: the exact gains of this set, top 5 per
 bundle, 4 faces/val at 128², 200 strokes) is MSE 0.00313 with L2 gains and 0.00570 with cm-l1
 gains, against 0.00169 / 0.00277 for the search planner. A map regressed on exact gains stayed
-far from them on this CPU budget; the bundled cm-l1 keeps the map at its closed-form prior
-(:class:`ProposalMap`) and learns the refinements (docs/TRAINING.md, session 5).
+far from them on this CPU budget; session 5's cm-l1 kept the map at its closed-form prior
+(:class:`ProposalMap`) and learned the refinements (docs/TRAINING.md, session 5).
 
 A *fine* map (``direction="refined"``, session 6) rates the same set better and then refines
 each pick before the head sees it: features at the observation's full resolution blurred to the
@@ -23,7 +23,8 @@ that rate nearby strokes of every pick — :data:`LOCAL_VARIANTS` shifted, turne
 :data:`LOCAL_LENGTHS`, then finer ones around the best — the same closed-form way and keep the
 best. With no learning at all (head neutral, cm-l1 mask weighting) this paints 16 faces/val to
 MSE 0.0032 at 200 strokes against 0.0120 for the coarse map (the search planner: about 0.002;
-docs/TRAINING.md, session 6).
+docs/TRAINING.md, session 6). The bundled cm-l1 paints this way; its DDPG-trained head, which
+starts at "as proposed", changes the result by a few per cent.
 """
 
 from __future__ import annotations
