@@ -170,8 +170,8 @@ def closed_form_gain(m: torch.Tensor) -> torch.Tensor:
     return (y * torch.addcmul(2 * wy, y, w, value=-1.0)).sum(-1) + (m[..., 0] - m[..., 1])
 
 
-#: The local round of a fine map: centre shifts (cells), turns (fractions of a full turn) and
-#: lengths (fractions of the brush's limit) tried around every pick, all combinations.
+#: The first local round of a fine map: centre shifts (cells) and turns (fractions of a full
+#: turn) tried around every pick, all combinations, each with every one of LOCAL_LENGTHS.
 LOCAL_SHIFTS = tuple((dx, dy) for dy in (-0.35, 0.0, 0.35) for dx in (-0.35, 0.0, 0.35))
 LOCAL_TURNS = (-1 / 32, -1 / 64, 0.0, 1 / 64, 1 / 32)
 #: The first round reads each (shift, turn) line once, :data:`LINE_SAMPLES` samples nearest the
@@ -231,7 +231,8 @@ def stroke_area_units(length: torch.Tensor, brush_width: float, caps: bool) -> t
     return area * 1000.0 / 3
 
 
-def _variant_table(shifts, turns, lengths, grid: int) -> torch.Tensor:
+def _variant_table(shifts: tuple[tuple[float, float], ...], turns: tuple[float, ...], lengths: tuple[float, ...],
+                   grid: int) -> torch.Tensor:
     """Every combination of shifts (cells), turns and lengths as rows ``(n, 4)``: x, y shift in
     canvas units, turn, length."""
     shift = torch.tensor(shifts, dtype=torch.float64) / grid
@@ -291,8 +292,10 @@ class ProposalMap(nn.Module):
     The gain of an opaque stroke with its best colour is a function of a few sums along the
     stroke (of the error, of the target and its square, of the mask), so the map is built that
     way: per-pixel features at half the observation's resolution (a 6-px stroke's gain at 128²
-    is a band's, and 4-px features measured best), their means along each proposal's line read
-    by bilinear sampling (one gather for all cells, directions and lengths), and from those means:
+    is a band's, and 4-px features measured best) — or, ``fine``, at its own resolution blurred
+    to the brush's width — their means along each proposal's line, bilinear samples read by one
+    sparse product for all cells, directions and lengths (:func:`line_mean_matrix`), and from
+    those means:
 
     - a closed-form prior, the weighted L2 gain of a hard stroke with the mean colour
       (:func:`closed_form_gain`), times a learned scale per proposal — with no learning at all it
@@ -302,7 +305,7 @@ class ProposalMap(nn.Module):
       the start, so a new map begins at the prior.
 
     Without the prior, the learned map alone stayed far from exact in training (docs/TRAINING.md,
-    session 5).
+    session 5). A fine map also has :meth:`refine`, the local rounds around each pick.
     """
 
     def __init__(self, in_ch: int, grid: int, max_length: float, features: int = 8, hidden: int = 32,
@@ -360,8 +363,8 @@ class ProposalMap(nn.Module):
         the same around it on a finer scale; as its middle ``(B, k, 2)`` (canvas units),
         direction ``(B, k, 1)`` (fraction of a turn) and length ``(B, k, 1)`` (fraction of the
         limit). Not differentiable (the head's refinements of it are)."""
-        coarse, fine = _local_variants(self.grid, str(phi.device))
         dev = str(phi.device)
+        coarse, fine = _local_variants(self.grid, dev)
         pick = torch.cat([cell_centres(self.grid, dev)[cells], _bin_table(dev)[bins]], -1)  # (B, k, 4)
         best = self._best_nested(phi, pick, coarse)
         best = self._best_variant(phi, best, fine)
