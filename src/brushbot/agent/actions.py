@@ -15,6 +15,7 @@ import math
 import torch
 
 from brushbot.core.brush import Brush
+from brushbot.render.cache import cached_tensors
 from brushbot.render.raster import curve_samples
 
 STROKE_PARAMS = 6
@@ -55,18 +56,27 @@ def shorten(ctrl: torch.Tensor, max_length: float) -> torch.Tensor:
     return torch.stack([p0, q1, end], dim=-2)
 
 
+@cached_tensors(maxsize=8)
+def _quarter_turn(dtype: torch.dtype, device: str) -> torch.Tensor:
+    """``(2,)``: (y, x) times this is (x, y) turned a quarter turn."""
+    return torch.tensor([-1.0, 1.0], dtype=dtype, device=device)
+
+
 def decode(action: torch.Tensor, brush: Brush, aspect: float = 1.0) -> torch.Tensor:
     """``(..., 6)`` in [0, 1] → control points ``(..., 3, 2)`` in canvas units, within the limits."""
-    hi = torch.tensor([1.0, aspect], dtype=action.dtype, device=action.device)
-    lo = torch.zeros_like(hi)
-    p0 = action[..., 0:2] if aspect == 1.0 else action[..., 0:2] * hi
+    square = aspect == 1.0  # the common case: scalar bounds, no bound tensors to build per call
+    hi = None if square else torch.tensor([1.0, aspect], dtype=action.dtype, device=action.device)
+    p0 = action[..., 0:2] if square else action[..., 0:2] * hi
+
+    def on_paper(x: torch.Tensor) -> torch.Tensor:
+        return x.clamp(0.0, 1.0) if square else x.clamp(min=torch.zeros_like(hi), max=hi)
+
     theta = action[..., 2:3] * (2.0 * math.pi)
-    p2 = p0 + torch.cat([theta.cos(), theta.sin()], dim=-1) * (action[..., 3:4] * brush.max_length)
-    p2 = p2.clamp(min=lo, max=hi)
+    p2 = on_paper(p0 + torch.cat([theta.cos(), theta.sin()], dim=-1) * (action[..., 3:4] * brush.max_length))
     chord = p2 - p0
-    normal = chord.flip(-1) * torch.tensor([-1.0, 1.0], dtype=action.dtype, device=action.device)
+    normal = chord.flip(-1) * _quarter_turn(action.dtype, str(action.device))
     mid = (p0 + p2) / 2.0 + (action[..., 5:6] - 0.5) * 0.5 * chord + (action[..., 4:5] - 0.5) * normal
     # All three control points on the canvas keep the whole curve on the paper (convex hull).
-    mid = mid.clamp(min=lo, max=hi)
+    mid = on_paper(mid)
     ctrl = torch.stack([p0, mid, p2], dim=-2)
     return shorten(ctrl, brush.max_length)

@@ -88,6 +88,12 @@ def neighbourhoods(feat: torch.Tensor, cells: torch.Tensor) -> torch.Tensor:
     return vals.view(b, c, k, 9).permute(0, 2, 1, 3).reshape(b, k, c * 9)
 
 
+@cached_tensors(maxsize=8)
+def _slots(k: int, device: str) -> torch.Tensor:
+    """``(k, k)``: each stroke of a bundle's one-hot slot number, a head input."""
+    return torch.eye(k, device=device)
+
+
 def isophote_turns(target: torch.Tensor) -> torch.Tensor:
     """The isophote direction of each pixel of ``target`` ``(B, 3, s, s)`` as a fraction of a full
     turn, flat ``(B, s²)``: what a structure actor turns its strokes away from. A painting's target
@@ -220,7 +226,7 @@ class Actor(nn.Module):
             s = self.sharpness if sharpness is None else sharpness
             cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=s)
         local = neighbourhoods(feat, cells)  # (B, k, 2w·9)
-        slot = torch.eye(k, device=obs.device).expand(b, k, k)
+        slot = _slots(k, str(obs.device)).expand(b, k, k)
         h1, _, h2 = self.head
         hidden = F.leaky_relu_(F.linear(torch.cat([local, ctx[:, None].expand(b, k, -1), slot, *extra], -1),
                                         h1.weight, h1.bias), 0.2)
