@@ -27,8 +27,16 @@ def test_more_samples_per_bundle_paint_closer_to_the_photo():
 
 
 def test_the_seed_decides_the_painting():
+    """A policy whose cell choice is random (structure placement: l1) paints by its seed; a refined
+    one (l2) chooses greedily, so only when it paints each bundle several ways."""
     target = example()
-    a = PolicyPlanner.from_name("l2", seed=1).plan(target, 20, Brush()).ctrl
-    b = PolicyPlanner.from_name("l2", seed=1).plan(target, 20, Brush()).ctrl
-    c = PolicyPlanner.from_name("l2", seed=2).plan(target, 20, Brush()).ctrl
+    a = PolicyPlanner.from_name("l1", seed=1).plan(target, 20, Brush()).ctrl
+    b = PolicyPlanner.from_name("l1", seed=1).plan(target, 20, Brush()).ctrl
+    c = PolicyPlanner.from_name("l1", seed=2).plan(target, 20, Brush()).ctrl
     assert torch.equal(a, b) and not torch.equal(a, c)
+    g1 = PolicyPlanner.from_name("l2", seed=1).plan(target, 20, Brush()).ctrl
+    g2 = PolicyPlanner.from_name("l2", seed=2).plan(target, 20, Brush()).ctrl
+    assert torch.equal(g1, g2)
+    s1 = PolicyPlanner.from_name("l2", seed=1, samples=2).plan(target, 20, Brush()).ctrl
+    s2 = PolicyPlanner.from_name("l2", seed=2, samples=2).plan(target, 20, Brush()).ctrl
+    assert not torch.equal(s1, s2)
