@@ -217,7 +217,7 @@ class Actor(nn.Module):
             base_turn, base_length = bin_turn_length(bins)
             extra = [F.one_hot(bins, BINS).to(feat.dtype)]
             if self.direction == "refined":
-                centre, fine_turn, base_length = self.propose.refine(phi.detach(), cells, bins)
+                centre, fine_turn, base_length = self.propose.refine(phi, cells, bins)
                 shift = (centre - cell_centres(g, str(obs.device))[cells]) * g
                 twist = torch.remainder(fine_turn - base_turn + 0.5, 1.0) - 0.5  # a turn fraction
                 extra.append(torch.cat([shift, twist * (2 * ANGLES), base_length], -1))

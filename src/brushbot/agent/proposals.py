@@ -206,13 +206,24 @@ def line_means(phi: torch.Tensor, centre: torch.Tensor, turn: torch.Tensor, leng
     """Means of features ``phi`` ``(B, C, s, s)`` along straight lines ``(B, n, …)`` given by their
     middle (canvas units), direction (fraction of a turn) and length (canvas units), ``samples``
     evenly spaced points each: ``(B, n, C)``."""
-    b, n = turn.shape[:2]
+    chord = _direction(turn).mul_(length)  # (B, n, 2): the whole chord
+    return _sample_lines(phi, centre, chord, _chord_steps(samples, str(phi.device))).mean(-1).transpose(1, 2)
+
+
+def _direction(turn: torch.Tensor) -> torch.Tensor:
+    """Unit vectors ``(…, 2)`` of directions ``(…, 1)`` given as fractions of a turn."""
     theta = turn * (2 * torch.pi)
-    step = torch.cat([theta.cos(), theta.sin()], -1).mul_(length)  # (B, n, 2): the whole chord
+    return torch.cat([theta.cos(), theta.sin()], -1)
+
+
+def _sample_lines(phi: torch.Tensor, centre: torch.Tensor, step: torch.Tensor, along: torch.Tensor) -> torch.Tensor:
+    """Bilinear samples ``(B, C, n, S)`` of ``phi`` at ``centre + along · step`` for lines ``(B, n, 2)``
+    and sample positions ``along`` ``(1, 1, S, 1)`` in grid_sample's units (twice canvas units)."""
+    b, n = centre.shape[:2]
     # in grid_sample's units (2 · canvas − 1), in one fused step: a painting's time goes to the count
-    pts = torch.addcmul((centre * 2 - 1)[:, :, None], _chord_steps(samples, str(phi.device)), step[:, :, None])
-    vals = F.grid_sample(phi, pts.view(b, n * samples, 1, 2), align_corners=False)
-    return vals.view(b, -1, n, samples).mean(-1).transpose(1, 2)
+    pts = torch.addcmul((centre * 2 - 1)[:, :, None], along, step[:, :, None])
+    vals = F.grid_sample(phi, pts.view(b, n * along.shape[2], 1, 2), align_corners=False)
+    return vals.view(b, phi.shape[1], n, along.shape[2])
 
 
 @cached_tensors(maxsize=8)
@@ -277,13 +288,8 @@ def nested_line_means(phi: torch.Tensor, centre: torch.Tensor, turn: torch.Tenso
     line: ``(B, n, len(LOCAL_LENGTHS), C)``. The nearest ``m`` of the nearest-first samples are
     ``m`` evenly spaced ones along a line ``m / LINE_SAMPLES`` long, so each is
     :func:`line_means` of its length with ``m`` samples, at a sixth of the samples for all seven."""
-    b, n = turn.shape[:2]
     along, avg = (t.to(phi.dtype) for t in _nested_samples(max_length, str(phi.device)))
-    theta = turn * (2 * torch.pi)
-    direction = torch.cat([theta.cos(), theta.sin()], -1)[:, :, None]  # (B, n, 1, 2)
-    pts = torch.addcmul((centre * 2 - 1)[:, :, None], along, direction)  # (B, n, S, 2)
-    vals = F.grid_sample(phi, pts.view(b, n * LINE_SAMPLES, 1, 2), align_corners=False)
-    return (vals.view(b, phi.shape[1], n, LINE_SAMPLES) @ avg).permute(0, 2, 3, 1)
+    return (_sample_lines(phi, centre, _direction(turn), along) @ avg).permute(0, 2, 3, 1)
 
 
 class ProposalMap(nn.Module):
