@@ -4,7 +4,8 @@
 - the default `brushbot paint` of a 512-px photo (≥ 1000 strokes with tiling) in ≤ 5 s end to
   end, start-up included (measured as a subprocess).
 
-Run: `python benchmarks/bench_policy.py [--policy cm-l1]`.
+Run: `python benchmarks/bench_policy.py [--policy cm-l1] [--late-bundle 20 5 --rounds 3]`
+(``--late-bundle 5``: the trained bundle size throughout, as before session 7).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import torch
 
 from brushbot.core.brush import Brush
 from brushbot.core.image_io import load_image, resize_to_width
-from brushbot.planners.policy import PolicyPlanner
+from brushbot.planners.policy import LATE_BUNDLE, PolicyPlanner
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "astronaut.png"
@@ -31,32 +32,47 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--policy", default="cm-l1")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--late-bundle", type=int, nargs="+", default=[LATE_BUNDLE],
+                    help="strokes per bundle after the first half of the horizon; several values are "
+                         "measured in alternation (the machine's timing drifts)")
+    ap.add_argument("--rounds", type=int, default=1, help="end-to-end paints per value, alternated")
     args = ap.parse_args()
-    planner = PolicyPlanner.from_name(args.policy)
     target = torch.from_numpy(resize_to_width(load_image(EXAMPLE), 128)).permute(2, 0, 1)[None]
-    masks = torch.rand(1, 1, 128, 128) if planner.policy.spec.use_mask else None
-    planner.plan(target, 200, Brush(), masks=masks)
-    best = float("inf")
-    for _ in range(args.repeats):
-        t = time.perf_counter()
+    planners = {n: PolicyPlanner.from_name(args.policy) for n in args.late_bundle}
+    masks = torch.rand(1, 1, 128, 128) if planners[args.late_bundle[0]].policy.spec.use_mask else None
+    best = dict.fromkeys(planners, float("inf"))
+    for n, planner in planners.items():
+        planner.late_bundle = n
         planner.plan(target, 200, Brush(), masks=masks)
-        best = min(best, time.perf_counter() - t)
+    for _ in range(args.repeats):
+        for n, planner in planners.items():
+            t = time.perf_counter()
+            planner.plan(target, 200, Brush(), masks=masks)
+            best[n] = min(best[n], time.perf_counter() - t)
     photo = resize_to_width(load_image(EXAMPLE), 512)
+    ends: dict[int, list[float]] = {n: [] for n in planners}
+    counts = {}
     with tempfile.TemporaryDirectory() as tmp:
         from brushbot.core.image_io import save_png
 
         src = Path(tmp) / "photo512.png"
         save_png(src, photo)
-        cmd = [sys.executable, "-m", "brushbot", "paint", str(src), "-o", str(Path(tmp) / "out"),
-               "--policy", args.policy]
-        t = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
-        end_to_end = time.perf_counter() - t
-        n = len(json.loads((Path(tmp) / "out" / "strokes.json").read_text())["strokes"])
+        for _ in range(args.rounds):
+            for n in planners:
+                cmd = [sys.executable, "-m", "brushbot", "paint", str(src), "-o", str(Path(tmp) / "out"),
+                       "--policy", args.policy, "--late-bundle", str(n)]
+                t = time.perf_counter()
+                subprocess.run(cmd, check=True, capture_output=True)
+                ends[n].append(time.perf_counter() - t)
+                counts[n] = len(json.loads((Path(tmp) / "out" / "strokes.json").read_text())["strokes"])
     print(f"torch threads: {torch.get_num_threads()}   policy: {args.policy}")
-    print(f"{'case':52s} {'seconds':>8s} {'target':>7s}")
-    print(f"{'200 strokes, 128², one painting (best of ' + str(args.repeats) + ')':52s} {best:8.3f} {'0.1':>7s}")
-    print(f"{f'brushbot paint 512-px photo, {n} strokes, end to end':52s} {end_to_end:8.2f} {'5':>7s}")
+    print(f"{'case':60s} {'seconds':>16s} {'target':>7s}")
+    for n in planners:
+        print(f"{f'late bundle {n}: 200 strokes, 128², one painting (best of {args.repeats})':60s} "
+              f"{best[n]:16.3f} {'0.1':>7s}")
+    for n in planners:
+        times = " / ".join(f"{t:.2f}" for t in ends[n])
+        print(f"{f'late bundle {n}: paint 512-px photo, {counts[n]} strokes, end to end':60s} {times:>16s} {'5':>7s}")
 
 
 if __name__ == "__main__":

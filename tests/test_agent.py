@@ -2,6 +2,8 @@
 rollout."""
 
 import torch
+from hypothesis import given
+from hypothesis import strategies as st
 
 from brushbot.agent.actions import decode, shorten
 from brushbot.agent.actor import Actor, select_cells
@@ -194,3 +196,36 @@ def test_centred_strokes_are_centred_on_the_learned_point():
     free = ((a[..., :2] > 0) & (a[..., :2] < 1)).all(-1)
     assert free.sum() >= 10
     assert torch.allclose(mid[free], point[free], atol=1e-5)
+
+
+@given(strokes=st.integers(0, 400), late=st.one_of(st.none(), st.integers(1, 40)))
+def test_bundle_sizes_paint_exactly_the_strokes_asked_for(strokes, late):
+    from brushbot.agent.rollout import bundle_sizes
+
+    spec = EnvSpec()
+    sizes = bundle_sizes(strokes, spec, late)
+    assert sum(sizes) == strokes and all(s > 0 for s in sizes)
+    half = spec.max_steps // 2 * spec.strokes_per_step
+    done = 0
+    for i, s in enumerate(sizes):
+        wanted = spec.strokes_per_step if late is None or done < half else late
+        assert s == wanted or (i == len(sizes) - 1 and s < wanted)
+        done += s
+
+
+def test_late_bundles_keep_the_first_half_and_the_trained_slots():
+    """Bigger bundles from half the horizon on leave the first half's strokes as they were; a
+    bundle of the trained size is painted exactly as without a schedule."""
+    from brushbot.agent.rollout import bundle_sizes
+
+    torch.manual_seed(0)
+    spec = EnvSpec(max_steps=4)
+    actor = Actor(in_ch=spec.actor_channels, direction="refined", map_features=0)
+    torch.nn.init.normal_(actor.head[2].weight, std=0.1)  # a head that reads its inputs, slot included
+    y = torch.rand(2, 3, 64, 64)
+    plain, _, _ = rollout(actor, y, spec)
+    same, _, _ = rollout(actor, y, spec, sizes=bundle_sizes(20, spec))
+    assert torch.equal(plain, same)
+    late, _, canvas = rollout(actor, y, spec, sizes=bundle_sizes(30, spec, late=10))
+    assert late.shape[1] == 30
+    assert torch.equal(late[:, :10], plain[:, :10]) and not torch.equal(late[:, 10:20], plain[:, 10:20])

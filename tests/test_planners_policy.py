@@ -40,3 +40,15 @@ def test_the_seed_decides_the_painting():
     s1 = PolicyPlanner.from_name("l2", seed=1, samples=2).plan(target, 20, Brush()).ctrl
     s2 = PolicyPlanner.from_name("l2", seed=2, samples=2).plan(target, 20, Brush()).ctrl
     assert not torch.equal(s1, s2)
+
+
+def test_the_plan_is_exactly_what_was_painted():
+    """Asked for a count that no bundle size divides, past the point where bundles grow, the
+    planner paints exactly that many strokes, and its canvas is its strokes rendered afresh."""
+    from brushbot.render.raster import blank, composite
+
+    target = example()
+    plan = PolicyPlanner.from_name("l2").plan(target, 133, Brush())
+    assert plan.ctrl.shape == (1, 133, 3, 2)
+    again = composite(blank(1, 64, 64), plan.ctrl, plan.rgb, Brush())
+    assert float((again - plan.canvas).abs().max()) < 1e-4

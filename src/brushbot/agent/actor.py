@@ -89,9 +89,10 @@ def neighbourhoods(feat: torch.Tensor, cells: torch.Tensor) -> torch.Tensor:
 
 
 @cached_tensors(maxsize=8)
-def _slots(k: int, device: str) -> torch.Tensor:
-    """``(k, k)``: each stroke of a bundle's one-hot slot number, a head input."""
-    return torch.eye(k, device=device)
+def _slots(trained: int, k: int, device: str) -> torch.Tensor:
+    """``(k, trained)``: each stroke of a bundle of ``k``'s one-hot slot number, a head input; in a
+    bundle of another size than the trained one, the slot of the same rank fraction."""
+    return torch.eye(trained, device=device)[torch.arange(k) * trained // k]
 
 
 def isophote_turns(target: torch.Tensor) -> torch.Tensor:
@@ -195,15 +196,18 @@ class Actor(nn.Module):
 
     def forward(self, obs: torch.Tensor, with_logits: bool = False,
                 generator: torch.Generator | None = None, sharpness: float | torch.Tensor | None = None,
-                turns: torch.Tensor | None = None, explore: float = 0.0):
+                turns: torch.Tensor | None = None, explore: float = 0.0, strokes: int | None = None):
         """Actions ``(B, k, 6)``; with ``with_logits`` also the head's pre-sigmoid outputs, which the
         trainer keeps small so the sigmoids do not saturate (a saturated actor stops learning).
         ``sharpness`` overrides the trained cell-choice sharpness (a paint-time setting);
         ``turns`` is :func:`isophote_turns` of the observed target, if already known.
         A proposed actor chooses its cells greedily from its proposal map, ``explore`` is the scale
-        of the Gumbel noise it adds to them in training; it has no use for ``sharpness``."""
+        of the Gumbel noise it adds to them in training; it has no use for ``sharpness``.
+        ``strokes`` paints a bundle of another size than the trained one (a paint-time setting:
+        :func:`~brushbot.agent.rollout.bundle_sizes`); the head is told each stroke's rank as the
+        trained slot of the same rank fraction."""
         b = obs.shape[0]
-        k = self.strokes
+        k = self.strokes if strokes is None else strokes
         x = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
         feat, ctx = self._features(x)  # (B, 2w, g, g), (B, 128)
         g = feat.shape[-1]
@@ -226,7 +230,7 @@ class Actor(nn.Module):
             s = self.sharpness if sharpness is None else sharpness
             cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=s)
         local = neighbourhoods(feat, cells)  # (B, k, 2w·9)
-        slot = _slots(k, str(obs.device)).expand(b, k, k)
+        slot = _slots(self.strokes, k, str(obs.device)).expand(b, k, self.strokes)
         h1, _, h2 = self.head
         hidden = F.leaky_relu_(F.linear(torch.cat([local, ctx[:, None].expand(b, k, -1), slot, *extra], -1),
                                         h1.weight, h1.bias), 0.2)

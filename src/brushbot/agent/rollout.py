@@ -31,6 +31,20 @@ def finish_sharpness(spec: EnvSpec, direction: str = "absolute") -> float | None
     return MASKED_FINISH_SHARPNESS if spec.use_mask and direction not in PROPOSING else None
 
 
+def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None) -> list[int]:
+    """How many strokes each bundle of a painting of ``strokes`` paints: the trained bundle size,
+    and with ``late`` that many per bundle from half the trained horizon on, where the strokes
+    are small and far apart enough to be placed together (fewer, bigger bundles: less time).
+    The last bundle is cut to what is left, so exactly ``strokes`` are painted."""
+    k, half = spec.strokes_per_step, spec.max_steps // 2 * spec.strokes_per_step
+    sizes: list[int] = []
+    done = 0
+    while done < strokes:
+        sizes.append(min(k if late is None or done < half else late, strokes - done))
+        done += sizes[-1]
+    return sizes
+
+
 def finishing(step, spec: EnvSpec):
     """Whether a step (an int or a tensor of them) is in the finishing half of the horizon."""
     return step >= spec.max_steps // 2
@@ -40,8 +54,10 @@ def finishing(step, spec: EnvSpec):
 def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | None = None,
             canvas: torch.Tensor | None = None, on_step=None, seed: int = 0,
             masks: torch.Tensor | None = None, samples: int = 1, select_loss: str = "l2",
-            finish: float | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Paint ``targets`` ``(B, 3, H, W)`` (square) for ``steps`` bundles.
+            finish: float | None = None, sizes: list[int] | None = None
+            ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Paint ``targets`` ``(B, 3, H, W)`` (square) for ``steps`` bundles, or bundles of ``sizes``
+    (:func:`bundle_sizes`; the actor is told the step a painting of trained bundles would be at).
 
     Returns control points ``(B, steps·k, 3, 2)`` in canvas units, their colours ``(B, steps·k, 3)``
     and the final canvases. The step counter fed to the actor saturates at the trained horizon,
@@ -58,7 +74,8 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     was_training = actor.training
     actor.eval()
     b, _, h, w = targets.shape
-    steps = spec.max_steps if steps is None else steps
+    k = spec.strokes_per_step
+    sizes = [k] * (spec.max_steps if steps is None else steps) if sizes is None else sizes
     canvas = blank(b, h, w, device=targets.device) if canvas is None else canvas
     ctrls, cols = [], []
     many = samples > 1
@@ -68,17 +85,19 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     pick = torch.arange(b, device=targets.device)
     turns = isophote_turns(static.target) if actor.direction == "structure" else None
     obs = None
-    for t in range(steps):
-        step = min(t, spec.max_steps - 1)
+    done = 0
+    for t, size in enumerate(sizes):
+        step = min(done // k, spec.max_steps - 1)
         now = canvas.repeat_interleave(samples, 0) if many else canvas
         if obs is None:  # built once, in the actor's memory layout, then refreshed in place
             step0 = torch.full((len(ys),), step, device=targets.device)
             obs = observe(now, ys, step0, spec, static=static).contiguous(memory_format=torch.channels_last)
         else:
             refresh(obs, now, step, spec)
-        late = finish is not None and finishing(t, spec)
+        late = finish is not None and finishing(step, spec)
         action = actor(obs, generator=gen, sharpness=finish if late else None, turns=turns,
-                       explore=SAMPLE_EXPLORE if many else 0.0)
+                       explore=SAMPLE_EXPLORE if many else 0.0, strokes=None if size == k else size)
+        done += size
         ctrl = decode(action, spec.brush)
         canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)
         if many:

@@ -32,6 +32,9 @@ def paint(
     samples: int = typer.Option(1, "--samples", min=1, max=64,
                                 help="Policy planner: paint each bundle of strokes this many ways and keep "
                                      "the best (slower, closer to the photo)."),
+    late_bundle: int = typer.Option(None, "--late-bundle", min=1, max=40,
+                                    help="Policy planner: strokes placed together per step after the first "
+                                         "100 [default: 20; the policies were trained with 5]."),
     seed: int = typer.Option(0, "--seed", help="Random seed (planner choices, palette)."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
@@ -39,6 +42,7 @@ def paint(
 
     from brushbot.core import strokes_file
     from brushbot.core.atomic import write_text
+    from brushbot.core.errors import InputError
     from brushbot.core.image_io import save_png
     from brushbot.painter import PaintOptions, paint_image, source_meta
     from brushbot.planners.masking import user_mask
@@ -48,11 +52,11 @@ def paint(
     from brushbot.render.svg import to_svg
 
     if samples > 1 and planner != "policy":
-        from brushbot.core.errors import InputError
-
         raise InputError("--samples applies to the policy planner (the search planner already picks the best of "
                          "many candidates per stroke)")
-    plan = make_planner(planner, reward=reward, policy=policy, seed=seed, samples=samples)
+    if late_bundle is not None and planner != "policy":
+        raise InputError("--late-bundle applies to the policy planner")
+    plan = make_planner(planner, reward=reward, policy=policy, seed=seed, samples=samples, late_bundle=late_bundle)
     tiles = tiles if tiles is not None else (5 if planner == "policy" else 1)
     opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
                         width_mm=width_mm, seed=seed)

@@ -9,7 +9,7 @@ import torch
 import torch.nn.functional as F
 
 from brushbot.agent.policy_file import LoadedPolicy, load_policy
-from brushbot.agent.rollout import finish_sharpness, rollout
+from brushbot.agent.rollout import bundle_sizes, finish_sharpness, rollout
 from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
 from brushbot.objectives.losses import PIXEL_LOSSES, uses_mask
@@ -18,6 +18,14 @@ from brushbot.render.raster import blank
 
 #: Names of the policies shipped in weights/policies/.
 BUNDLED = ("cm-l1", "l1", "l2", "cm-l2", "gan")
+
+#: Strokes per bundle from half the trained horizon on (100 strokes for the bundled policies;
+#: before it, the trained 5). The finishing strokes are small and spread out, so painting 20 at
+#: a time costs little: on the first 16 faces/val (128², MSE at 200 strokes) cm-l1 0.00330 →
+#: 0.00332, l2 0.00316 → 0.00324, and l1, cm-l2, gan 6–11 % better; the first 100 strokes do not
+#: change, and a painting takes 25 bundles instead of 40 (0.137 → 0.098 s for cm-l1;
+#: docs/BENCHMARKS.md, session 7).
+LATE_BUNDLE = 20
 
 
 def policy_path(name: str) -> Path:
@@ -42,6 +50,8 @@ class PolicyPlanner:
     """Paint each bundle this many ways (the actor's cell choice is random) and keep the one that
     lowers the policy's own loss most: ``samples``× the work for a closer painting."""
     seed: int = 0
+    late_bundle: int | None = LATE_BUNDLE
+    """Strokes per bundle from half the trained horizon on (None: the trained bundle size)."""
     name: str = field(default="policy")
 
     @classmethod
@@ -80,15 +90,15 @@ class PolicyPlanner:
             start = F.pad(start, pad, value=1.0)
             if masks is not None:
                 masks = F.pad(masks, pad, value=0.0)
-        k = spec.strokes_per_step
-        steps = -(-strokes // k)
+        sizes = bundle_sizes(strokes, spec, self.late_bundle)
+        done = torch.tensor(sizes).cumsum(0).tolist()
 
         def on_step(i: int, _canvas: torch.Tensor) -> None:
             if progress:
-                progress(min(i * k, strokes), strokes)
+                progress(min(done[i - 1], strokes), strokes)
 
         with torch.inference_mode():
-            ctrl, rgb, final = rollout(self.policy.actor, targets, spec, steps=steps, canvas=start,
+            ctrl, rgb, final = rollout(self.policy.actor, targets, spec, sizes=sizes, canvas=start,
                                        on_step=on_step, masks=masks, seed=self.seed, samples=self.samples,
                                        select_loss=self._selection_loss(masks),
                                        finish=finish_sharpness(spec, self.policy.actor.direction))

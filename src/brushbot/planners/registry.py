@@ -9,7 +9,9 @@ PLANNERS = ("policy", "search")
 
 
 def make_planner(name: str, *, reward: str = "l2", policy: str | None = None, seed: int = 0,
-                 samples: int = 1) -> Planner:
+                 samples: int = 1, late_bundle: int | None = None) -> Planner:
+    """``late_bundle``: the policy planner's strokes per bundle from half its trained horizon on
+    (None: its default, :data:`~brushbot.planners.policy.LATE_BUNDLE`)."""
     if name == "search":
         from brushbot.planners.search import SearchPlanner
 
@@ -17,5 +19,8 @@ def make_planner(name: str, *, reward: str = "l2", policy: str | None = None, se
     if name == "policy":
         from brushbot.planners.policy import PolicyPlanner
 
-        return PolicyPlanner.from_name(policy or "cm-l1", samples=samples, seed=seed)
+        planner = PolicyPlanner.from_name(policy or "cm-l1", samples=samples, seed=seed)
+        if late_bundle is not None:
+            planner.late_bundle = late_bundle
+        return planner
     raise InputError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")
