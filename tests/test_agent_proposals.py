@@ -308,3 +308,110 @@ def test_the_fine_blur_is_a_box_average_over_the_pixels_in_the_picture():
     want = F.avg_pool2d(closed_form_features(obs), FINE_BLUR, stride=1, padding=FINE_BLUR // 2,
                         count_include_pad=False)
     assert torch.allclose(got, want, atol=1e-6)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 12))
+def test_selected_strokes_never_overlap(seed, k):
+    """No two strokes of a bundle come closer than the overlap distance (their gains were each
+    counted as if painted alone)."""
+    from brushbot.agent.proposals import OVERLAP_DISTANCE, segment_distance
+
+    gains = torch.rand(2, BINS, 16, 16, generator=torch.Generator().manual_seed(seed))
+    cells, bins = select_proposals(gains, k, explore=0.5, generator=torch.Generator().manual_seed(seed))
+    centre = (torch.stack([cells % 16, cells // 16], -1).double() + 0.5) / 16
+    turn, length = bin_turn_length(bins)
+    theta = turn.double() * 2 * math.pi
+    half = torch.cat([theta.cos(), theta.sin()], -1) * (length.double() * 0.25)
+    a, b = centre - half, centre + half
+    for row in range(2):
+        for i in range(k):
+            for j in range(i):
+                assert segment_distance(a[row, i], b[row, i], a[row, j], b[row, j]) >= OVERLAP_DISTANCE - 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 0.4))
+def test_a_chord_keeps_the_part_on_the_paper(x, y, turn, half):
+    """The part kept lies on the paper, on the chord, and is all of it where the chord fits."""
+    from brushbot.agent.actions import chord_on_paper
+
+    mid = torch.tensor([x, y], dtype=torch.float64)
+    unit = torch.tensor([math.cos(2 * math.pi * turn), math.sin(2 * math.pi * turn)], dtype=torch.float64)
+    h = torch.tensor([half], dtype=torch.float64)
+    start, length = chord_on_paper(mid, unit, h)
+    end = start + unit * length
+    for p in (start, end):
+        assert bool(((p >= -1e-9) & (p <= 1 + 1e-9)).all())
+        off = p - mid  # on the chord's line, within it
+        assert abs(float(off[0] * unit[1] - off[1] * unit[0])) < 1e-9 and float(off.norm()) <= half + 1e-9
+    a, b = mid - unit * half, mid + unit * half
+    fits = bool(((a >= 0) & (a <= 1) & (b >= 0) & (b <= 1)).all())
+    assert float(length[0]) <= 2 * half + 1e-9
+    if fits:
+        assert torch.allclose(start, a) and abs(float(length[0]) - 2 * half) < 1e-9
+
+
+def test_a_line_past_the_border_is_rated_by_its_part_on_the_picture():
+    """Samples off the picture count as zeros in a line's means; with the part on the picture
+    given, the gain is that of the samples on it, over the whole line."""
+    from brushbot.agent.proposals import CLOSED_FORM, closed_form_features, closed_form_gain
+
+    torch.manual_seed(0)
+    obs = torch.rand(1, 10, 1, 12)
+    feats = closed_form_features(obs)[0, :, 0].t()  # (12 samples, 9)
+    on = feats[:8]  # 8 of 12 samples on the picture, the rest read as zeros
+    diluted = torch.cat([on, torch.zeros(4, CLOSED_FORM)]).mean(0)
+    got = closed_form_gain(diluted, torch.tensor(8 / 12))
+    want = closed_form_gain(on.mean(0)) * (8 / 12)
+    assert torch.allclose(got, want, atol=1e-6)
+    assert not torch.allclose(closed_form_gain(diluted), want, atol=1e-3)  # the old, darkened colour
+
+
+def test_canvas_features_are_the_pixels_sums_pooled():
+    """At the observation's own size they are the observation's closed-form features; at twice
+    its size, those of the full canvas averaged over 2 × 2 pixels."""
+    import torch.nn.functional as F
+
+    from brushbot.agent.proposals import CanvasFeatures, closed_form_features
+
+    torch.manual_seed(1)
+    canvas, target, mask = torch.rand(2, 3, 64, 64), torch.rand(2, 3, 64, 64), torch.rand(2, 1, 64, 64)
+    obs = torch.cat([canvas, target, torch.zeros(2, 3, 64, 64), mask], 1)
+    assert torch.allclose(CanvasFeatures(target, mask, 64)(canvas), closed_form_features(obs), atol=1e-6)
+    assert torch.allclose(CanvasFeatures(target, mask, 32)(canvas), F.avg_pool2d(closed_form_features(obs), 2),
+                          atol=1e-6)
+
+
+def test_a_policy_saved_with_three_lengths_loads_with_the_short_one_added(tmp_path):
+    from brushbot.agent.observation import EnvSpec
+    from brushbot.agent.policy_file import load_policy, save_policy
+
+    spec = EnvSpec(use_mask=True)
+    actor = Actor(in_ch=spec.actor_channels, direction="refined", map_features=0)
+    path = tmp_path / "p.pt"
+    save_policy(path, actor, spec, 16, "cm-l1")
+    doc = torch.load(path, weights_only=True)
+    doc["actor"]["propose.prior_scale"] = torch.full((ANGLES * 3,), 2.0)  # as before session 7
+    torch.save(doc, path)
+    scale = load_policy(path).actor.propose.prior_scale.view(ANGLES, len(LENGTHS))
+    assert torch.equal(scale[:, :3], torch.full((ANGLES, 3), 2.0)) and torch.equal(scale[:, 3:], torch.ones(ANGLES, 1))
+
+
+def test_a_stroke_past_the_border_is_rated_as_painted():
+    """A light band along the top edge of a black canvas, and a long stroke along it centred in
+    the corner cell, so that 7 of its 16 samples lie off the picture: its rating matches the
+    exact gain of the part that gets painted (the samples off the picture once darkened its
+    colour by 7/16)."""
+    from brushbot.agent.observation import EnvSpec, observe
+    from brushbot.agent.proposals import ProposalMap
+
+    target = torch.zeros(1, 3, 128, 128)
+    target[..., :6, :] = 0.9
+    canvas = torch.zeros(1, 3, 128, 128)
+    obs = observe(canvas, target, torch.zeros(1), EnvSpec())
+    cell, along = torch.tensor([[0]]), torch.tensor([[0]])  # the corner cell; bin 0: along x, longest
+    with torch.no_grad():
+        rated = ProposalMap(9, 16, 0.5, features=0, fine=True)(obs)[0, 0, 0, 0]
+    exact = gain_targets(cell, along, canvas, target, None, "l2", Brush(), 16)[0, 0]
+    assert 0.9 < float(rated / exact) < 1.1

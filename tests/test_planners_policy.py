@@ -37,8 +37,8 @@ def test_the_seed_decides_the_painting():
     g1 = PolicyPlanner.from_name("l2", seed=1).plan(target, 20, Brush()).ctrl
     g2 = PolicyPlanner.from_name("l2", seed=2).plan(target, 20, Brush()).ctrl
     assert torch.equal(g1, g2)
-    s1 = PolicyPlanner.from_name("l2", seed=1, samples=2).plan(target, 20, Brush()).ctrl
-    s2 = PolicyPlanner.from_name("l2", seed=2, samples=2).plan(target, 20, Brush()).ctrl
+    s1 = PolicyPlanner.from_name("l2", seed=1, samples=4).plan(target, 20, Brush()).ctrl
+    s2 = PolicyPlanner.from_name("l2", seed=2, samples=4).plan(target, 20, Brush()).ctrl
     assert not torch.equal(s1, s2)
 
 

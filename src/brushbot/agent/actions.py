@@ -62,6 +62,20 @@ def _quarter_turn(dtype: torch.dtype, device: str) -> torch.Tensor:
     return torch.tensor([-1.0, 1.0], dtype=dtype, device=device)
 
 
+def chord_on_paper(mid: torch.Tensor, unit: torch.Tensor, half: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The part on the paper (the unit square) of chords ``mid ± half · unit`` (``(…, 2)``,
+    ``(…, 2)``, ``(…, 1)``, ``mid`` on the paper): its start ``(…, 2)`` and length ``(…, 1)``.
+    Clamping the start alone would slide a stroke that reaches past the border inwards by what
+    is cut off, onto pixels nobody rated."""
+    step = unit * half
+    flat = step.abs() < 1e-9  # no limit along an axis the chord does not move in
+    safe = torch.where(flat, torch.ones_like(step), step)
+    a, b = -mid / safe, (1.0 - mid) / safe  # where each coordinate leaves [0, 1], in half-chords
+    lo = torch.where(flat, torch.full_like(a, -1.0), torch.minimum(a, b)).amax(-1, keepdim=True).clamp(min=-1.0)
+    hi = torch.where(flat, torch.full_like(a, 1.0), torch.maximum(a, b)).amin(-1, keepdim=True).clamp(max=1.0)
+    return mid + lo * step, (hi - lo) * half
+
+
 def decode(action: torch.Tensor, brush: Brush, aspect: float = 1.0) -> torch.Tensor:
     """``(..., 6)`` in [0, 1] → control points ``(..., 3, 2)`` in canvas units, within the limits."""
     square = aspect == 1.0  # the common case: scalar bounds, no bound tensors to build per call

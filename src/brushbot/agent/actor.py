@@ -14,8 +14,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from brushbot.agent.actions import chord_on_paper
 from brushbot.agent.cells import cell_centres, spread_top_k
-from brushbot.agent.proposals import ANGLES, BINS, ProposalMap, bin_turn_length, select_proposals
+from brushbot.agent.proposals import ANGLES, HEAD_BINS, ProposalMap, bin_turn_length, head_bins, select_proposals
 from brushbot.perception.structure import isophote_angles
 from brushbot.render.cache import cached_tensors
 
@@ -158,7 +159,7 @@ class Actor(nn.Module):
             nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(width * 8, 128), nn.LeakyReLU(0.2, inplace=True),
         )
         # a proposal's bin, one-hot; refined: also its local round's shift (cells), turn (bins) and length
-        extra = {"proposed": BINS, "refined": BINS + 4}.get(direction, 0)
+        extra = {"proposed": HEAD_BINS, "refined": HEAD_BINS + 4}.get(direction, 0)
         self.head = nn.Sequential(nn.Linear(width * 2 * 9 + 128 + strokes + extra, 192),
                                   nn.LeakyReLU(0.2, inplace=True), nn.Linear(192, 6))
         if direction in PROPOSING:
@@ -196,7 +197,8 @@ class Actor(nn.Module):
 
     def forward(self, obs: torch.Tensor, with_logits: bool = False,
                 generator: torch.Generator | None = None, sharpness: float | torch.Tensor | None = None,
-                turns: torch.Tensor | None = None, explore: float = 0.0, strokes: int | None = None):
+                turns: torch.Tensor | None = None, explore: float | torch.Tensor = 0.0, strokes: int | None = None,
+                closed: torch.Tensor | None = None):
         """Actions ``(B, k, 6)``; with ``with_logits`` also the head's pre-sigmoid outputs, which the
         trainer keeps small so the sigmoids do not saturate (a saturated actor stops learning).
         ``sharpness`` overrides the trained cell-choice sharpness (a paint-time setting);
@@ -205,7 +207,8 @@ class Actor(nn.Module):
         of the Gumbel noise it adds to them in training; it has no use for ``sharpness``.
         ``strokes`` paints a bundle of another size than the trained one (a paint-time setting:
         :func:`~brushbot.agent.rollout.bundle_sizes`); the head is told each stroke's rank as the
-        trained slot of the same rank fraction."""
+        trained slot of the same rank fraction. ``closed``: a fine map's closed-form features from
+        the full-resolution canvas (:class:`~brushbot.agent.proposals.CanvasFeatures`)."""
         b = obs.shape[0]
         k = self.strokes if strokes is None else strokes
         x = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
@@ -216,10 +219,10 @@ class Actor(nn.Module):
         extra: list[torch.Tensor] = []
         centre = None
         if self.direction in PROPOSING:
-            phi = self.propose.pixel_features(obs)
+            phi = self.propose.pixel_features(obs, closed)
             cells, bins = select_proposals(self.propose.rate(phi).detach(), k, explore=explore, generator=generator)
             base_turn, base_length = bin_turn_length(bins)
-            extra = [F.one_hot(bins, BINS).to(feat.dtype)]
+            extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(feat.dtype)]
             if self.direction == "refined":
                 centre, fine_turn, base_length = self.propose.refine(phi, cells, bins)
                 shift = (centre - cell_centres(g, str(obs.device))[cells]) * g
@@ -253,6 +256,11 @@ class Actor(nn.Module):
         else:  # the point is the middle of the chord: step back half the stroke's length
             theta = turn * (2 * math.pi)
             half = length * (self.max_length / 2)
-            start = (point - half * torch.cat([theta.cos(), theta.sin()], -1)).clamp(0.0, 1.0)
+            unit = torch.cat([theta.cos(), theta.sin()], -1)
+            if self.direction in PROPOSING:  # paint the part on the paper, as the map rated it
+                start, chord = chord_on_paper(point, unit, half)
+                length = chord / self.max_length
+            else:
+                start = (point - half * unit).clamp(0.0, 1.0)
         action = torch.cat([start, turn, length, raw[..., 4:]], -1)
         return (action, logits) if with_logits else action

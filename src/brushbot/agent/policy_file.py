@@ -9,6 +9,7 @@ import torch
 
 from brushbot.agent.actor import PROPOSING, Actor
 from brushbot.agent.observation import EnvSpec
+from brushbot.agent.proposals import widen_bins
 from brushbot.core.atomic import atomic_path
 from brushbot.core.brush import Brush
 from brushbot.core.errors import FormatError, InputError
@@ -72,6 +73,6 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     actor = Actor(arch["strokes"], arch["width"], arch["obs_size"], spec.actor_channels,
                   direction=arch.get("direction", "absolute"), max_length=spec.brush.max_length,
                   map_features=arch.get("map_features", 8))
-    actor.load_state_dict(doc["actor"])
+    actor.load_state_dict(widen_bins(doc["actor"]))
     actor.eval()
     return LoadedPolicy(actor, spec, doc["reward"], doc.get("meta", {}))

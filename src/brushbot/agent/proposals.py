@@ -35,14 +35,42 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from brushbot.agent.cells import cell_centres, spread_top_k
+from brushbot.agent.actions import chord_on_paper
+from brushbot.agent.cells import cell_centres
 from brushbot.render.cache import cached_tensors
 
 #: Directions over half a turn: a straight stroke centred on a point and its reverse are the same.
 ANGLES = 8
-#: Stroke lengths as fractions of the brush's limit.
-LENGTHS = (1.0, 0.6, 0.3)
+#: Stroke lengths as fractions of the brush's limit. The shortest (session 7) is for the late
+#: details, where the search planner's best strokes are a tenth of the canvas long or less.
+LENGTHS = (1.0, 0.6, 0.3, 0.15)
 BINS = ANGLES * len(LENGTHS)
+#: The head is told a proposal's bin as one of this many lengths per direction (the shortest ones
+#: share the last), the layout the bundled policies were trained with: it also gets the exact
+#: length, so nothing is lost, and the head's input does not depend on LENGTHS.
+HEAD_LENGTHS = 3
+HEAD_BINS = ANGLES * HEAD_LENGTHS
+
+
+def head_bins(bins: torch.Tensor) -> torch.Tensor:
+    """The head's bin number (of :data:`HEAD_BINS`) of proposal bins."""
+    n = len(LENGTHS)
+    return torch.div(bins, n, rounding_mode="floor") * HEAD_LENGTHS + (bins % n).clamp(max=HEAD_LENGTHS - 1)
+
+
+def widen_bins(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """A state dict saved when a proposal map had fewer :data:`LENGTHS` per direction, made to fit
+    today's: the new lengths' prior scale 1 and learned bias 0, which is what a new map starts
+    with (the bundled policies' maps are their prior, scale 1, unchanged by training)."""
+    out = dict(state)
+    for key, fill in (("propose.prior_scale", 1.0), ("propose.bin_bias", 0.0)):
+        v = out.get(key)
+        if v is None or v.shape[0] == BINS or v.shape[0] % ANGLES:
+            continue
+        old = v.view(ANGLES, v.shape[0] // ANGLES, *v.shape[1:])
+        pad = torch.full((ANGLES, len(LENGTHS) - old.shape[1], *v.shape[1:]), fill, dtype=v.dtype)
+        out[key] = torch.cat([old, pad], 1).reshape(BINS, *v.shape[1:])
+    return out
 
 
 @cached_tensors(maxsize=8)
@@ -58,35 +86,97 @@ def bin_turn_length(bins: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     return _bin_table(str(bins.device))[bins].split(1, -1)
 
 
-def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: float = 0.0,
+def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: float | torch.Tensor = 0.0,
                      generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-    """The ``k`` best proposals of a map ``(B, BINS, g, g)``, one per cell, neighbours of each pick
-    suppressed so a bundle spreads out: flat cells ``(B, k)`` and their bins ``(B, k)``.
+    """The ``k`` best proposals of a map ``(B, BINS, g, g)``, greedily, each pick ruling out the
+    proposals whose strokes would overlap its own (:func:`overlap_table`) and those centred within
+    ``suppress`` cells: flat cells ``(B, k)`` and their bins ``(B, k)``.
 
-    ``explore`` > 0 adds Gumbel noise to each cell's best gain, scaled by ``explore`` × the map's
-    best (gains shrink as a painting fills in, so a fixed scale would swamp the late ones): the
-    trainer's exploration. Painting is greedy (0).
+    The gains are each stroke's alone; two strokes of one bundle that overlap share pixels, so
+    the second's gain was counted twice (measured: bundles of long early strokes piled onto one
+    spot; ruling overlaps out lowered the MSE after 30 strokes by a quarter, docs/TRAINING.md,
+    session 7).
+
+    ``explore`` > 0 adds Gumbel noise to every gain, scaled by ``explore`` × the map's best
+    (gains shrink as a painting fills in, so a fixed scale would swamp the late ones): the
+    trainer's exploration. Painting is greedy (0). A tensor ``(B, 1)`` gives each map its own.
     """
-    b, _, g, _ = gains.shape
-    best, arg = gains.flatten(2).max(1)  # (B, g²) per cell: its best bin
-    score = best
-    if explore > 0:
+    b, nb, g, _ = gains.shape
+    score = gains.flatten(2).transpose(1, 2).reshape(b, g * g * nb)  # index = cell · BINS + bin
+    if isinstance(explore, torch.Tensor) or explore > 0:
         u = torch.rand(score.shape, generator=generator, device=score.device).clamp(1e-9, 1 - 1e-9)
-        scale = explore * best.amax(1, keepdim=True).clamp_min(1e-6)
+        scale = explore * score.amax(1, keepdim=True).clamp_min(1e-6)
         score = score - scale * torch.log(-torch.log(u))
-    cells = spread_top_k(score, k, g, suppress)
-    return cells, arg.gather(1, cells)
+    clash, rel = overlap_table(g, suppress, str(gains.device))
+    picks = []
+    for _ in range(k):
+        flat = score.argmax(dim=1)  # (B,)
+        picks.append(flat)
+        cell, bn = torch.div(flat, nb, rounding_mode="floor"), flat % nb
+        ruled = clash[bn].gather(2, rel[cell][:, None].expand(b, nb, g * g))  # (B, BINS, g²)
+        score = score.masked_fill(ruled.transpose(1, 2).reshape(b, g * g * nb), -1e9)
+    flat = torch.stack(picks, dim=1)
+    return torch.div(flat, nb, rounding_mode="floor"), flat % nb
+
+
+#: Two proposals overlap when their chords come closer than this (canvas units): the brush's
+#: width and a third (of 0.04 … 0.13, measured best on 8 faces/val for cm-l1 and l2).
+OVERLAP_DISTANCE = 0.065
+
+
+def _point_segment(p: torch.Tensor, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    ab = b - a
+    t = (((p - a) * ab).sum(-1) / (ab * ab).sum(-1).clamp_min(1e-12)).clamp(0.0, 1.0)
+    return (p - (a + t[..., None] * ab)).norm(dim=-1)
+
+
+def segment_distance(a1: torch.Tensor, b1: torch.Tensor, a2: torch.Tensor, b2: torch.Tensor) -> torch.Tensor:
+    """Shortest distance between segments ``a1 b1`` and ``a2 b2`` (``(…, 2)`` each): 0 where they
+    cross, else the least of the four end-to-segment distances."""
+    d = torch.stack([_point_segment(a1, a2, b2), _point_segment(b1, a2, b2),
+                     _point_segment(a2, a1, b1), _point_segment(b2, a1, b1)]).amin(0)
+
+    def side(p: torch.Tensor, q: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
+        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+
+    cross = (side(a1, b1, a2) * side(a1, b1, b2) < 0) & (side(a2, b2, a1) * side(a2, b2, b1) < 0)
+    return torch.where(cross, torch.zeros_like(d), d)
+
+
+@cached_tensors(maxsize=8)
+def overlap_table(grid: int, suppress: int, device: str, max_length: float = 0.5) -> tuple[torch.Tensor, torch.Tensor]:
+    """What a pick rules out, by bins and relative cell offsets: ``clash`` ``(BINS, BINS, (2g−1)²)``
+    booleans — a proposal of bin j centred (dx, dy) cells from a pick of bin i overlaps it
+    (chords closer than :data:`OVERLAP_DISTANCE`) or lies within ``suppress`` cells — and
+    ``rel`` ``(g², g²)``, the offset index of cell b seen from cell a."""
+    turn, length = _bin_table("cpu").double().unbind(-1)
+    theta = turn * (2 * torch.pi)
+    half = (length * max_length / 2)[:, None] * torch.stack([theta.cos(), theta.sin()], -1)  # (BINS, 2)
+    w = 2 * grid - 1
+    steps = torch.arange(-(grid - 1), grid)
+    oy, ox = torch.meshgrid(steps, steps, indexing="ij")
+    offset = torch.stack([ox, oy], -1).double() / grid  # (w, w, 2)
+    shape = (BINS, BINS, w, w, 2)
+    a1, b1 = (-half).view(BINS, 1, 1, 1, 2).expand(shape), half.view(BINS, 1, 1, 1, 2).expand(shape)
+    a2 = (offset.view(1, 1, w, w, 2) - half.view(1, BINS, 1, 1, 2)).expand(shape)
+    b2 = (offset.view(1, 1, w, w, 2) + half.view(1, BINS, 1, 1, 2)).expand(shape)
+    near = (ox.abs() <= suppress) & (oy.abs() <= suppress)
+    clash = (segment_distance(a1, b1, a2, b2) < OVERLAP_DISTANCE) | near
+    cy, cx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
+    cy, cx = cy.flatten(), cx.flatten()
+    rel = (cy[None, :] - cy[:, None] + grid - 1) * w + (cx[None, :] - cx[:, None] + grid - 1)
+    return clash.reshape(BINS, BINS, w * w).to(device), rel.to(device)
 
 
 def proposal_actions(cells: torch.Tensor, bins: torch.Tensor, grid: int, max_length: float) -> torch.Tensor:
-    """The 6-number actions ``(B, n, 6)`` of proposals: straight strokes centred on their cells."""
+    """The 6-number actions ``(B, n, 6)`` of proposals: straight strokes centred on their cells
+    (the part on the paper)."""
     centre = cell_centres(grid, str(cells.device))[cells]
     turn, length = bin_turn_length(bins)
     theta = turn * (2 * torch.pi)
-    half = length * (max_length / 2)
-    start = (centre - half * torch.cat([theta.cos(), theta.sin()], -1)).clamp(0.0, 1.0)
+    start, chord = chord_on_paper(centre, torch.cat([theta.cos(), theta.sin()], -1), length * (max_length / 2))
     flat = torch.full_like(turn, 0.5)
-    return torch.cat([start, turn, length, flat, flat], -1)
+    return torch.cat([start, turn, chord / max_length, flat, flat], -1)
 
 
 #: Samples per line integral of the longest stroke (its length spans this many steps).
@@ -141,6 +231,14 @@ def line_mean_matrix(grid: int, max_length: float, size: int, device: str) -> to
         return m.float().to_sparse_csr().to(device)
 
 
+@cached_tensors(maxsize=8)
+def line_inside(grid: int, max_length: float, size: int, device: str) -> torch.Tensor:
+    """``(g², BINS)``: the fraction of each proposal's line samples that lie on the picture (its
+    :func:`line_mean_matrix` row applied to a picture of ones)."""
+    ones = torch.ones(size * size, 1, device=device)
+    return (line_mean_matrix(grid, max_length, size, device) @ ones).view(grid * grid, BINS)
+
+
 def length_counts() -> list[int]:
     """How many of the nearest-first line samples each of :data:`LENGTHS` covers."""
     return [max(2, round(f * LINE_SAMPLES / 2) * 2) for f in LENGTHS]
@@ -161,11 +259,49 @@ def closed_form_features(x: torch.Tensor) -> torch.Tensor:
     return torch.cat([w * e2, w * y2, w * target, w, target], 1)
 
 
-def closed_form_gain(m: torch.Tensor) -> torch.Tensor:
-    """Weighted L2 gain per covered pixel of a hard stroke painted with the mean target colour c,
-    mean(w·e²) − mean(w·(y − c)²), from line means ``(..., CLOSED_FORM)`` of
-    :func:`closed_form_features`: Σ w(y − c)² = Σ w y² − 2c Σ w y + c² Σ w, c = mean(y)."""
+class CanvasFeatures:
+    """:func:`closed_form_features` of a painting at its own resolution, averaged down to the
+    observation's: the sums a stroke's gain is made of, exact at the canvas's pixels. Features of
+    the observation itself miss what varies within its pixels — late in a painting the texture
+    that a flat stroke cannot match — and rated such strokes too well (measured: 8 faces/val, MSE
+    at 200 strokes 0.00323 → 0.00291 for cm-l1; docs/TRAINING.md, session 7). The target's parts
+    are computed once per painting, the error's per bundle."""
+
+    def __init__(self, target: torch.Tensor, weight: torch.Tensor | None, size: int) -> None:
+        self.target, self.size = target, size
+        self.weight = torch.ones_like(target[:, :1]) if weight is None else weight.to(target.dtype)
+        w = self.weight
+        static = torch.cat([w * target.pow(2).sum(1, keepdim=True), w * target, w, target], 1)
+        self.static = self._pool(static)
+
+    def _pool(self, x: torch.Tensor) -> torch.Tensor:
+        f = x.shape[-1] // self.size
+        if x.shape[-1] == self.size:
+            return x
+        if f * self.size == x.shape[-1] and f * self.size == x.shape[-2]:
+            return F.avg_pool2d(x, f)
+        return F.adaptive_avg_pool2d(x, self.size)
+
+    def __call__(self, canvas: torch.Tensor) -> torch.Tensor:
+        """``(B, CLOSED_FORM, size, size)`` for the canvases ``(B, 3, H, W)``."""
+        e2 = (canvas - self.target).pow(2).sum(1, keepdim=True).mul_(self.weight)
+        return torch.cat([self._pool(e2), self.static], 1)
+
+
+def closed_form_gain(m: torch.Tensor, inside: torch.Tensor | None = None) -> torch.Tensor:
+    """Weighted L2 gain per pixel of a line's band of a hard stroke painted with the mean target
+    colour c, mean(w·e²) − mean(w·(y − c)²), from line means ``(..., CLOSED_FORM)`` of
+    :func:`closed_form_features`: Σ w(y − c)² = Σ w y² − 2c Σ w y + c² Σ w, c = mean(y).
+
+    ``inside`` ``(...)`` is the fraction of the line's samples that lie on the picture (the means
+    count the rest as zeros): the colour is then the mean over that part, and the gain per pixel
+    of the whole line (the part off the picture gains nothing). Without it a stroke reaching past
+    the border was rated as if painted in a colour darkened by the missing samples: the strokes
+    along the border, the best ones late in a painting, were rated worst (docs/TRAINING.md,
+    session 7)."""
     wy, w, y = m[..., 2:5], m[..., 5:6], m[..., 6:9]
+    if inside is not None:
+        y = y / inside.clamp_min(1e-3)[..., None]
     # written for few tensor operations: a painting's time goes to their count
     return (y * torch.addcmul(2 * wy, y, w, value=-1.0)).sum(-1) + (m[..., 0] - m[..., 1])
 
@@ -175,8 +311,8 @@ def closed_form_gain(m: torch.Tensor) -> torch.Tensor:
 LOCAL_SHIFTS = tuple((dx, dy) for dy in (-0.35, 0.0, 0.35) for dx in (-0.35, 0.0, 0.35))
 LOCAL_TURNS = (-1 / 32, -1 / 64, 0.0, 1 / 64, 1 / 32)
 #: The first round reads each (shift, turn) line once, :data:`LINE_SAMPLES` samples nearest the
-#: middle first, and every length from the same samples: the nearest 4, 6, …, 16 of them.
-LOCAL_COUNTS = (4, 6, 8, 10, 12, 14, 16)
+#: middle first, and every length from the same samples: the nearest 2, 4, …, 16 of them.
+LOCAL_COUNTS = (2, 4, 6, 8, 10, 12, 14, 16)
 LOCAL_LENGTHS = tuple(n / LINE_SAMPLES for n in LOCAL_COUNTS)
 LOCAL_LINES = len(LOCAL_SHIFTS) * len(LOCAL_TURNS)
 LOCAL_VARIANTS = LOCAL_LINES * len(LOCAL_LENGTHS)
@@ -334,12 +470,14 @@ class ProposalMap(nn.Module):
         self.register_buffer("area_units", stroke_area_units(length * max_length, brush_width, fine),
                              persistent=False)
 
-    def pixel_features(self, obs: torch.Tensor) -> torch.Tensor:
+    def pixel_features(self, obs: torch.Tensor, closed: torch.Tensor | None = None) -> torch.Tensor:
         """What the map reads along lines: ``(B, f + CLOSED_FORM, s', s')``, at half the
-        observation's resolution, or (fine) at its own, blurred to the brush's width."""
+        observation's resolution, or (fine) at its own, blurred to the brush's width. ``closed``:
+        the closed-form features at the observation's size from the full-resolution canvas
+        (:class:`CanvasFeatures`; fine maps), instead of from the observation."""
         x = obs.contiguous()  # per-pixel arithmetic on the actor's channels-last layout is ~3× slower
         x = x if self.fine else F.avg_pool2d(x, 2)
-        closed = closed_form_features(x)
+        closed = closed_form_features(x) if closed is None or not self.fine else closed
         phi = torch.cat([self.pixel(x), closed], 1) if self.features else closed
         if self.fine:  # the box blur as two small matrix products: 4–6× faster than pooling
             band = _box_blur(phi.shape[-1], str(phi.device))  # (measured at batch 1 and 25)
@@ -355,7 +493,8 @@ class ProposalMap(nn.Module):
         g = self.grid
         lines = line_mean_matrix(g, self.max_length, size, str(phi.device))
         means = (lines @ phi.reshape(b * c, size * size).t()).view(g * g, BINS, b, c)  # bin = angle · nL + length
-        gain = closed_form_gain(means[..., -CLOSED_FORM:]) * (self.area_units * self.prior_scale)[:, None]
+        inside = line_inside(g, self.max_length, size, str(phi.device))[..., None]  # (g², BINS, 1)
+        gain = closed_form_gain(means[..., -CLOSED_FORM:], inside) * (self.area_units * self.prior_scale)[:, None]
         if self.features:
             h = F.leaky_relu(self.mix(torch.cat([means, means * means], -1)) + self.bin_bias[:, None], 0.2)
             gain = gain + self.out(h)[..., 0] * self.length[:, None]  # (g², BINS, B)
@@ -371,6 +510,8 @@ class ProposalMap(nn.Module):
         limit). Not differentiable (the head's refinements of it are)."""
         dev = str(phi.device)
         coarse, fine = _local_variants(self.grid, dev)
+        # the closed-form features and a channel of ones, whose line means are the part on the picture
+        phi = torch.cat([phi[:, -CLOSED_FORM:], torch.ones_like(phi[:, :1])], 1)
         pick = torch.cat([cell_centres(self.grid, dev)[cells], _bin_table(dev)[bins]], -1)  # (B, k, 4)
         best = self._best_nested(phi, pick, coarse)
         best = self._best_variant(phi, best, fine)
@@ -380,13 +521,14 @@ class ProposalMap(nn.Module):
     def _best_nested(self, phi: torch.Tensor, pick: torch.Tensor, lines: torch.Tensor) -> torch.Tensor:
         """The first round: of every pick's :data:`LOCAL_LINES` shifted, turned lines and each of
         :data:`LOCAL_LENGTHS` along them (one set of samples per line), the best rated per pick
-        ``(B, k, 4)``: middle, turn, length fraction."""
+        ``(B, k, 4)``: middle, turn, length fraction. ``phi``: the closed-form features and a
+        channel of ones."""
         b, k, _ = pick.shape
         var = pick[:, :, None, :3] + lines  # (B, k, n, 3): middle, turn
-        means = nested_line_means(phi[:, -CLOSED_FORM:], var[..., :2].reshape(b, -1, 2),
-                                  var[..., 2:].reshape(b, -1, 1), self.max_length)
+        means = nested_line_means(phi, var[..., :2].reshape(b, -1, 2), var[..., 2:].reshape(b, -1, 1),
+                                  self.max_length)
         lengths, units = _local_lengths(self.max_length, self.brush_width, self.fine, str(phi.device))
-        gain = closed_form_gain(means) * units  # (B, k·n, lengths)
+        gain = closed_form_gain(means[..., :-1], means[..., -1]) * units  # (B, k·n, lengths)
         best = gain.view(b, k, -1).argmax(-1)  # (B, k) over line · lengths
         line, length = best // len(LOCAL_LENGTHS), best % len(LOCAL_LENGTHS)
         won = var.gather(2, line[..., None, None].expand(b, k, 1, 3))[:, :, 0]
@@ -400,8 +542,9 @@ class ProposalMap(nn.Module):
         var = (base[:, :, None] + table).view(b, k * n, 4)
         var[..., 3].clamp_(0.05, 1.0)
         chord = var[..., 3:] * self.max_length
-        means = line_means(phi[:, -CLOSED_FORM:], var[..., :2], var[..., 2:3], chord)
-        gain = closed_form_gain(means) * stroke_area_units(chord[..., 0], self.brush_width, self.fine)
+        means = line_means(phi, var[..., :2], var[..., 2:3], chord)
+        gain = closed_form_gain(means[..., :-1], means[..., -1]) * stroke_area_units(chord[..., 0], self.brush_width,
+                                                                                    self.fine)
         best = gain.view(b, k, n).argmax(-1)  # (B, k)
         return var.view(b, k, n, 4).gather(2, best[..., None, None].expand(b, k, 1, 4))[:, :, 0]
 

@@ -7,6 +7,7 @@ import torch
 from brushbot.agent.actions import decode
 from brushbot.agent.actor import PROPOSING, Actor, isophote_turns
 from brushbot.agent.observation import EnvSpec, observe, refresh, static_obs
+from brushbot.agent.proposals import CanvasFeatures
 from brushbot.objectives.losses import image_loss
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank
@@ -20,8 +21,9 @@ from brushbot.render.raster import blank
 MASKED_FINISH_SHARPNESS = 1.0
 
 
-#: Gumbel noise (fraction of the map's best gain) on a proposed actor's cell choice when a bundle
-#: is painted several ways (``samples`` > 1): its greedy choice would paint them all alike.
+#: Gumbel noise (fraction of the map's best gain) on a proposed actor's choice when a bundle is
+#: painted several ways (``samples`` > 1): its greedy choice would paint them all alike. The first
+#: way of each is the greedy one, so the best of them is never worse than it.
 SAMPLE_EXPLORE = 0.1
 
 
@@ -84,6 +86,8 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     static = static_obs(ys, spec, ms)
     pick = torch.arange(b, device=targets.device)
     turns = isophote_turns(static.target) if actor.direction == "structure" else None
+    explore = (torch.arange(len(ys), device=targets.device) % samples != 0).to(targets.dtype)[:, None] * SAMPLE_EXPLORE
+    full = CanvasFeatures(ys, ms, spec.obs_size) if actor.direction == "refined" else None
     obs = None
     done = 0
     for t, size in enumerate(sizes):
@@ -96,7 +100,8 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
             refresh(obs, now, step, spec)
         late = finish is not None and finishing(step, spec)
         action = actor(obs, generator=gen, sharpness=finish if late else None, turns=turns,
-                       explore=SAMPLE_EXPLORE if many else 0.0, strokes=None if size == k else size)
+                       explore=explore if many else 0.0, strokes=None if size == k else size,
+                       closed=None if full is None else full(now))
         done += size
         ctrl = decode(action, spec.brush)
         canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)

@@ -362,6 +362,12 @@ class Trainer:
 
     def load_state_dict(self, state: dict, weights_only: bool = False) -> None:
         """Restore a run; ``weights_only`` starts a fresh run (new reward) from its networks."""
+        scale = state["actor"].get("propose.prior_scale")
+        if scale is not None and scale.shape != self.actor.propose.prior_scale.shape:
+            from brushbot.core.errors import InputError
+
+            raise InputError("this run was saved with fewer proposal lengths (before session 7's map); its optimiser "
+                             "state does not fit: start a new run with --init from its policy.pt")
         self.actor.load_state_dict(state["actor"])
         self.critic.load_state_dict(state["critic"])
         self.actor_t.load_state_dict(state["actor_t"])

@@ -17,6 +17,7 @@ import torch
 from brushbot import __version__
 from brushbot.agent.observation import MASK_SHORT_SIDE
 from brushbot.agent.policy_file import save_policy
+from brushbot.agent.proposals import widen_bins
 from brushbot.core.atomic import atomic_path
 from brushbot.core.errors import InputError
 from brushbot.learning.data import load_folder
@@ -109,7 +110,7 @@ class Run:
             # map that can learn one: the fresh correction is zero too, so the actions are the same
             state = {**{k: v for k, v in own.items() if k.startswith("propose.") and k not in state}, **state}
             try:
-                net.load_state_dict(widen_inputs(state, own))
+                net.load_state_dict(widen_inputs(widen_bins(state), own))
             except RuntimeError:
                 raise InputError(f"--init {path}: its networks do not fit this run's (different sizes or "
                                  "modes)") from None
