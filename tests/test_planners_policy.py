@@ -19,11 +19,15 @@ def example(size: int = 64) -> torch.Tensor:
 
 
 def test_more_samples_per_bundle_paint_closer_to_the_photo():
+    """One of the ways each bundle is painted is the greedy one, so the first bundle is never
+    worse; over a painting the best of four is better (each bundle's choice is myopic, so this
+    is measured, not guaranteed)."""
     target = example()
-    one = PolicyPlanner.from_name("l2").plan(target, 60, Brush())
-    four = PolicyPlanner.from_name("l2", samples=4).plan(target, 60, Brush())
-    assert four.ctrl.shape == one.ctrl.shape == (1, 60, 3, 2)
-    assert float(mse(four.canvas, target)) < float(mse(one.canvas, target))
+    for n in (5, 100):
+        one = PolicyPlanner.from_name("l2").plan(target, n, Brush())
+        four = PolicyPlanner.from_name("l2", samples=4).plan(target, n, Brush())
+        assert four.ctrl.shape == one.ctrl.shape == (1, n, 3, 2)
+        assert float(mse(four.canvas, target)) <= float(mse(one.canvas, target)) + (1e-7 if n == 5 else -1e-4)
 
 
 def test_the_seed_decides_the_painting():

@@ -20,7 +20,7 @@ each pick before the head sees it: features at the observation's full resolution
 brush's width (a line's mean of them is then a mean over the stroke's band, not over one thin
 line), areas with the round ends counted (short strokes were under-rated), and two local rounds
 that rate nearby strokes of every pick — :data:`LOCAL_VARIANTS` shifted, turned, of any of
-:data:`LOCAL_LENGTHS`, then finer ones around the best — the same closed-form way and keep the
+:func:`local_lengths`, then finer ones around the best — the same closed-form way and keep the
 best. With no learning at all (head neutral, cm-l1 mask weighting) this paints 16 faces/val to
 MSE 0.0032 at 200 strokes against 0.0120 for the coarse map (the search planner: about 0.002;
 docs/TRAINING.md, session 6). The bundled cm-l1 paints this way; its DDPG-trained head, which
@@ -88,35 +88,37 @@ def bin_turn_length(bins: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 
 def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: float | torch.Tensor = 0.0,
                      generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-    """The ``k`` best proposals of a map ``(B, BINS, g, g)``, greedily, each pick ruling out the
-    proposals whose strokes would overlap its own (:func:`overlap_table`) and those centred within
-    ``suppress`` cells: flat cells ``(B, k)`` and their bins ``(B, k)``.
+    """The ``k`` best proposals of a map ``(B, BINS, g, g)``, one per cell (its best bin),
+    greedily, each pick ruling out the cells whose best strokes would overlap its own
+    (:func:`overlap_table`) or that lie within ``suppress`` cells: flat cells ``(B, k)`` and
+    their bins ``(B, k)``.
 
     The gains are each stroke's alone; two strokes of one bundle that overlap share pixels, so
     the second's gain was counted twice (measured: bundles of long early strokes piled onto one
     spot; ruling overlaps out lowered the MSE after 30 strokes by a quarter, docs/TRAINING.md,
-    session 7).
+    session 7). Choosing among all bins of a cell rather than its best alone measured the same
+    (8 faces/val) at several times the cost.
 
-    ``explore`` > 0 adds Gumbel noise to every gain, scaled by ``explore`` × the map's best
-    (gains shrink as a painting fills in, so a fixed scale would swamp the late ones): the
+    ``explore`` > 0 adds Gumbel noise to each cell's best gain, scaled by ``explore`` × the map's
+    best (gains shrink as a painting fills in, so a fixed scale would swamp the late ones): the
     trainer's exploration. Painting is greedy (0). A tensor ``(B, 1)`` gives each map its own.
     """
-    b, nb, g, _ = gains.shape
-    score = gains.flatten(2).transpose(1, 2).reshape(b, g * g * nb)  # index = cell · BINS + bin
+    b, _, g, _ = gains.shape
+    best, arg = gains.flatten(2).max(1)  # (B, g²) per cell: its best bin
+    score = best
     if isinstance(explore, torch.Tensor) or explore > 0:
         u = torch.rand(score.shape, generator=generator, device=score.device).clamp(1e-9, 1 - 1e-9)
-        scale = explore * score.amax(1, keepdim=True).clamp_min(1e-6)
+        scale = explore * best.amax(1, keepdim=True).clamp_min(1e-6)
         score = score - scale * torch.log(-torch.log(u))
     clash, rel = overlap_table(g, suppress, str(gains.device))
     picks = []
     for _ in range(k):
-        flat = score.argmax(dim=1)  # (B,)
-        picks.append(flat)
-        cell, bn = torch.div(flat, nb, rounding_mode="floor"), flat % nb
-        ruled = clash[bn].gather(2, rel[cell][:, None].expand(b, nb, g * g))  # (B, BINS, g²)
-        score = score.masked_fill(ruled.transpose(1, 2).reshape(b, g * g * nb), -1e9)
-    flat = torch.stack(picks, dim=1)
-    return torch.div(flat, nb, rounding_mode="floor"), flat % nb
+        cell = score.argmax(dim=1)  # (B,)
+        picks.append(cell)
+        ruled = clash[arg.gather(1, cell[:, None]), arg, rel[cell]]  # (B, g²): clash with this pick
+        score = score.masked_fill(ruled, -1e9)
+    cells = torch.stack(picks, dim=1)
+    return cells, arg.gather(1, cells)
 
 
 #: Two proposals overlap when their chords come closer than this (canvas units): the brush's
@@ -307,15 +309,24 @@ def closed_form_gain(m: torch.Tensor, inside: torch.Tensor | None = None) -> tor
 
 
 #: The first local round of a fine map: centre shifts (cells) and turns (fractions of a full
-#: turn) tried around every pick, all combinations, each with every one of LOCAL_LENGTHS.
+#: turn) tried around every pick, all combinations, each with every one of the local lengths (LOCAL_COUNTS).
 LOCAL_SHIFTS = tuple((dx, dy) for dy in (-0.35, 0.0, 0.35) for dx in (-0.35, 0.0, 0.35))
 LOCAL_TURNS = (-1 / 32, -1 / 64, 0.0, 1 / 64, 1 / 32)
-#: The first round reads each (shift, turn) line once, :data:`LINE_SAMPLES` samples nearest the
-#: middle first, and every length from the same samples: the nearest 2, 4, …, 16 of them.
-LOCAL_COUNTS = (2, 4, 6, 8, 10, 12, 14, 16)
-LOCAL_LENGTHS = tuple(n / LINE_SAMPLES for n in LOCAL_COUNTS)
+#: The first round reads each (shift, turn) line once, :data:`NESTED_SAMPLES` samples nearest the
+#: middle first (spaced as the longest stroke's :data:`LINE_SAMPLES`), and every length from the
+#: same samples: the nearest 2, 4, …, 18 of them reach over a stroke whose chord is that much
+#: less :data:`LOCAL_EXTEND` (for its round ends), the longest a little past the limit.
+NESTED_SAMPLES = 18
+LOCAL_COUNTS = (2, 4, 6, 8, 10, 12, 14, 16, 18)
 LOCAL_LINES = len(LOCAL_SHIFTS) * len(LOCAL_TURNS)
-LOCAL_VARIANTS = LOCAL_LINES * len(LOCAL_LENGTHS)
+LOCAL_VARIANTS = LOCAL_LINES * len(LOCAL_COUNTS)
+#: The shortest chord a local round paints (a fraction of the limit): a dab.
+MIN_CHORD = 0.02
+#: How far (in brush widths) a local round's line reaches past the chord it rates: over the round
+#: ends, of which the blur of the features already covers some. Measured (24 faces/val, neutral
+#: head, MSE at 100 / 200 strokes): 0 → 0.00573 / 0.00295, ½ → 0.00532 / 0.00283 (no mask);
+#: ¼, ¾ and 1 worse than ½ on 8 faces; lines of the global map reaching past did not help.
+LOCAL_EXTEND = 0.5
 #: A second, finer round around the first one's winner: shifts (cells), turns and length changes
 #: (fractions of the limit), all relative to it. Measured: 0.0034 → 0.0032 (MSE at 200 strokes,
 #: 16 faces/val, no learning); bends tried there as well gained 2 % more at 5× the variants.
@@ -400,30 +411,34 @@ def _local_variants(grid: int, device: str) -> tuple[torch.Tensor, torch.Tensor]
 
 @cached_tensors(maxsize=8)
 def _nested_samples(max_length: float, device: str) -> tuple[torch.Tensor, torch.Tensor]:
-    """Where the nearest-first samples of a longest line lie along it, ``(1, 1, LINE_SAMPLES, 1)``
-    in grid_sample's units per unit of direction, and the matrix ``(LINE_SAMPLES,
+    """Where the nearest-first samples of a line lie along it, ``(1, 1, NESTED_SAMPLES, 1)`` in
+    grid_sample's units per unit of direction, and the matrix ``(NESTED_SAMPLES,
     len(LOCAL_COUNTS))`` whose column l averages the nearest ``LOCAL_COUNTS[l]`` of them."""
-    j = torch.arange(LINE_SAMPLES)
+    j = torch.arange(NESTED_SAMPLES)
     s = ((j // 2).double() + 0.5) * torch.where(j % 2 == 0, 1.0, -1.0) * (max_length / LINE_SAMPLES)
-    avg = torch.zeros(LINE_SAMPLES, len(LOCAL_COUNTS), dtype=torch.float64)
+    avg = torch.zeros(NESTED_SAMPLES, len(LOCAL_COUNTS), dtype=torch.float64)
     for col, n in enumerate(LOCAL_COUNTS):
         avg[:n, col] = 1.0 / n
     return (2 * s).float().view(1, 1, -1, 1).to(device), avg.float().to(device)
 
 
 @cached_tensors(maxsize=8)
-def _local_lengths(max_length: float, brush_width: float, caps: bool, device: str) -> tuple[torch.Tensor, torch.Tensor]:
-    """:data:`LOCAL_LENGTHS` ``(n,)`` and the map units of their areas ``(n,)``."""
-    lengths = torch.tensor(LOCAL_LENGTHS)
-    return lengths.to(device), stroke_area_units(lengths * max_length, brush_width, caps).to(device)
+def local_lengths(max_length: float, brush_width: float, device: str,
+                  extend: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """The chords (fractions of ``max_length``) ``(n,)`` the nearest :data:`LOCAL_COUNTS` samples
+    rate — their reach less ``extend`` (canvas units) — and the map units of those strokes' areas
+    ``(n,)``."""
+    reach = torch.tensor(LOCAL_COUNTS, dtype=torch.float64) / LINE_SAMPLES
+    lengths = (reach - extend / max_length).clamp(MIN_CHORD, 1.0).float()
+    return lengths.to(device), stroke_area_units(lengths * max_length, brush_width, True).to(device)
 
 
 def nested_line_means(phi: torch.Tensor, centre: torch.Tensor, turn: torch.Tensor, max_length: float) -> torch.Tensor:
     """Means of ``phi`` ``(B, C, s, s)`` along lines ``(B, n, …)`` (middle, direction) of every
-    length in :data:`LOCAL_LENGTHS` (fractions of ``max_length``), from one set of samples per
-    line: ``(B, n, len(LOCAL_LENGTHS), C)``. The nearest ``m`` of the nearest-first samples are
-    ``m`` evenly spaced ones along a line ``m / LINE_SAMPLES`` long, so each is
-    :func:`line_means` of its length with ``m`` samples, at a sixth of the samples for all seven."""
+    reach in :data:`LOCAL_COUNTS` (``m / LINE_SAMPLES`` of ``max_length``), from one set of samples
+    per line: ``(B, n, len(LOCAL_COUNTS), C)``. The nearest ``m`` of the nearest-first samples are
+    ``m`` evenly spaced ones along a line ``m / LINE_SAMPLES`` long (``m`` even), so each is
+    :func:`line_means` of its length with ``m`` samples, at a fifth of the samples for all nine."""
     along, avg = (t.to(phi.dtype) for t in _nested_samples(max_length, str(phi.device)))
     return (_sample_lines(phi, centre, _direction(turn), along) @ avg).permute(0, 2, 3, 1)
 
@@ -455,6 +470,8 @@ class ProposalMap(nn.Module):
         super().__init__()
         self.grid, self.max_length, self.features, self.fine = grid, max_length, features, fine
         self.brush_width = brush_width
+        #: how far the local rounds' lines reach past a stroke's chord, for its round ends
+        self.local_extend = brush_width * LOCAL_EXTEND
         self.channels = features + CLOSED_FORM
         if features:  # features=0: the prior alone (what a map trained with no regression weight is)
             self.pixel = nn.Sequential(nn.Conv2d(in_ch, 16, 3, padding=1), nn.LeakyReLU(0.2, inplace=True),
@@ -520,17 +537,17 @@ class ProposalMap(nn.Module):
 
     def _best_nested(self, phi: torch.Tensor, pick: torch.Tensor, lines: torch.Tensor) -> torch.Tensor:
         """The first round: of every pick's :data:`LOCAL_LINES` shifted, turned lines and each of
-        :data:`LOCAL_LENGTHS` along them (one set of samples per line), the best rated per pick
+        :func:`local_lengths` along them (one set of samples per line), the best rated per pick
         ``(B, k, 4)``: middle, turn, length fraction. ``phi``: the closed-form features and a
         channel of ones."""
         b, k, _ = pick.shape
         var = pick[:, :, None, :3] + lines  # (B, k, n, 3): middle, turn
         means = nested_line_means(phi, var[..., :2].reshape(b, -1, 2), var[..., 2:].reshape(b, -1, 1),
                                   self.max_length)
-        lengths, units = _local_lengths(self.max_length, self.brush_width, self.fine, str(phi.device))
+        lengths, units = local_lengths(self.max_length, self.brush_width, str(phi.device), self.local_extend)
         gain = closed_form_gain(means[..., :-1], means[..., -1]) * units  # (B, k·n, lengths)
         best = gain.view(b, k, -1).argmax(-1)  # (B, k) over line · lengths
-        line, length = best // len(LOCAL_LENGTHS), best % len(LOCAL_LENGTHS)
+        line, length = best // len(LOCAL_COUNTS), best % len(LOCAL_COUNTS)
         won = var.gather(2, line[..., None, None].expand(b, k, 1, 3))[:, :, 0]
         return torch.cat([won, lengths[length][..., None]], -1)
 
@@ -540,9 +557,9 @@ class ProposalMap(nn.Module):
         b, k, _ = base.shape
         n = table.shape[0]
         var = (base[:, :, None] + table).view(b, k * n, 4)
-        var[..., 3].clamp_(0.05, 1.0)
+        var[..., 3].clamp_(MIN_CHORD, 1.0)
         chord = var[..., 3:] * self.max_length
-        means = line_means(phi, var[..., :2], var[..., 2:3], chord)
+        means = line_means(phi, var[..., :2], var[..., 2:3], chord + self.local_extend)  # over the round ends too
         gain = closed_form_gain(means[..., :-1], means[..., -1]) * stroke_area_units(chord[..., 0], self.brush_width,
                                                                                     self.fine)
         best = gain.view(b, k, n).argmax(-1)  # (B, k)
