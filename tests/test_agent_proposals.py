@@ -368,19 +368,26 @@ def test_a_line_past_the_border_is_rated_by_its_part_on_the_picture():
     assert not torch.allclose(closed_form_gain(diluted), want, atol=1e-3)  # the old, darkened colour
 
 
-def test_canvas_features_are_the_pixels_sums_pooled():
-    """At the observation's own size they are the observation's closed-form features; at twice
-    its size, those of the full canvas averaged over 2 × 2 pixels."""
+def test_canvas_features_are_the_pixels_sums_pooled_and_blurred():
+    """At the observation's own size they are the observation's closed-form features as a fine
+    map blurs them; at twice its size, those of the full canvas averaged over 2 × 2 pixels first."""
     import torch.nn.functional as F
 
-    from brushbot.agent.proposals import CanvasFeatures, closed_form_features
+    from brushbot.agent.proposals import (
+        CanvasFeatures,
+        ProposalMap,
+        _box_blur,
+        closed_form_features,
+    )
 
     torch.manual_seed(1)
     canvas, target, mask = torch.rand(2, 3, 64, 64), torch.rand(2, 3, 64, 64), torch.rand(2, 1, 64, 64)
     obs = torch.cat([canvas, target, torch.zeros(2, 3, 64, 64), mask], 1)
-    assert torch.allclose(CanvasFeatures(target, mask, 64)(canvas), closed_form_features(obs), atol=1e-6)
-    assert torch.allclose(CanvasFeatures(target, mask, 32)(canvas), F.avg_pool2d(closed_form_features(obs), 2),
-                          atol=1e-6)
+    fine = ProposalMap(10, 16, 0.5, features=0, fine=True)
+    assert torch.allclose(CanvasFeatures(target, mask, 64).update(canvas), fine.pixel_features(obs), atol=1e-6)
+    want = F.avg_pool2d(closed_form_features(obs), 2)
+    blur = _box_blur(32, "cpu")
+    assert torch.allclose(CanvasFeatures(target, mask, 32).update(canvas), blur @ want @ blur.t(), atol=1e-6)
 
 
 def test_a_policy_saved_with_three_lengths_loads_with_the_short_one_added(tmp_path):

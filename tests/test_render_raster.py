@@ -107,6 +107,44 @@ def test_fitted_compositing_in_place_matches_the_differentiable_path():
     assert torch.equal(start, before)
 
 
+def test_strokes_that_share_no_pixel_are_painted_at_once_alike(monkeypatch):
+    """A bundle whose strokes cover separate pixels is painted in one go; the result is the same
+    as painting them one by one, and a bundle whose strokes do share pixels is not painted so."""
+    import brushbot.render.fitted as fitted
+
+    torch.manual_seed(4)
+    apart = torch.stack([torch.tensor([[0.1 + 0.2 * i, 0.2], [0.12 + 0.2 * i, 0.4], [0.14 + 0.2 * i, 0.6]])
+                         for i in range(4)])[None].expand(2, 4, 3, 2)
+    crossing = torch.tensor([[[0.2, 0.5], [0.5, 0.5], [0.8, 0.5]], [[0.5, 0.2], [0.5, 0.5], [0.5, 0.8]]])[None]
+    target, start = torch.rand(2, 3, 64, 64), torch.rand(2, 3, 64, 64)
+    calls = []
+    real = fitted._paint_apart
+    monkeypatch.setattr(fitted, "_paint_apart", lambda *a: calls.append(real(*a)) or calls[-1])
+    with torch.no_grad():
+        at_once, _ = composite_fitted(start, apart, target, Brush())
+        assert calls[-1] is not None  # painted at once
+        one_by_one = fitted._paint_patches(start, *_patches(apart, target))
+        assert torch.allclose(at_once, one_by_one, atol=1e-6)
+        composite_fitted(start[:1], crossing, target[:1], Brush())
+        assert calls[-1] is None  # they cross: painted in order
+
+
+def _patches(ctrl: torch.Tensor, target: torch.Tensor):
+    """What composite_fitted hands to the stroke-by-stroke painter: alpha, origins, colours."""
+    from brushbot.render.fitted import best_colour
+    from brushbot.render.raster import alpha_patches, patch_index, patch_size, to_pixels
+
+    b, k = ctrl.shape[:2]
+    w = target.shape[-1]
+    alpha, origin = alpha_patches(to_pixels(ctrl.reshape(b * k, 3, 2), w), Brush().radius * w,
+                                  patch_size(Brush(), w), w, w)
+    ph, pw = alpha.shape[-2:]
+    idx = patch_index(origin, ph, pw, w).view(b, 1, k * ph * pw).expand(b, 3, -1)
+    goals = target.reshape(b, 3, w * w).gather(2, idx).view(b, 3, k, ph * pw)
+    colours = best_colour(alpha.view(b, k, 1, ph * pw).transpose(1, 2), None, goals)
+    return alpha.view(b * k, 1, ph, pw), origin, colours
+
+
 def test_gradients_still_flow_after_painting_in_inference_mode():
     """Cached constant tensors first built under inference mode (painting) must not break
     autograd later in the same process (training, refinement)."""

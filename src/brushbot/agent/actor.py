@@ -16,7 +16,15 @@ from torch import nn
 
 from brushbot.agent.actions import chord_on_paper
 from brushbot.agent.cells import cell_centres, spread_top_k
-from brushbot.agent.proposals import ANGLES, HEAD_BINS, ProposalMap, bin_turn_length, head_bins, select_proposals
+from brushbot.agent.proposals import (
+    ANGLES,
+    HEAD_BINS,
+    CanvasFeatures,
+    ProposalMap,
+    bin_turn_length,
+    head_bins,
+    select_proposals,
+)
 from brushbot.perception.structure import isophote_angles
 from brushbot.render.cache import cached_tensors
 
@@ -198,7 +206,7 @@ class Actor(nn.Module):
     def forward(self, obs: torch.Tensor, with_logits: bool = False,
                 generator: torch.Generator | None = None, sharpness: float | torch.Tensor | None = None,
                 turns: torch.Tensor | None = None, explore: float | torch.Tensor = 0.0, strokes: int | None = None,
-                closed: torch.Tensor | None = None):
+                painting: CanvasFeatures | None = None):
         """Actions ``(B, k, 6)``; with ``with_logits`` also the head's pre-sigmoid outputs, which the
         trainer keeps small so the sigmoids do not saturate (a saturated actor stops learning).
         ``sharpness`` overrides the trained cell-choice sharpness (a paint-time setting);
@@ -207,8 +215,8 @@ class Actor(nn.Module):
         of the Gumbel noise it adds to them in training; it has no use for ``sharpness``.
         ``strokes`` paints a bundle of another size than the trained one (a paint-time setting:
         :func:`~brushbot.agent.rollout.bundle_sizes`); the head is told each stroke's rank as the
-        trained slot of the same rank fraction. ``closed``: a fine map's closed-form features from
-        the full-resolution canvas (:class:`~brushbot.agent.proposals.CanvasFeatures`)."""
+        trained slot of the same rank fraction. ``painting``: a fine map's features of the
+        full-resolution canvases (:class:`~brushbot.agent.proposals.CanvasFeatures`, updated)."""
         b = obs.shape[0]
         k = self.strokes if strokes is None else strokes
         x = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
@@ -219,8 +227,9 @@ class Actor(nn.Module):
         extra: list[torch.Tensor] = []
         centre = None
         if self.direction in PROPOSING:
-            phi = self.propose.pixel_features(obs, closed)
-            cells, bins = select_proposals(self.propose.rate(phi).detach(), k, explore=explore, generator=generator)
+            phi = self.propose.pixel_features(obs, painting)
+            gains = self.propose.rate(phi).detach()
+            cells, bins = select_proposals(gains, k, explore=explore, generator=generator)
             base_turn, base_length = bin_turn_length(bins)
             extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(feat.dtype)]
             if self.direction == "refined":

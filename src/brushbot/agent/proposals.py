@@ -262,32 +262,37 @@ def closed_form_features(x: torch.Tensor) -> torch.Tensor:
 
 
 class CanvasFeatures:
-    """:func:`closed_form_features` of a painting at its own resolution, averaged down to the
-    observation's: the sums a stroke's gain is made of, exact at the canvas's pixels. Features of
-    the observation itself miss what varies within its pixels — late in a painting the texture
-    that a flat stroke cannot match — and rated such strokes too well (measured: 8 faces/val, MSE
-    at 200 strokes 0.00323 → 0.00291 for cm-l1; docs/TRAINING.md, session 7). The target's parts
-    are computed once per painting, the error's per bundle."""
+    """A fine map's features of one batch of paintings, from their full resolution: the
+    :func:`closed_form_features` sums a stroke's gain is made of, exact at the canvas's pixels,
+    averaged down to the observation's size and blurred to the brush's width as a fine map's are.
+
+    Features of the observation itself miss what varies within its pixels — late in a painting
+    the texture a flat stroke cannot match — and rated such strokes too well (measured: 8
+    faces/val, MSE at 200 strokes 0.00323 → 0.00291 for cm-l1; docs/TRAINING.md, session 7).
+    Only the error channel changes as a painting goes on: the target's channels are computed
+    once per painting. (Keeping their means along the global map's lines too measured slower:
+    the sparse product's time is mostly its own, 0.18 ms for one channel against 0.29 for nine.)"""
 
     def __init__(self, target: torch.Tensor, weight: torch.Tensor | None, size: int) -> None:
         self.target, self.size = target, size
         self.weight = torch.ones_like(target[:, :1]) if weight is None else weight.to(target.dtype)
         w = self.weight
-        static = torch.cat([w * target.pow(2).sum(1, keepdim=True), w * target, w, target], 1)
-        self.static = self._pool(static)
+        self.band = _box_blur(size, str(target.device))
+        self.static = self._blur(torch.cat([w * target.pow(2).sum(1, keepdim=True), w * target, w, target], 1))
+        self.phi: torch.Tensor | None = None
 
-    def _pool(self, x: torch.Tensor) -> torch.Tensor:
+    def _blur(self, x: torch.Tensor) -> torch.Tensor:
         f = x.shape[-1] // self.size
-        if x.shape[-1] == self.size:
-            return x
-        if f * self.size == x.shape[-1] and f * self.size == x.shape[-2]:
-            return F.avg_pool2d(x, f)
-        return F.adaptive_avg_pool2d(x, self.size)
+        if x.shape[-1] != self.size:
+            exact = f * self.size == x.shape[-1] and f * self.size == x.shape[-2]
+            x = F.avg_pool2d(x, f) if exact else F.adaptive_avg_pool2d(x, self.size)
+        return self.band @ x @ self.band.t()
 
-    def __call__(self, canvas: torch.Tensor) -> torch.Tensor:
-        """``(B, CLOSED_FORM, size, size)`` for the canvases ``(B, 3, H, W)``."""
+    def update(self, canvas: torch.Tensor) -> torch.Tensor:
+        """The features ``(B, CLOSED_FORM, size, size)`` for the canvases ``(B, 3, H, W)`` now."""
         e2 = (canvas - self.target).pow(2).sum(1, keepdim=True).mul_(self.weight)
-        return torch.cat([self._pool(e2), self.static], 1)
+        self.phi = torch.cat([self._blur(e2), self.static], 1).contiguous()
+        return self.phi
 
 
 def closed_form_gain(m: torch.Tensor, inside: torch.Tensor | None = None) -> torch.Tensor:
@@ -487,14 +492,15 @@ class ProposalMap(nn.Module):
         self.register_buffer("area_units", stroke_area_units(length * max_length, brush_width, fine),
                              persistent=False)
 
-    def pixel_features(self, obs: torch.Tensor, closed: torch.Tensor | None = None) -> torch.Tensor:
+    def pixel_features(self, obs: torch.Tensor, painting: CanvasFeatures | None = None) -> torch.Tensor:
         """What the map reads along lines: ``(B, f + CLOSED_FORM, s', s')``, at half the
-        observation's resolution, or (fine) at its own, blurred to the brush's width. ``closed``:
-        the closed-form features at the observation's size from the full-resolution canvas
-        (:class:`CanvasFeatures`; fine maps), instead of from the observation."""
+        observation's resolution, or (fine) at its own, blurred to the brush's width. A fine map
+        given ``painting`` takes its closed-form features from there (the full resolution)."""
         x = obs.contiguous()  # per-pixel arithmetic on the actor's channels-last layout is ~3× slower
+        if self.fine and painting is not None and painting.phi is not None:
+            return torch.cat([self.pixel(x), painting.phi], 1) if self.features else painting.phi
         x = x if self.fine else F.avg_pool2d(x, 2)
-        closed = closed_form_features(x) if closed is None or not self.fine else closed
+        closed = closed_form_features(x)
         phi = torch.cat([self.pixel(x), closed], 1) if self.features else closed
         if self.fine:  # the box blur as two small matrix products: 4–6× faster than pooling
             band = _box_blur(phi.shape[-1], str(phi.device))  # (measured at batch 1 and 25)

@@ -87,7 +87,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     pick = torch.arange(b, device=targets.device)
     turns = isophote_turns(static.target) if actor.direction == "structure" else None
     explore = (torch.arange(len(ys), device=targets.device) % samples != 0).to(targets.dtype)[:, None] * SAMPLE_EXPLORE
-    full = CanvasFeatures(ys, ms, spec.obs_size) if actor.direction == "refined" else None
+    painting = CanvasFeatures(ys, ms, spec.obs_size) if actor.direction == "refined" else None
     obs = None
     done = 0
     for t, size in enumerate(sizes):
@@ -98,10 +98,12 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
             obs = observe(now, ys, step0, spec, static=static).contiguous(memory_format=torch.channels_last)
         else:
             refresh(obs, now, step, spec)
+        if painting is not None:
+            painting.update(now)
         late = finish is not None and finishing(step, spec)
         action = actor(obs, generator=gen, sharpness=finish if late else None, turns=turns,
                        explore=explore if many else 0.0, strokes=None if size == k else size,
-                       closed=None if full is None else full(now))
+                       painting=painting)
         done += size
         ctrl = decode(action, spec.brush)
         canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)

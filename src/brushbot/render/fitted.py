@@ -60,6 +60,10 @@ def composite_fitted(
     a_all = alpha.transpose(1, 2)  # (B, 1, K, n)
     colours = best_colour(a_all, None, goals, wts)  # (B, 3, K)
     if not (torch.is_grad_enabled() and (ctrl.requires_grad or canvas.requires_grad)):
+        if k > 1:  # strokes that share no pixel are painted in any order alike: all at once
+            painted = _paint_apart(canvas, alpha.view(b, k * n), idx.view(b, k * n), colours, n)
+            if painted is not None:
+                return painted, colours.transpose(1, 2)
         return _paint_patches(canvas, alpha.view(b * k, 1, ph, pw), origin, colours), colours.transpose(1, 2)
     for i in range(k):
         ids = idx[:, i].expand(b, 3, n)
@@ -68,6 +72,25 @@ def composite_fitted(
         col = colours[:, :, i, None]
         flat = flat.scatter(2, ids, old + (col - old) * a)
     return flat.view(b, 3, h, w), colours.transpose(1, 2)
+
+
+def _paint_apart(canvas: torch.Tensor, alpha: torch.Tensor, idx: torch.Tensor, colours: torch.Tensor,
+                 n: int) -> torch.Tensor | None:
+    """Paint a bundle at once when no two of its strokes cover the same pixel (a bundle's strokes
+    are chosen not to overlap), or None when some do: ``alpha`` and ``idx`` ``(B, K·n)`` (patch
+    coverage and flat canvas indices, stroke-major), ``colours`` ``(B, 3, K)``. Each pixel then
+    gets at most one stroke's change, so adding the changes is painting them in order — in a
+    dozen operations instead of a few per stroke."""
+    b, _, h, w = canvas.shape
+    hits = (alpha > 0).to(alpha.dtype)
+    covered = torch.zeros(b, h * w, dtype=alpha.dtype, device=alpha.device).scatter_add_(1, idx, hits)
+    if bool((covered > 1).any()):
+        return None
+    flat = canvas.reshape(b, 3, h * w).clone()
+    where = idx[:, None].expand(b, 3, idx.shape[1])
+    old = flat.gather(2, where)
+    change = (colours.repeat_interleave(n, dim=2) - old).mul_(alpha[:, None])
+    return flat.scatter_add_(2, where, change).view(b, 3, h, w)
 
 
 def _paint_patches(canvas: torch.Tensor, alpha: torch.Tensor, origin: torch.Tensor,
