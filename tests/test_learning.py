@@ -192,3 +192,24 @@ def test_a_refined_actor_starts_neutral_and_its_head_learns():
     t.train(max_updates=4)
     assert t.actor.head[2].weight.any()
     assert all(torch.equal(v, t.actor.propose.state_dict()[k]) for k, v in before.items())
+
+
+def test_model_card_measures_as_trained_and_as_painted(tmp_path):
+    """The card's two rows: the trained bundles throughout, and bigger bundles from half the
+    horizon on as `brushbot paint` paints; the first half is the same painting."""
+    from pathlib import Path
+
+    from brushbot.core.image_io import save_png
+    from brushbot.learning.model_card import STROKES, measure
+
+    policy = Path(__file__).resolve().parents[1] / "weights" / "policies" / "l2.pt"
+    if not policy.exists():
+        pytest.skip("bundled l2 policy missing")
+    gen = torch.Generator().manual_seed(0)
+    for i in range(2):
+        img = (torch.rand(64, 64, 3, generator=gen) * 255).to(torch.uint8).numpy()
+        save_png(tmp_path / f"face{i}.png", img)
+    (trained, _), (painted, _) = measure(policy, tmp_path, 2, ((None, None), (None, 20)))
+    assert sorted(trained) == sorted(painted) == sorted(STROKES)
+    assert all(trained[n] == painted[n] for n in STROKES if n <= 100)
+    assert trained[200] != painted[200]

@@ -27,6 +27,15 @@ MASKED_FINISH_SHARPNESS = 1.0
 SAMPLE_EXPLORE = 0.1
 
 
+#: Strokes per bundle from half the trained horizon on (100 strokes for the bundled policies;
+#: before it, the trained 5). The finishing strokes are small and spread out, so painting 20 at
+#: a time costs little: on the first 16 faces/val (128², MSE at 200 strokes) cm-l1 0.00330 →
+#: 0.00332, l2 0.00316 → 0.00324, and l1, cm-l2, gan 6–11 % better; the first 100 strokes do not
+#: change, and a painting takes 25 bundles instead of 40 (0.137 → 0.098 s for cm-l1;
+#: docs/BENCHMARKS.md, session 7). What ``brushbot paint`` uses; training keeps the trained size.
+LATE_BUNDLE = 20
+
+
 def finish_sharpness(spec: EnvSpec, direction: str = "absolute") -> float | None:
     """The paint-time sharpness of the finishing half for a policy (None: the trained one; a
     proposed actor's cell choice has no sharpness)."""

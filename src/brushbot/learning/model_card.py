@@ -16,7 +16,7 @@ from pathlib import Path
 import torch
 
 from brushbot.agent.policy_file import load_policy
-from brushbot.agent.rollout import finish_sharpness, rollout
+from brushbot.agent.rollout import LATE_BUNDLE, bundle_sizes, finish_sharpness, rollout
 from brushbot.core.atomic import write_text
 from brushbot.learning.data import load_folder
 from brushbot.objectives.losses import mse
@@ -27,10 +27,14 @@ LICENCE = ("Trained on `faces/train` of the developers' data folder: CelebA-deri
            "check the CelebA terms before any other use.")
 
 
+Way = tuple[float | None, int | None]
+
+
 def measure(policy_path: Path, val: Path, images: int,
-            finishes: tuple[float | None, ...] = (None,)) -> list[tuple[dict[int, float], float]]:
-    """MSE at each checkpoint and the painting time, once per finishing sharpness in ``finishes``
-    (the images and their content masks are loaded once for all)."""
+            ways: tuple[Way, ...] = ((None, None),)) -> list[tuple[dict[int, float], float]]:
+    """MSE at each checkpoint and the painting time, once per way of painting in ``ways``:
+    (finishing sharpness, late bundle size), None for the trained one (the images and their
+    content masks are loaded once for all)."""
     pol = load_policy(policy_path)
     targets = load_folder(val, 128, limit=images).float() / 255
     masks = None
@@ -39,18 +43,18 @@ def measure(policy_path: Path, val: Path, images: int,
         from brushbot.perception.content_mask import content_masks
 
         masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
-    k = pol.spec.strokes_per_step
-    want = {n // k: n for n in STROKES}
     results = []
-    for finish in finishes:
+    for finish, late in ways:
+        sizes = bundle_sizes(max(STROKES), pol.spec, late)
+        done = torch.tensor(sizes).cumsum(0).tolist()
         out: dict[int, float] = {}
 
-        def record(step: int, canvas: torch.Tensor, out: dict[int, float] = out) -> None:
-            if step in want:
-                out[want[step]] = float(mse(canvas, targets).mean())
+        def record(step: int, canvas: torch.Tensor, out: dict[int, float] = out, done: list[int] = done) -> None:
+            if done[step - 1] in STROKES:
+                out[done[step - 1]] = float(mse(canvas, targets).mean())
 
         start = time.perf_counter()
-        rollout(pol.actor, targets, pol.spec, steps=max(want), on_step=record, masks=masks, finish=finish)
+        rollout(pol.actor, targets, pol.spec, sizes=sizes, on_step=record, masks=masks, finish=finish)
         results.append((out, time.perf_counter() - start))
     return results
 
@@ -75,8 +79,8 @@ def main() -> None:
     args = ap.parse_args()
     pol = load_policy(args.policy)
     finish = finish_sharpness(pol.spec, pol.actor.direction)
-    runs = measure(args.policy, args.val, args.images, (None,) if finish is None else (None, finish))
-    (scores, seconds), painted = runs[0], (runs[1][0] if len(runs) > 1 else None)
+    runs = measure(args.policy, args.val, args.images, ((None, None), (finish, LATE_BUNDLE)))
+    (scores, seconds), (painted, painted_seconds) = runs
     s = run_summary(args.run)
     size_mb = args.policy.stat().st_size / 1e6
     lines = [
@@ -104,11 +108,14 @@ def main() -> None:
         "| strokes | " + " | ".join(str(n) for n in STROKES) + " |",
         "|---|" + "---|" * len(STROKES),
         "| MSE | " + " | ".join(f"{scores.get(n, float('nan')):.4f}" for n in STROKES) + " |",
-        *([f"| MSE as `brushbot paint` paints (cell-choice sharpness {finish:g} in the finishing half) | "
-           + " | ".join(f"{painted.get(n, float('nan')):.4f}" for n in STROKES) + " |"] if painted else []),
+        f"| MSE as `brushbot paint` paints ({LATE_BUNDLE} strokes per bundle from stroke "
+        f"{pol.spec.max_steps // 2 * pol.spec.strokes_per_step} on"
+        + (f", cell-choice sharpness {finish:g} in the finishing half" if finish is not None else "") + ") | "
+        + " | ".join(f"{painted.get(n, float('nan')):.4f}" for n in STROKES) + " |",
         "",
-        f"Painting all {args.images} images to 200 strokes took {seconds:.1f} s in one batch "
-        f"({seconds / args.images * 1000:.0f} ms per painting) on {torch.get_num_threads()} CPU threads.",
+        f"Painting all {args.images} images to 200 strokes took {seconds:.1f} s in one batch as trained "
+        f"({seconds / args.images * 1000:.0f} ms per painting), {painted_seconds:.1f} s as `brushbot paint` paints "
+        f"({painted_seconds / args.images * 1000:.0f} ms), on {torch.get_num_threads()} CPU threads.",
         "",
     ]
     out = args.policy.with_suffix(".md")

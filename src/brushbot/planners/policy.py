@@ -9,7 +9,7 @@ import torch
 import torch.nn.functional as F
 
 from brushbot.agent.policy_file import LoadedPolicy, load_policy
-from brushbot.agent.rollout import bundle_sizes, finish_sharpness, rollout
+from brushbot.agent.rollout import LATE_BUNDLE, bundle_sizes, finish_sharpness, rollout
 from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
 from brushbot.objectives.losses import PIXEL_LOSSES, uses_mask
@@ -19,13 +19,6 @@ from brushbot.render.raster import blank
 #: Names of the policies shipped in weights/policies/.
 BUNDLED = ("cm-l1", "l1", "l2", "cm-l2", "gan")
 
-#: Strokes per bundle from half the trained horizon on (100 strokes for the bundled policies;
-#: before it, the trained 5). The finishing strokes are small and spread out, so painting 20 at
-#: a time costs little: on the first 16 faces/val (128², MSE at 200 strokes) cm-l1 0.00330 →
-#: 0.00332, l2 0.00316 → 0.00324, and l1, cm-l2, gan 6–11 % better; the first 100 strokes do not
-#: change, and a painting takes 25 bundles instead of 40 (0.137 → 0.098 s for cm-l1;
-#: docs/BENCHMARKS.md, session 7).
-LATE_BUNDLE = 20
 
 
 def policy_path(name: str) -> Path:

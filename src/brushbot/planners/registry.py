@@ -11,7 +11,7 @@ PLANNERS = ("policy", "search")
 def make_planner(name: str, *, reward: str = "l2", policy: str | None = None, seed: int = 0,
                  samples: int = 1, late_bundle: int | None = None) -> Planner:
     """``late_bundle``: the policy planner's strokes per bundle from half its trained horizon on
-    (None: its default, :data:`~brushbot.planners.policy.LATE_BUNDLE`)."""
+    (None: its default, :data:`~brushbot.agent.rollout.LATE_BUNDLE`)."""
     if name == "search":
         from brushbot.planners.search import SearchPlanner
 
