@@ -213,3 +213,15 @@ def test_model_card_measures_as_trained_and_as_painted(tmp_path):
     assert sorted(trained) == sorted(painted) == sorted(STROKES)
     assert all(trained[n] == painted[n] for n in STROKES if n <= 100)
     assert trained[200] != painted[200]
+
+
+def test_a_re_measured_card_keeps_everything_but_its_validation():
+    from brushbot.learning.model_card import replace_validation
+
+    card = ["# Policy", "", "## Training", "- command: x", "", "## Validation (old)", "| MSE | 1 |", "",
+            "Painting all 2 images took 1 s.", "", "Lineage: kept."]
+    fresh = ["# Policy", "## Training", "- command: ?", "## Validation (new)", "| MSE | 2 |", "| MSE as paint | 3 |",
+             "", "Painting all 2 images took 2 s.", ""]
+    got = replace_validation(card, fresh)
+    assert got == ["# Policy", "", "## Training", "- command: x", "", "## Validation (new)", "| MSE | 2 |",
+                   "| MSE as paint | 3 |", "", "Painting all 2 images took 2 s.", "", "Lineage: kept."]

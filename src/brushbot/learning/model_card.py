@@ -66,10 +66,25 @@ def run_summary(run: Path) -> dict[str, str]:
             "minutes": f"{float(last.get('seconds', 'nan')) / 60:.1f}" if last else "?"}
 
 
+def replace_validation(card: list[str], fresh: list[str]) -> list[str]:
+    """``card``'s lines with its validation section (from its heading to the painting-time line)
+    replaced by ``fresh``'s."""
+    def section(lines: list[str]) -> tuple[int, int]:
+        start = next(i for i, t in enumerate(lines) if t.startswith("## Validation"))
+        end = next(i for i in range(start, len(lines)) if lines[i].startswith("Painting all"))
+        return start, end + 1
+
+    a, b = section(card)
+    c, d = section(fresh)
+    return card[:a] + fresh[c:d] + card[b:]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("policy", type=Path)
-    ap.add_argument("--run", type=Path, required=True)
+    ap.add_argument("--run", type=Path, help="the training run's folder (its log.csv)")
+    ap.add_argument("--remeasure", action="store_true",
+                    help="keep the existing card and replace only its validation section (after a paint-time change)")
     ap.add_argument("--val", type=Path, required=True)
     ap.add_argument("--images", type=int, default=200)
     ap.add_argument("--command", default="")
@@ -77,11 +92,13 @@ def main() -> None:
     ap.add_argument("--data", default="faces/train")
     ap.add_argument("--machine", default="", help="how to describe the training machine")
     args = ap.parse_args()
+    if not args.remeasure and args.run is None:
+        ap.error("--run is required (or --remeasure an existing card)")
     pol = load_policy(args.policy)
     finish = finish_sharpness(pol.spec, pol.actor.direction)
     runs = measure(args.policy, args.val, args.images, ((None, None), (finish, LATE_BUNDLE)))
     (scores, seconds), (painted, painted_seconds) = runs
-    s = run_summary(args.run)
+    s = run_summary(args.run) if args.run else {}
     size_mb = args.policy.stat().st_size / 1e6
     lines = [
         f"# Policy `{args.policy.stem}` — reward `{pol.reward}`",
@@ -119,6 +136,8 @@ def main() -> None:
         "",
     ]
     out = args.policy.with_suffix(".md")
+    if args.remeasure:
+        lines = replace_validation(out.read_text().split("\n"), lines)
     write_text(out, "\n".join(lines))
     print(out)
     print("\n".join(lines[-6:]))
