@@ -54,8 +54,16 @@ def test_train_command_end_to_end_then_resume(tmp_path):
             "--lr-actor", "1e-4", "--val-every", "2"]
     r = runner.invoke(get_app(), args)
     assert r.exit_code == 0, r.output
-    for name in ("checkpoint.pt", "policy.pt", "log.csv", "curves.png"):
+    for name in ("checkpoint.pt", "policy.pt", "best-policy.pt", "log.csv", "curves.png"):
         assert (run / name).exists(), name
+    import csv
+
+    rows = list(csv.DictReader(open(run / "log.csv")))
+    assert rows[0]["updates"] == "0" and rows[0]["val_mse_200"]  # validated where it started
+    from brushbot.agent.policy_file import load_policy
+
+    best = load_policy(run / "best-policy.pt").meta
+    assert float(best["val_mse_200"]) == min(float(r["val_mse_200"]) for r in rows)
     r = runner.invoke(get_app(), [*args[:-6], "--updates", "5", "--resume", "--warmup", "8", "--envs", "4",
                                   "--batch", "4", "--val-images", "2"])
     assert r.exit_code == 0, r.output

@@ -91,6 +91,7 @@ def main() -> None:
     ap.add_argument("--base", default="", help="what the run was fine-tuned from")
     ap.add_argument("--data", default="faces/train")
     ap.add_argument("--machine", default="", help="how to describe the training machine")
+    ap.add_argument("--best", action="store_true", help="the policy is the run's best validated (best-policy.pt)")
     args = ap.parse_args()
     if not args.remeasure and args.run is None:
         ap.error("--run is required (or --remeasure an existing card)")
@@ -116,7 +117,10 @@ def main() -> None:
         f"- command: `{args.command}`" if args.command else "- command: see docs/TRAINING.md",
         f"- data: `{args.data}` ({LICENCE})",
         f"- fine-tuned from: {args.base}" if args.base else "- trained from scratch",
-        f"- updates: {s['updates']}, environment steps: {s['env_steps']}, wall time: {s['minutes']} min (this run)",
+        f"- updates: {s.get('updates', '?')}, environment steps: {s.get('env_steps', '?')}, "
+        f"wall time: {s.get('minutes', '?')} min (this run)",
+        f"- this policy: the run's weights after {pol.meta.get('updates', '?')} updates"
+        + (" (its best validated, `best-policy.pt`)" if args.policy.name.startswith("best") or args.best else ""),
         f"- machine: {args.machine or pol.meta.get('machine', platform.machine())}",
         f"- seed: {pol.meta.get('seed', '?')}",
         "",

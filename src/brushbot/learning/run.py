@@ -47,6 +47,10 @@ def widen_inputs(state: dict, like: dict) -> dict:
     return out
 
 
+#: What a run's best policy is chosen by: plain MSE after the longest validated painting.
+BEST_BY = "val_mse_200"
+
+
 class Run:
     """Set up (or resume) a run folder and drive its trainer."""
 
@@ -124,14 +128,25 @@ class Run:
         self.export_policy()
         self.write_log()
 
-    def export_policy(self) -> None:
+    def export_policy(self, path: Path | None = None) -> None:
         t = self.trainer
         last = t.history[-1] if t.history else {}
         meta = {"updates": t.updates, "env_steps": t.env_steps, "train_seconds": round(t.elapsed, 1),
                 "machine": f"{platform.machine()} {platform.processor() or 'cpu'}, {torch.get_num_threads()} threads",
                 "brushbot": __version__, "seed": self.cfg.seed,
                 **{k: v for k, v in last.items() if k.startswith("val_mse")}}
-        save_policy(self.out / "policy.pt", t.actor, t.spec, self.cfg.width, self.cfg.reward, meta)
+        save_policy(path or self.out / "policy.pt", t.actor, t.spec, self.cfg.width, self.cfg.reward, meta)
+
+    def keep_if_best(self, stats: dict) -> None:
+        """After a validation: the actor as ``best-policy.pt`` when its plain MSE at the longest
+        validated painting is the lowest so far (the run's own start included, so a run that
+        only made its policy worse keeps the start)."""
+        key = BEST_BY
+        if key not in stats:
+            return
+        earlier = [row[key] for row in self.trainer.history[:-1] if key in row]
+        if not earlier or stats[key] <= min(earlier):
+            self.export_policy(self.out / "best-policy.pt")
 
     def write_log(self) -> None:
         with atomic_path(self.out / "log.csv", suffix=".csv") as tmp:
@@ -150,8 +165,21 @@ class Run:
     def train(self, minutes: float | None, max_updates: int | None = None, on_log=None,
               stop: Callable[[], bool] | None = None) -> None:
         seconds = None if minutes is None else minutes * 60.0
+        t = self.trainer
+        if not t.history:  # a new run: validate where it starts, the mark any later policy must beat
+            nothing_yet = dict.fromkeys(LOG_FIELDS, float("nan"))
+            t.history.append({**nothing_yet, **t.validate(), "updates": t.updates, "env_steps": t.env_steps,
+                              "seconds": 0.0})
+            self.keep_if_best(t.history[-1])
+
+        def logged(stats: dict) -> None:
+            if not stats.get("partial"):
+                self.keep_if_best(stats)
+            if on_log:
+                on_log(stats)
+
         try:
-            self.trainer.train(seconds=seconds, max_updates=max_updates, on_log=on_log,
+            self.trainer.train(seconds=seconds, max_updates=max_updates, on_log=logged,
                                on_checkpoint=self.checkpoint, stop=stop)
         finally:  # also on Ctrl-C: never lose the work done
             self.checkpoint()
