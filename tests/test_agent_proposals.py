@@ -422,3 +422,24 @@ def test_a_stroke_past_the_border_is_rated_as_painted():
         rated = ProposalMap(9, 16, 0.5, features=0, fine=True)(obs)[0, 0, 0, 0]
     exact = gain_targets(cell, along, canvas, target, None, "l2", Brush(), 16)[0, 0]
     assert 0.9 < float(rated / exact) < 1.1
+
+
+def test_a_neutral_head_is_skipped_at_paint_time_with_the_same_strokes():
+    """A refined actor whose head's output layer is zero paints as proposed whatever it sees, so
+    painting (no gradients) skips computing its input; training (gradients) does not."""
+    torch.manual_seed(0)
+    actor = Actor(5, 16, 64, 10, direction="refined", map_features=0)
+    obs = torch.rand(2, 10, 64, 64)
+    assert not actor.head_acts()
+    calls = []
+    real = actor._features
+    actor._features = lambda x: calls.append(1) or real(x)
+    with torch.no_grad():
+        skipped = actor(obs)
+    assert not calls
+    full = actor(obs)  # with gradients: computed, the same strokes
+    assert calls and torch.allclose(skipped, full.detach(), atol=1e-6)
+    torch.nn.init.normal_(actor.head[2].weight, std=0.1)
+    assert actor.head_acts()
+    with torch.no_grad():
+        assert not torch.allclose(actor(obs), skipped)

@@ -192,6 +192,12 @@ class Actor(nn.Module):
         y = F.leaky_relu_(F.conv2d(y, d1.weight, d1.bias, 2, 1), 0.2)
         return feat, F.leaky_relu_(F.linear(y.mean((2, 3)), lin.weight, lin.bias), 0.2)
 
+    def head_acts(self) -> bool:
+        """Whether the head's output depends on what it sees: not while its output layer is zero
+        (a refined head starts so, and a run that did not improve on its start keeps it)."""
+        out = self.head[2]
+        return bool(out.weight.any() or out.bias.any())
+
     def error_map(self, obs: torch.Tensor) -> torch.Tensor:
         err = (obs[:, 0:3] - obs[:, 3:6]).abs().mean(1, keepdim=True)
         if self.in_ch > 9:
@@ -219,9 +225,7 @@ class Actor(nn.Module):
         full-resolution canvases (:class:`~brushbot.agent.proposals.CanvasFeatures`, updated)."""
         b = obs.shape[0]
         k = self.strokes if strokes is None else strokes
-        x = obs.contiguous(memory_format=torch.channels_last)  # ~1.6× faster convs on CPU
-        feat, ctx = self._features(x)  # (B, 2w, g, g), (B, 128)
-        g = feat.shape[-1]
+        g = obs.shape[-1] // 4
         if g != GRID:
             raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
         extra: list[torch.Tensor] = []
@@ -231,7 +235,7 @@ class Actor(nn.Module):
             gains = self.propose.rate(phi).detach()
             cells, bins = select_proposals(gains, k, explore=explore, generator=generator)
             base_turn, base_length = bin_turn_length(bins)
-            extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(feat.dtype)]
+            extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(obs.dtype)]
             if self.direction == "refined":
                 centre, fine_turn, base_length = self.propose.refine(phi, cells, bins)
                 shift = (centre - cell_centres(g, str(obs.device))[cells]) * g
@@ -241,12 +245,17 @@ class Actor(nn.Module):
         else:
             s = self.sharpness if sharpness is None else sharpness
             cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=s)
-        local = neighbourhoods(feat, cells)  # (B, k, 2w·9)
-        slot = _slots(self.strokes, k, str(obs.device)).expand(b, k, self.strokes)
         h1, _, h2 = self.head
-        hidden = F.leaky_relu_(F.linear(torch.cat([local, ctx[:, None].expand(b, k, -1), slot, *extra], -1),
-                                        h1.weight, h1.bias), 0.2)
-        logits = F.linear(hidden, h2.weight, h2.bias)
+        if self.direction in PROPOSING and not torch.is_grad_enabled() and not self.head_acts():
+            # a neutral head's output is 0.5 whatever it sees: painting skips computing what it sees
+            logits = obs.new_zeros(b, k, 6)
+        else:
+            feat, ctx = self._features(obs.contiguous(memory_format=torch.channels_last))  # channels-last: faster
+            local = neighbourhoods(feat, cells)  # (B, k, 2w·9)
+            slot = _slots(self.strokes, k, str(obs.device)).expand(b, k, self.strokes)
+            hidden = F.leaky_relu_(F.linear(torch.cat([local, ctx[:, None].expand(b, k, -1), slot, *extra], -1),
+                                            h1.weight, h1.bias), 0.2)
+            logits = F.linear(hidden, h2.weight, h2.bias)
         raw = torch.sigmoid(logits)
         if centre is None:
             centre = cell_centres(g, str(obs.device))[cells]  # (B, k, 2)

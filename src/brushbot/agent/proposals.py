@@ -21,10 +21,17 @@ brush's width (a line's mean of them is then a mean over the stroke's band, not 
 line), areas with the round ends counted (short strokes were under-rated), and two local rounds
 that rate nearby strokes of every pick — :data:`LOCAL_VARIANTS` shifted, turned, of any of
 :func:`local_lengths`, then finer ones around the best — the same closed-form way and keep the
-best. With no learning at all (head neutral, cm-l1 mask weighting) this paints 16 faces/val to
-MSE 0.0032 at 200 strokes against 0.0120 for the coarse map (the search planner: about 0.002;
-docs/TRAINING.md, session 6). The bundled cm-l1 paints this way; its DDPG-trained head, which
-starts at "as proposed", changes the result by a few per cent.
+best. With no learning at all (head neutral, cm-l1 mask weighting) this painted 16 faces/val
+to MSE 0.0032 at 200 strokes against 0.0120 for the coarse map (the search planner: about 0.002;
+docs/TRAINING.md, session 6).
+
+Session 7 measured where its choices still lost to the search and fixed that: a bundle's picks
+never overlap (:func:`select_proposals`: their gains were each counted as if painted alone);
+lines past the picture's border are rated by their part on it, which is what gets painted
+(``closed_form_gain(…, inside)``, ``agent.actions.chord_on_paper``); a painting's features come
+from its full-resolution canvas (:class:`CanvasFeatures`); a shorter proposal length, and local
+rounds that reach over the round ends. With a neutral head that is MSE 0.0025 at 200 strokes
+on 8 faces/val (docs/TRAINING.md, session 7).
 """
 
 from __future__ import annotations
