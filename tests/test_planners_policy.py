@@ -59,3 +59,9 @@ def test_the_plan_is_exactly_what_was_painted():
     assert plan.ctrl.shape == (1, 133, 3, 2)
     again = composite(blank(1, 64, 64), plan.ctrl, plan.rgb, Brush())
     assert float((again - plan.canvas).abs().max()) < 1e-4
+
+
+def test_a_painting_of_no_strokes_is_the_blank_canvas():
+    plan = PolicyPlanner.from_name("l2").plan(example(), 0, Brush())
+    assert plan.ctrl.shape == (1, 0, 3, 2) and plan.rgb.shape == (1, 0, 3)
+    assert torch.equal(plan.canvas, torch.ones_like(plan.canvas))

@@ -233,7 +233,7 @@ class Actor(nn.Module):
         if self.direction in PROPOSING:
             phi = self.propose.pixel_features(obs, painting)
             gains = self.propose.rate(phi).detach()
-            cells, bins = select_proposals(gains, k, explore=explore, generator=generator)
+            cells, bins = select_proposals(gains, k, explore=explore, generator=generator, max_length=self.max_length)
             base_turn, base_length = bin_turn_length(bins)
             extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(obs.dtype)]
             if self.direction == "refined":

@@ -94,7 +94,8 @@ def bin_turn_length(bins: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: float | torch.Tensor = 0.0,
-                     generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+                     generator: torch.Generator | None = None,
+                     max_length: float = 0.5) -> tuple[torch.Tensor, torch.Tensor]:
     """The ``k`` best proposals of a map ``(B, BINS, g, g)``, one per cell (its best bin),
     greedily, each pick ruling out the cells whose best strokes would overlap its own
     (:func:`overlap_table`) or that lie within ``suppress`` cells: flat cells ``(B, k)`` and
@@ -109,6 +110,7 @@ def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: fl
     ``explore`` > 0 adds Gumbel noise to each cell's best gain, scaled by ``explore`` × the map's
     best (gains shrink as a painting fills in, so a fixed scale would swamp the late ones): the
     trainer's exploration. Painting is greedy (0). A tensor ``(B, 1)`` gives each map its own.
+    ``max_length`` (canvas units) is the brush's, which sets the proposals' lengths.
     """
     b, _, g, _ = gains.shape
     best, arg = gains.flatten(2).max(1)  # (B, g²) per cell: its best bin
@@ -117,7 +119,7 @@ def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: fl
         u = torch.rand(score.shape, generator=generator, device=score.device).clamp(1e-9, 1 - 1e-9)
         scale = explore * best.amax(1, keepdim=True).clamp_min(1e-6)
         score = score - scale * torch.log(-torch.log(u))
-    clash, rel = overlap_table(g, suppress, str(gains.device))
+    clash, rel = overlap_table(g, suppress, str(gains.device), max_length)
     picks = []
     for _ in range(k):
         cell = score.argmax(dim=1)  # (B,)

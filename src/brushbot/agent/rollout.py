@@ -70,8 +70,8 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     """Paint ``targets`` ``(B, 3, H, W)`` (square) for ``steps`` bundles, or bundles of ``sizes``
     (:func:`bundle_sizes`; the actor is told the step a painting of trained bundles would be at).
 
-    Returns control points ``(B, steps·k, 3, 2)`` in canvas units, their colours ``(B, steps·k, 3)``
-    and the final canvases. The step counter fed to the actor saturates at the trained horizon,
+    Returns control points ``(B, n, 3, 2)`` in canvas units (n strokes in all), their colours
+    ``(B, n, 3)`` and the final canvases. The step counter fed to the actor saturates at the trained horizon,
     so longer paintings keep going in the policy's "finishing" mode. ``seed`` fixes the actor's
     random choice among high-error cells, so a painting is reproducible.
 
@@ -125,4 +125,6 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
         if on_step is not None:
             on_step(t + 1, canvas)
     actor.train(was_training)
+    if not ctrls:  # nothing to paint
+        return canvas.new_zeros(b, 0, 3, 2), canvas.new_zeros(b, 0, 3), canvas
     return torch.cat(ctrls, 1), torch.cat(cols, 1), canvas
