@@ -106,3 +106,21 @@ def test_samples_with_the_search_planner_is_a_clear_error(tmp_path):
                                    "--samples", "4", "-o", str(tmp_path / "out")])
     assert code == 2
     assert not (tmp_path / "out").exists()
+
+
+def test_train_command_takes_the_painting_size_and_noise(tmp_path):
+    data = tmp_path / "data"
+    data.mkdir()
+    rng = np.random.default_rng(1)
+    for i in range(4):
+        Image.fromarray(rng.integers(0, 255, (48, 48, 3), dtype=np.uint8)).save(data / f"{i}.png")
+    run = tmp_path / "run"
+    r = runner.invoke(get_app(), ["train", "--reward", "l2", "--data", str(data), "--val", str(data), "-o", str(run),
+                                  "--updates", "2", "--warmup", "8", "--envs", "4", "--batch", "4", "--val-images", "2",
+                                  "--direction", "refined", "--proposal-weight", "0", "--canvas-size", "96",
+                                  "--explore", "0", "--noise", "0"])
+    assert r.exit_code == 0, r.output
+    import torch
+
+    cfg = torch.load(run / "checkpoint.pt", weights_only=False)["config"]
+    assert (cfg["canvas_size"], cfg["explore"], cfg["noise"]) == (96, 0.0, 0.0)

@@ -57,6 +57,13 @@ def train(
     proposal_weight: float = typer.Option(1.0, "--proposal-weight", min=0.0,
                                           help="With --direction proposed or refined: weight of the proposal map's "
                                                "regression on exact gains (0 = keep the map at its prior)."),
+    canvas_size: int = typer.Option(64, "--canvas-size", min=32, max=256,
+                                    help="Resolution the training paintings are painted at (128: as the policy paints "
+                                         "at 128²; ~1.4× the time per update)."),
+    explore: float = typer.Option(0.1, "--explore", min=0.0,
+                                  help="Gumbel noise on a proposed actor's choice while training (fraction of the "
+                                       "map's best gain; 0 = the greedy choice it paints with)."),
+    noise: float = typer.Option(0.03, "--noise", min=0.0, help="Std of the exploration noise on actions."),
     improve_samples: int = typer.Option(0, "--improve-samples", min=0, max=256,
                                         help="Also pull each actor stroke towards the best of this many exactly "
                                              "scored variations of it (local search; 0 = off)."),
@@ -81,7 +88,7 @@ def train(
                       val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200),
                       critic_warmup=critic_warmup, improve_samples=improve_samples, lr_actor=lr_actor,
                       finish_sharpness=finish_sharpness, direction=direction,
-                      proposal_weight=proposal_weight)
+                      proposal_weight=proposal_weight, canvas_size=canvas_size, explore=explore, noise=noise)
     with progress_bar("preparing") as update:
         def status(what: str, i: int, n: int) -> None:
             update(i, n, description=what)
