@@ -9,9 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
-import torch.nn.functional as F
 
 from brushbot.agent.actor import coord_channels
+from brushbot.agent.resample import downsample
 from brushbot.core.brush import Brush
 
 #: Short side at which content masks are computed for policies, training and painting alike (VGG
@@ -37,14 +37,6 @@ class EnvSpec:
     @property
     def critic_channels(self) -> int:
         return 12 + int(self.use_mask)
-
-
-def downsample(x: torch.Tensor, size: int) -> torch.Tensor:
-    if x.shape[-1] == size:
-        return x
-    if x.shape[-1] % size == 0 and x.shape[-2] % size == 0:  # exact box filter, much faster
-        return F.avg_pool2d(x, x.shape[-1] // size)
-    return F.adaptive_avg_pool2d(x, size)
 
 
 def mask_channel(mask: torch.Tensor | None, spec: EnvSpec, like: torch.Tensor) -> list[torch.Tensor]:

@@ -44,6 +44,7 @@ from torch import nn
 
 from brushbot.agent.actions import chord_on_paper
 from brushbot.agent.cells import cell_centres
+from brushbot.agent.resample import downsample
 from brushbot.render.cache import cached_tensors
 
 #: Directions over half a turn: a straight stroke centred on a point and its reverse are the same.
@@ -265,9 +266,13 @@ def closed_form_features(x: torch.Tensor) -> torch.Tensor:
     ``(B, 9[+1], s, s)`` → ``(B, CLOSED_FORM, s, s)``."""
     canvas, target = x[:, 0:3], x[:, 3:6]
     w = x[:, 9:10] if x.shape[1] > 9 else torch.ones_like(x[:, :1])
-    e2 = (canvas - target).pow(2).sum(1, keepdim=True)
-    y2 = target.pow(2).sum(1, keepdim=True)
-    return torch.cat([w * e2, w * y2, w * target, w, target], 1)
+    return torch.cat([w * (canvas - target).pow(2).sum(1, keepdim=True), target_sums(target, w)], 1)
+
+
+def target_sums(target: torch.Tensor, w: torch.Tensor) -> torch.Tensor:
+    """The channels of :func:`closed_form_features` that depend on the target alone (all but the
+    first): w·Σy², w·y (3), w, y (3)."""
+    return torch.cat([w * target.pow(2).sum(1, keepdim=True), w * target, w, target], 1)
 
 
 class CanvasFeatures:
@@ -287,20 +292,16 @@ class CanvasFeatures:
         self.weight = torch.ones_like(target[:, :1]) if weight is None else weight.to(target.dtype)
         w = self.weight
         self.band = _box_blur(size, str(target.device))
-        self.static = self._blur(torch.cat([w * target.pow(2).sum(1, keepdim=True), w * target, w, target], 1))
+        self.static = self._blur(target_sums(target, w))
         self.phi: torch.Tensor | None = None
 
     def _blur(self, x: torch.Tensor) -> torch.Tensor:
-        f = x.shape[-1] // self.size
-        if x.shape[-1] != self.size:
-            exact = f * self.size == x.shape[-1] and f * self.size == x.shape[-2]
-            x = F.avg_pool2d(x, f) if exact else F.adaptive_avg_pool2d(x, self.size)
-        return self.band @ x @ self.band.t()
+        return self.band @ downsample(x, self.size) @ self.band.t()
 
     def update(self, canvas: torch.Tensor) -> torch.Tensor:
         """The features ``(B, CLOSED_FORM, size, size)`` for the canvases ``(B, 3, H, W)`` now."""
         e2 = (canvas - self.target).pow(2).sum(1, keepdim=True).mul_(self.weight)
-        self.phi = torch.cat([self._blur(e2), self.static], 1).contiguous()
+        self.phi = torch.cat([self._blur(e2), self.static], 1)
         return self.phi
 
 

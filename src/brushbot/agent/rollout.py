@@ -95,7 +95,10 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     static = static_obs(ys, spec, ms)
     pick = torch.arange(b, device=targets.device)
     turns = isophote_turns(static.target) if actor.direction == "structure" else None
-    explore = (torch.arange(len(ys), device=targets.device) % samples != 0).to(targets.dtype)[:, None] * SAMPLE_EXPLORE
+    explore: float | torch.Tensor = 0.0
+    if many:  # the first way of painting each bundle is the greedy one
+        later_ways = torch.arange(len(ys), device=targets.device) % samples != 0
+        explore = later_ways.to(targets.dtype)[:, None] * SAMPLE_EXPLORE
     painting = CanvasFeatures(ys, ms, spec.obs_size) if actor.direction == "refined" else None
     obs = None
     done = 0
@@ -111,7 +114,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
             painting.update(now)
         late = finish is not None and finishing(step, spec)
         action = actor(obs, generator=gen, sharpness=finish if late else None, turns=turns,
-                       explore=explore if many else 0.0, strokes=None if size == k else size,
+                       explore=explore, strokes=None if size == k else size,
                        painting=painting)
         done += size
         ctrl = decode(action, spec.brush)

@@ -11,7 +11,8 @@ import torch
 
 from brushbot.agent.actions import decode
 from brushbot.agent.actor import coord_channels
-from brushbot.agent.observation import EnvSpec, downsample, mask_channel
+from brushbot.agent.observation import EnvSpec, mask_channel
+from brushbot.agent.resample import downsample
 from brushbot.objectives.discriminator import Discriminator, gan_loss
 from brushbot.objectives.losses import image_loss
 from brushbot.render.fitted import composite_fitted

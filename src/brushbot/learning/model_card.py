@@ -120,7 +120,7 @@ def main() -> None:
         f"- updates: {s.get('updates', '?')}, environment steps: {s.get('env_steps', '?')}, "
         f"wall time: {s.get('minutes', '?')} min (this run)",
         f"- this policy: the run's weights after {pol.meta.get('updates', '?')} updates"
-        + (" (its best validated, `best-policy.pt`)" if args.policy.name.startswith("best") or args.best else ""),
+        + (" (its best validated, `best-policy.pt`)" if args.best else ""),
         f"- machine: {args.machine or pol.meta.get('machine', platform.machine())}",
         f"- seed: {pol.meta.get('seed', '?')}",
         "",

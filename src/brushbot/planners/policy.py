@@ -88,7 +88,7 @@ class PolicyPlanner:
 
         def on_step(i: int, _canvas: torch.Tensor) -> None:
             if progress:
-                progress(min(done[i - 1], strokes), strokes)
+                progress(done[i - 1], strokes)
 
         with torch.inference_mode():
             ctrl, rgb, final = rollout(self.policy.actor, targets, spec, sizes=sizes, canvas=start,
