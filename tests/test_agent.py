@@ -198,24 +198,29 @@ def test_centred_strokes_are_centred_on_the_learned_point():
     assert torch.allclose(mid[free], point[free], atol=1e-5)
 
 
-@given(strokes=st.integers(0, 400), late=st.one_of(st.none(), st.integers(1, 40)))
-def test_bundle_sizes_paint_exactly_the_strokes_asked_for(strokes, late):
-    from brushbot.agent.rollout import bundle_sizes
+@given(strokes=st.integers(0, 400), late=st.one_of(st.none(), st.integers(1, 40)),
+       middle=st.one_of(st.none(), st.integers(1, 40)))
+def test_bundle_sizes_paint_exactly_the_strokes_asked_for(strokes, late, middle):
+    from brushbot.agent.rollout import LATE_FROM, MIDDLE_FROM, bundle_sizes
 
     spec = EnvSpec()
-    sizes = bundle_sizes(strokes, spec, late)
+    sizes = bundle_sizes(strokes, spec, late, middle)
     assert sum(sizes) == strokes and all(s > 0 for s in sizes)
-    half = spec.max_steps // 2 * spec.strokes_per_step
+    horizon = spec.max_steps * spec.strokes_per_step
     done = 0
     for i, s in enumerate(sizes):
-        wanted = spec.strokes_per_step if late is None or done < half else late
+        wanted = spec.strokes_per_step
+        if late is not None and done >= round(horizon * LATE_FROM):
+            wanted = late
+        elif middle is not None and done >= round(horizon * MIDDLE_FROM):
+            wanted = middle
         assert s == wanted or (i == len(sizes) - 1 and s < wanted)
         done += s
 
 
-def test_late_bundles_keep_the_first_half_and_the_trained_slots():
-    """Bigger bundles from half the horizon on leave the first half's strokes as they were; a
-    bundle of the trained size is painted exactly as without a schedule."""
+def test_late_bundles_keep_the_strokes_before_them_and_the_trained_slots():
+    """Bigger bundles late in the horizon leave the strokes before them as they were; a bundle of
+    the trained size is painted exactly as without a schedule."""
     from brushbot.agent.rollout import bundle_sizes
 
     torch.manual_seed(0)

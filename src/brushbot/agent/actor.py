@@ -237,7 +237,7 @@ class Actor(nn.Module):
             base_turn, base_length = bin_turn_length(bins)
             extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(obs.dtype)]
             if self.direction == "refined":
-                centre, fine_turn, base_length = self.propose.refine(phi, cells, bins)
+                centre, fine_turn, base_length = self.propose.refine(phi, cells, bins, painting)
                 shift = (centre - cell_centres(g, str(obs.device))[cells]) * g
                 twist = torch.remainder(fine_turn - base_turn + 0.5, 1.0) - 0.5  # a turn fraction
                 extra.append(torch.cat([shift, twist * (2 * ANGLES), base_length], -1))

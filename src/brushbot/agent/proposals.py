@@ -44,6 +44,7 @@ from torch import nn
 
 from brushbot.agent.actions import chord_on_paper
 from brushbot.agent.cells import cell_centres
+from brushbot.agent.exact import straight_gains
 from brushbot.agent.resample import downsample
 from brushbot.render.cache import cached_tensors
 
@@ -294,6 +295,10 @@ class CanvasFeatures:
         self.band = _box_blur(size, str(target.device))
         self.static = self._blur(target_sums(target, w))
         self.phi: torch.Tensor | None = None
+        self.canvas: torch.Tensor | None = None
+        #: whether the fine round scores its best-rated variants exactly on the canvas
+        #: (:func:`~brushbot.agent.exact.straight_gains`); a paint-time setting the rollout sets
+        self.exact = False
 
     def _blur(self, x: torch.Tensor) -> torch.Tensor:
         return self.band @ downsample(x, self.size) @ self.band.t()
@@ -302,6 +307,7 @@ class CanvasFeatures:
         """The features ``(B, CLOSED_FORM, size, size)`` for the canvases ``(B, 3, H, W)`` now."""
         e2 = (canvas - self.target).pow(2).sum(1, keepdim=True).mul_(self.weight)
         self.phi = torch.cat([self._blur(e2), self.static], 1)
+        self.canvas = canvas
         return self.phi
 
 
@@ -348,6 +354,12 @@ LOCAL_EXTEND = 0.5
 FINE_SHIFTS = tuple((dx, dy) for dy in (-0.15, 0.0, 0.15) for dx in (-0.15, 0.0, 0.15))
 FINE_TURNS = (-1 / 128, 0.0, 1 / 128)
 FINE_LENGTHS = (-0.06, 0.0, 0.06)
+#: With a painting's canvas at hand (paint time), the finer round's best-rated this many variants
+#: of each pick are scored exactly (``agent/exact.py``) and the best kept: the closed form finds
+#: good strokes, but misjudges nearby ones against each other. Measured (32 faces/val, cm-l1, exact
+#: from stroke 50): MSE at 200 strokes 0.00284 → 0.00267; 27 of the 81 gained a little more
+#: (16 faces: 0.00248 → 0.00242) at three times the cost.
+EXACT_CANDIDATES = 9
 #: Features of a fine map are box-blurred over this many pixels of the 64² observation: the
 #: brush's width (0.05 of the canvas, 3.2 px there). Measured: no blur 0.0082, 3 px 0.0053
 #: (MSE, 8 faces, no local round, round ends not counted).
@@ -534,20 +546,28 @@ class ProposalMap(nn.Module):
         return gain.permute(2, 1, 0).reshape(b, BINS, g, g)
 
     @torch.no_grad()
-    def refine(self, phi: torch.Tensor, cells: torch.Tensor, bins: torch.Tensor
-               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def refine(self, phi: torch.Tensor, cells: torch.Tensor, bins: torch.Tensor,
+               painting: CanvasFeatures | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """The local rounds: of every pick ``(B, k)`` and its :data:`LOCAL_VARIANTS` neighbours
         (shifted, turned, of every local length), the one the closed-form prior rates best, then
         the same around it on a finer scale; as its middle ``(B, k, 2)`` (canvas units),
         direction ``(B, k, 1)`` (fraction of a turn) and length ``(B, k, 1)`` (fraction of the
-        limit). Not differentiable (the head's refinements of it are)."""
+        limit). Not differentiable (the head's refinements of it are). With ``painting`` set to
+        ``exact``, the finer round's :data:`EXACT_CANDIDATES` best-rated variants are scored
+        exactly on its canvas and the best of those kept."""
         dev = str(phi.device)
         coarse, fine = _local_variants(self.grid, dev)
         # the closed-form features and a channel of ones, whose line means are the part on the picture
         phi = torch.cat([phi[:, -CLOSED_FORM:], torch.ones_like(phi[:, :1])], 1)
         pick = torch.cat([cell_centres(self.grid, dev)[cells], _bin_table(dev)[bins]], -1)  # (B, k, 4)
         best = self._best_nested(phi, pick, coarse)
-        best = self._best_variant(phi, best, fine)
+        var, gain = self._rate_variants(phi, best, fine)
+        if painting is not None and painting.exact and painting.canvas is not None:
+            top = gain.topk(min(EXACT_CANDIDATES, gain.shape[-1]), -1).indices  # (B, k, m)
+            cand = var.gather(2, top[..., None].expand(*top.shape, 4))
+            best = self._best_exact(cand, painting)
+        else:
+            best = var.gather(2, gain.argmax(-1)[..., None, None].expand(*gain.shape[:2], 1, 4))[:, :, 0]
         mid, turn, length = best.split((2, 1, 1), -1)
         return mid, turn.remainder(1.0), length
 
@@ -567,9 +587,10 @@ class ProposalMap(nn.Module):
         won = var.gather(2, line[..., None, None].expand(b, k, 1, 3))[:, :, 0]
         return torch.cat([won, lengths[length][..., None]], -1)
 
-    def _best_variant(self, phi: torch.Tensor, base: torch.Tensor, table: torch.Tensor) -> torch.Tensor:
-        """Of ``base + table`` (strokes ``(B, k, 4)``: middle, turn, length fraction) the best rated
-        per stroke ``(B, k, 4)``."""
+    def _rate_variants(self, phi: torch.Tensor, base: torch.Tensor, table: torch.Tensor
+                       ) -> tuple[torch.Tensor, torch.Tensor]:
+        """``base + table`` (strokes ``(B, k, 4)``: middle, turn, length fraction), as strokes
+        ``(B, k, n, 4)``, and their closed-form ratings ``(B, k, n)``."""
         b, k, _ = base.shape
         n = table.shape[0]
         var = (base[:, :, None] + table).view(b, k * n, 4)
@@ -578,8 +599,19 @@ class ProposalMap(nn.Module):
         means = line_means(phi, var[..., :2], var[..., 2:3], chord + self.local_extend)  # over the round ends too
         gain = closed_form_gain(means[..., :-1], means[..., -1]) * stroke_area_units(chord[..., 0], self.brush_width,
                                                                                     self.fine)
-        best = gain.view(b, k, n).argmax(-1)  # (B, k)
-        return var.view(b, k, n, 4).gather(2, best[..., None, None].expand(b, k, 1, 4))[:, :, 0]
+        return var.view(b, k, n, 4), gain.view(b, k, n)
+
+    def _best_exact(self, cand: torch.Tensor, painting: CanvasFeatures) -> torch.Tensor:
+        """Of candidate strokes ``(B, k, m, 4)`` (middle, turn, length fraction) the best per pick
+        ``(B, k, 4)`` by their exact gain on ``painting``'s canvas, painted as the actor paints them
+        (the part of the chord on the paper)."""
+        b, k, m, _ = cand.shape
+        size = painting.target.shape[-1]
+        unit = _direction(cand[..., 2:3])
+        start, chord = chord_on_paper(cand[..., :2].clamp(0.0, 1.0), unit, cand[..., 3:] * (self.max_length / 2))
+        gain = straight_gains(painting.canvas, painting.target, painting.weight, start * size,
+                              torch.addcmul(start, chord, unit) * size, self.brush_width / 2 * size)
+        return cand.gather(2, gain.argmax(-1)[..., None, None].expand(b, k, 1, 4))[:, :, 0]
 
     def learns(self) -> bool:
         """Whether the learned correction can be non-zero (it starts at exactly zero)."""

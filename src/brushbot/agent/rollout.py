@@ -27,13 +27,13 @@ MASKED_FINISH_SHARPNESS = 1.0
 SAMPLE_EXPLORE = 0.1
 
 
-#: Strokes per bundle from half the trained horizon on (100 strokes for the bundled policies;
-#: before it, the trained 5). The finishing strokes are small and spread out, so painting 20 at
-#: a time costs little: on the first 16 faces/val (128², MSE at 200 strokes) cm-l1 0.00330 →
-#: 0.00332, l2 0.00316 → 0.00324, and l1, cm-l2, gan 6–11 % better; the first 100 strokes do not
-#: change, and a painting takes 25 bundles instead of 40 (0.137 → 0.098 s for cm-l1;
-#: docs/BENCHMARKS.md, session 7). What ``brushbot paint`` uses; training keeps the trained size.
+#: Strokes per bundle from :data:`LATE_FROM` of the trained horizon on (80 strokes for the
+#: bundled policies; before it, fewer). The finishing strokes are small and spread out, so
+#: painting 20 at a time costs little: on the first 16 faces/val (128², MSE at 200 strokes, from
+#: stroke 100 on, session 7) cm-l1 0.00330 → 0.00332, l2 0.00316 → 0.00324, and l1, cm-l2, gan
+#: 6–11 % better. What ``brushbot paint`` uses; training keeps the trained size.
 LATE_BUNDLE = 20
+LATE_FROM = 0.4
 
 
 def finish_sharpness(spec: EnvSpec, direction: str = "absolute") -> float | None:
@@ -42,18 +42,45 @@ def finish_sharpness(spec: EnvSpec, direction: str = "absolute") -> float | None
     return MASKED_FINISH_SHARPNESS if spec.use_mask and direction not in PROPOSING else None
 
 
-def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None) -> list[int]:
+#: Strokes per bundle from :data:`MIDDLE_FROM` of the trained horizon (30 strokes for the bundled
+#: policies) until :data:`LATE_FROM`, where the picture's big shapes are blocked in. With the
+#: exact fine round from stroke 50 (32 faces/val, cm-l1, MSE at 200 strokes): 0.00267 with 5
+#: strokes per bundle until stroke 100 and 20 after (25 bundles), 0.00266 with 10 from stroke 30
+#: and 20 from stroke 80 (17 bundles); bundles of 25 from stroke 50 on measured 0.00303.
+MIDDLE_BUNDLE = 10
+MIDDLE_FROM = 0.15
+
+
+def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None, middle: int | None = None) -> list[int]:
     """How many strokes each bundle of a painting of ``strokes`` paints: the trained bundle size,
-    and with ``late`` that many per bundle from half the trained horizon on, where the strokes
-    are small and far apart enough to be placed together (fewer, bigger bundles: less time).
-    The last bundle is cut to what is left, so exactly ``strokes`` are painted."""
-    k, half = spec.strokes_per_step, spec.max_steps // 2 * spec.strokes_per_step
+    with ``middle`` that many per bundle from :data:`MIDDLE_FROM` of the trained horizon on, and
+    with ``late`` that many from :data:`LATE_FROM` of it on, where the strokes are small and far
+    apart enough to be placed together (fewer, bigger bundles: less time). The last bundle is cut
+    to what is left, so exactly ``strokes`` are painted."""
+    k, horizon = spec.strokes_per_step, spec.max_steps * spec.strokes_per_step
+    late_start, middle_start = round(horizon * LATE_FROM), round(horizon * MIDDLE_FROM)
     sizes: list[int] = []
     done = 0
     while done < strokes:
-        sizes.append(min(k if late is None or done < half else late, strokes - done))
+        size = k
+        if late is not None and done >= late_start:
+            size = late
+        elif middle is not None and done >= middle_start:
+            size = middle
+        sizes.append(min(size, strokes - done))
         done += sizes[-1]
     return sizes
+
+
+#: From this fraction of the trained horizon on (50 strokes for the bundled policies) a painting's
+#: fine round scores its best-rated variants exactly (``agent/exact.py``); before it the strokes
+#: are long and few, the closed form judges them well enough, and exact scores cost the most.
+EXACT_FROM = 0.25
+
+
+def exact_start(spec: EnvSpec) -> int:
+    """The stroke from which ``brushbot paint`` scores the fine round exactly."""
+    return round(spec.max_steps * spec.strokes_per_step * EXACT_FROM)
 
 
 def finishing(step, spec: EnvSpec):
@@ -65,7 +92,7 @@ def finishing(step, spec: EnvSpec):
 def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | None = None,
             canvas: torch.Tensor | None = None, on_step=None, seed: int = 0,
             masks: torch.Tensor | None = None, samples: int = 1, select_loss: str = "l2",
-            finish: float | None = None, sizes: list[int] | None = None
+            finish: float | None = None, sizes: list[int] | None = None, exact_from: int | None = None
             ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Paint ``targets`` ``(B, 3, H, W)`` (square) for ``steps`` bundles, or bundles of ``sizes``
     (:func:`bundle_sizes`; the actor is told the step a painting of trained bundles would be at).
@@ -80,6 +107,10 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
 
     ``finish`` is the cell-choice sharpness from half the trained horizon on (None: the trained
     sharpness throughout; :func:`finish_sharpness` gives what ``brushbot paint`` uses).
+
+    ``exact_from``: from this many strokes on, a fine map's last local round scores its best
+    variants exactly on the canvas (None: never; :func:`exact_start` gives what ``brushbot
+    paint`` uses).
     """
     gen = torch.Generator(device=targets.device).manual_seed(seed)
     was_training = actor.training
@@ -112,6 +143,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
             refresh(obs, now, step, spec)
         if painting is not None:
             painting.update(now)
+            painting.exact = exact_from is not None and done >= exact_from
         late = finish is not None and finishing(step, spec)
         action = actor(obs, generator=gen, sharpness=finish if late else None, turns=turns,
                        explore=explore, strokes=None if size == k else size,

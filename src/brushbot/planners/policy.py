@@ -9,7 +9,7 @@ import torch
 import torch.nn.functional as F
 
 from brushbot.agent.policy_file import LoadedPolicy, load_policy
-from brushbot.agent.rollout import LATE_BUNDLE, bundle_sizes, finish_sharpness, rollout
+from brushbot.agent.rollout import LATE_BUNDLE, MIDDLE_BUNDLE, bundle_sizes, exact_start, finish_sharpness, rollout
 from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
 from brushbot.objectives.losses import PIXEL_LOSSES, uses_mask
@@ -45,6 +45,11 @@ class PolicyPlanner:
     seed: int = 0
     late_bundle: int | None = LATE_BUNDLE
     """Strokes per bundle from half the trained horizon on (None: the trained bundle size)."""
+    middle_bundle: int | None = MIDDLE_BUNDLE
+    """Strokes per bundle before that, from 15 % of the horizon on (None: the trained size)."""
+    exact: bool = True
+    """Score the fine round's best variants exactly on the canvas from a quarter of the trained
+    horizon on (``agent/exact.py``): closer paintings, a little slower."""
     name: str = field(default="policy")
 
     @classmethod
@@ -83,7 +88,7 @@ class PolicyPlanner:
             start = F.pad(start, pad, value=1.0)
             if masks is not None:
                 masks = F.pad(masks, pad, value=0.0)
-        sizes = bundle_sizes(strokes, spec, self.late_bundle)
+        sizes = bundle_sizes(strokes, spec, self.late_bundle, self.middle_bundle)
         done = torch.tensor(sizes).cumsum(0).tolist()
 
         def on_step(i: int, _canvas: torch.Tensor) -> None:
@@ -94,7 +99,8 @@ class PolicyPlanner:
             ctrl, rgb, final = rollout(self.policy.actor, targets, spec, sizes=sizes, canvas=start,
                                        on_step=on_step, masks=masks, seed=self.seed, samples=self.samples,
                                        select_loss=self._selection_loss(masks),
-                                       finish=finish_sharpness(spec, self.policy.actor.direction))
+                                       finish=finish_sharpness(spec, self.policy.actor.direction),
+                                       exact_from=exact_start(spec) if self.exact else None)
         ctrl, rgb = ctrl[:, :strokes], rgb[:, :strokes]
         scale = side / w  # policy canvas units → this canvas's units (width = 1)
         ctrl = ctrl * scale

@@ -1,0 +1,102 @@
+"""Exact gains of straight strokes (agent/exact.py) against the renderer, and the fine round
+that uses them."""
+
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from brushbot.agent.exact import near_pixels, straight_gains
+from brushbot.core.brush import Brush
+from brushbot.render.fitted import composite_fitted
+
+SIZE = 64
+
+
+def _variants(seed: int, k: int, m: int, spread: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """``k`` picks of ``m`` nearby straight strokes each, in pixels, on the canvas (some at its
+    border, some steep, some a dab)."""
+    g = torch.Generator().manual_seed(seed)
+    mid = torch.rand(1, k, 1, 2, generator=g) * 1.2 - 0.1
+    theta = torch.rand(1, k, 1, 1, generator=g) * 6.3
+    half = torch.rand(1, k, 1, 1, generator=g) * 0.25 + 0.005
+    unit = torch.cat([theta.cos(), theta.sin()], -1)
+    jitter = (torch.rand(1, k, m, 2, 2, generator=g) - 0.5) * spread
+    start = (mid - half * unit + jitter[..., 0, :]).clamp(0.0, 1.0) * SIZE
+    end = (mid + half * unit + jitter[..., 1, :]).clamp(0.0, 1.0) * SIZE
+    return start, end
+
+
+def _coverage_everywhere(start: torch.Tensor, end: torch.Tensor, radius: float) -> torch.Tensor:
+    """The renderer's coverage ``(B, k, m, SIZE²)`` of each stroke, over the whole canvas."""
+    ctrl = torch.stack([start, (start + end) / 2, end], -2).reshape(-1, 3, 2)
+    from brushbot.render.raster import alpha_patches, patch_index
+
+    alpha, origin = alpha_patches(ctrl, radius, SIZE, SIZE, SIZE)
+    full = torch.zeros(ctrl.shape[0], SIZE * SIZE)
+    full.scatter_(1, patch_index(origin, *alpha.shape[-2:], SIZE), alpha.flatten(1))
+    return full.view(*start.shape[:3], SIZE * SIZE)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 6), st.integers(1, 9), st.floats(0.0, 0.1))
+def test_the_pixels_read_hold_every_pixel_any_variant_covers_once(seed, k, m, spread):
+    start, end = _variants(seed, k, m, spread)
+    radius = Brush().radius * SIZE
+    flat, px, py = near_pixels(start, end, radius, SIZE, SIZE)
+    covered = _coverage_everywhere(start, end, radius).amax(2) > 0  # (1, k, SIZE²)
+    on = px[:, :, 0] > 0
+    for i in range(k):
+        read = flat[0, i][on[0, i]]
+        assert read.unique().numel() == read.numel()  # no pixel twice
+        assert set(covered[0, i].nonzero()[:, 0].tolist()) <= set(read.tolist())
+        ij = torch.stack([read % SIZE, read // SIZE], -1).float() + 0.5  # the centres given are these pixels'
+        assert torch.equal(ij, torch.stack([px[0, i, 0][on[0, i]], py[0, i, 0][on[0, i]]], -1))
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 4), st.integers(1, 5))
+def test_exact_gains_are_those_of_the_stroke_painted_alone(seed, k, m):
+    """Each stroke painted by the compositor on its own, in its fitted colour: the drop in the
+    weighted squared error is what ``straight_gains`` says, to float precision."""
+    torch.manual_seed(seed)
+    canvas, target, weight = torch.rand(2, 3, SIZE, SIZE), torch.rand(2, 3, SIZE, SIZE), torch.rand(2, 1, SIZE, SIZE)
+    start, end = _variants(seed, k, m, 0.08)
+    start, end = torch.cat([start, start.flip(1)]), torch.cat([end, end.flip(1)])  # a batch of 2
+    brush = Brush()
+    got = straight_gains(canvas, target, weight, start, end, brush.radius * SIZE)
+    for i in range(k):
+        for j in range(m):
+            a, e = start[:, i, j] / SIZE, end[:, i, j] / SIZE
+            painted, _ = composite_fitted(canvas, torch.stack([a, (a + e) / 2, e], 1)[:, None], target, brush)
+            want = (weight * ((canvas - target) ** 2 - (painted - target) ** 2)).sum((1, 2, 3))
+            assert torch.allclose(got[:, i, j], want, rtol=1e-4, atol=1e-3)
+
+
+def test_the_exact_fine_round_never_keeps_a_worse_stroke_than_the_closed_form_one():
+    """The exact round chooses among the closed form's best-rated variants, its own choice among
+    them, so each pick's stroke gains, exactly, at least as much; on this target most gain more."""
+    from brushbot.agent.actions import chord_on_paper
+    from brushbot.agent.observation import EnvSpec, observe
+    from brushbot.agent.proposals import CanvasFeatures, ProposalMap, _direction, select_proposals
+    from brushbot.render.raster import blank
+
+    torch.manual_seed(3)
+    yy, xx = torch.meshgrid(*(2 * [torch.linspace(0, 1, 128)]), indexing="ij")
+    y = torch.stack([0.5 + 0.4 * torch.sin(9 * xx + 4 * yy), 0.5 + 0.4 * torch.cos(7 * yy), 0.4 + 0.3 * xx])[None]
+    canvas = blank(1, 128, 128)
+    obs = observe(canvas, y, torch.zeros(1), EnvSpec())
+    fine = ProposalMap(9, 16, 0.5, features=0, fine=True)
+    painting = CanvasFeatures(y, None, 64)
+    gains = {}
+    with torch.no_grad():
+        phi = fine.pixel_features(obs, painting) if painting.update(canvas) is not None else None
+        cells, bins = select_proposals(fine.rate(phi), 8)
+        for exact in (False, True):
+            painting.exact = exact
+            mid, turn, length = fine.refine(phi, cells, bins, painting)
+            unit = _direction(turn)
+            start, chord = chord_on_paper(mid.clamp(0, 1), unit, length * 0.25)
+            ends = (start * 128)[:, :, None], (torch.addcmul(start, chord, unit) * 128)[:, :, None]
+            gains[exact] = straight_gains(canvas, y, torch.ones(1, 1, 128, 128), *ends, Brush().radius * 128)[..., 0]
+    assert (gains[True] >= gains[False] - 1e-3).all()
+    assert (gains[True] > gains[False] + 1e-3).sum() >= 4
