@@ -5,9 +5,10 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brushbot.agent.exact import near_pixels, straight_gains
+from brushbot.agent.exact import straight_gains
 from brushbot.core.brush import Brush
 from brushbot.render.fitted import composite_fitted
+from brushbot.render.straight import scan_pixels
 
 SIZE = 64
 
@@ -42,7 +43,7 @@ def _coverage_everywhere(start: torch.Tensor, end: torch.Tensor, radius: float) 
 def test_the_pixels_read_hold_every_pixel_any_variant_covers_once(seed, k, m, spread):
     start, end = _variants(seed, k, m, spread)
     radius = Brush().radius * SIZE
-    flat, px, py = near_pixels(start, end, radius, SIZE, SIZE)
+    flat, px, py = scan_pixels(start, end, radius, SIZE, SIZE)
     covered = _coverage_everywhere(start, end, radius).amax(2) > 0  # (1, k, SIZE²)
     on = px[:, :, 0] > 0
     for i in range(k):

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -121,14 +122,19 @@ def select_proposals(gains: torch.Tensor, k: int, suppress: int = 1, explore: fl
         u = torch.rand(score.shape, generator=generator, device=score.device).clamp(1e-9, 1 - 1e-9)
         scale = explore * best.amax(1, keepdim=True).clamp_min(1e-6)
         score = score - scale * torch.log(-torch.log(u))
-    clash, rel = overlap_table(g, suppress, str(gains.device), max_length)
-    picks = []
-    for _ in range(k):
-        cell = score.argmax(dim=1)  # (B,)
-        picks.append(cell)
-        ruled = clash[arg.gather(1, cell[:, None]), arg, rel[cell]]  # (B, g²): clash with this pick
-        score = score.masked_fill(ruled, -1e9)
-    cells = torch.stack(picks, dim=1)
+    clash, rel = (t.numpy() for t in overlap_table(g, suppress, "cpu", max_length))
+    # the greedy picks one after another in numpy: a few small operations per pick, each a
+    # fraction of a torch operation's fixed cost (measured: 0.2 against 0.7 ms for 20 picks)
+    score_np = score.detach().cpu().numpy().copy()
+    arg_np = arg.cpu().numpy()
+    rows = np.arange(b)
+    picks = np.empty((b, k), dtype=np.int64)
+    for i in range(k):
+        cell = score_np.argmax(1)  # (B,)
+        picks[:, i] = cell
+        ruled = clash[arg_np[rows, cell][:, None], arg_np, rel[cell]]  # (B, g²): clash with this pick
+        score_np[ruled] = -1e9
+    cells = torch.from_numpy(picks).to(gains.device)
     return cells, arg.gather(1, cells)
 
 
