@@ -195,8 +195,9 @@ def test_a_refined_actor_starts_neutral_and_its_head_learns():
 
 
 def test_model_card_measures_as_trained_and_as_painted(tmp_path):
-    """The card's two rows: the trained bundles throughout, and bigger bundles from half the
-    horizon on as `brushbot paint` paints; the first half is the same painting."""
+    """The card's two rows: the trained bundles throughout, and as `brushbot paint` paints
+    (bigger bundles from stroke 30 on, the exact fine round from stroke 50); the first 30
+    strokes are the same painting."""
     from pathlib import Path
 
     from brushbot.core.image_io import save_png
@@ -209,9 +210,9 @@ def test_model_card_measures_as_trained_and_as_painted(tmp_path):
     for i in range(2):
         img = (torch.rand(64, 64, 3, generator=gen) * 255).to(torch.uint8).numpy()
         save_png(tmp_path / f"face{i}.png", img)
-    (trained, _), (painted, _) = measure(policy, tmp_path, 2, ((None, None), (None, 20)))
+    (trained, _), (painted, _) = measure(policy, tmp_path, 2, (False, True))
     assert sorted(trained) == sorted(painted) == sorted(STROKES)
-    assert all(trained[n] == painted[n] for n in STROKES if n <= 100)
+    assert all(trained[n] == painted[n] for n in STROKES if n <= 30)
     assert trained[200] != painted[200]
 
 

@@ -83,6 +83,15 @@ def exact_start(spec: EnvSpec) -> int:
     return round(spec.max_steps * spec.strokes_per_step * EXACT_FROM)
 
 
+def paint_settings(strokes: int, spec: EnvSpec, direction: str, late: int | None = LATE_BUNDLE,
+                   middle: int | None = MIDDLE_BUNDLE, exact: bool = True) -> dict:
+    """What ``brushbot paint`` hands :func:`rollout` for a painting of ``strokes``: the bundle
+    sizes, the finishing half's cell-choice sharpness and where the exact fine round starts (the
+    model card measures a policy this way too)."""
+    return {"sizes": bundle_sizes(strokes, spec, late, middle), "finish": finish_sharpness(spec, direction),
+            "exact_from": exact_start(spec) if exact else None}
+
+
 def finishing(step, spec: EnvSpec):
     """Whether a step (an int or a tensor of them) is in the finishing half of the horizon."""
     return step >= spec.max_steps // 2

@@ -16,7 +16,17 @@ from pathlib import Path
 import torch
 
 from brushbot.agent.policy_file import load_policy
-from brushbot.agent.rollout import LATE_BUNDLE, bundle_sizes, finish_sharpness, rollout
+from brushbot.agent.rollout import (
+    LATE_BUNDLE,
+    LATE_FROM,
+    MIDDLE_BUNDLE,
+    MIDDLE_FROM,
+    bundle_sizes,
+    exact_start,
+    finish_sharpness,
+    paint_settings,
+    rollout,
+)
 from brushbot.core.atomic import write_text
 from brushbot.learning.data import load_folder
 from brushbot.objectives.losses import mse
@@ -27,14 +37,12 @@ LICENCE = ("Trained on `faces/train` of the developers' data folder: CelebA-deri
            "check the CelebA terms before any other use.")
 
 
-Way = tuple[float | None, int | None]
-
-
 def measure(policy_path: Path, val: Path, images: int,
-            ways: tuple[Way, ...] = ((None, None),)) -> list[tuple[dict[int, float], float]]:
-    """MSE at each checkpoint and the painting time, once per way of painting in ``ways``:
-    (finishing sharpness, late bundle size), None for the trained one (the images and their
-    content masks are loaded once for all)."""
+            ways: tuple[bool, ...] = (False,)) -> list[tuple[dict[int, float], float]]:
+    """MSE at each checkpoint and the painting time, once per way of painting in ``ways``: as
+    trained (False: the trained bundles throughout) or as ``brushbot paint`` paints (True:
+    :func:`~brushbot.agent.rollout.paint_settings`). The images and their content masks are
+    loaded once for all."""
     pol = load_policy(policy_path)
     targets = load_folder(val, 128, limit=images).float() / 255
     masks = None
@@ -44,9 +52,11 @@ def measure(policy_path: Path, val: Path, images: int,
 
         masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
     results = []
-    for finish, late in ways:
-        sizes = bundle_sizes(max(STROKES), pol.spec, late)
-        done = torch.tensor(sizes).cumsum(0).tolist()
+    for painted in ways:
+        strokes = max(STROKES)
+        settings = (paint_settings(strokes, pol.spec, pol.actor.direction) if painted
+                    else {"sizes": bundle_sizes(strokes, pol.spec)})
+        done = torch.tensor(settings["sizes"]).cumsum(0).tolist()
         out: dict[int, float] = {}
 
         def record(step: int, canvas: torch.Tensor, out: dict[int, float] = out, done: list[int] = done) -> None:
@@ -54,7 +64,8 @@ def measure(policy_path: Path, val: Path, images: int,
                 out[done[step - 1]] = float(mse(canvas, targets).mean())
 
         start = time.perf_counter()
-        rollout(pol.actor, targets, pol.spec, sizes=sizes, on_step=record, masks=masks, finish=finish)
+        with torch.inference_mode():
+            rollout(pol.actor, targets, pol.spec, on_step=record, masks=masks, **settings)
         results.append((out, time.perf_counter() - start))
     return results
 
@@ -97,8 +108,9 @@ def main() -> None:
         ap.error("--run is required (or --remeasure an existing card)")
     pol = load_policy(args.policy)
     finish = finish_sharpness(pol.spec, pol.actor.direction)
-    runs = measure(args.policy, args.val, args.images, ((None, None), (finish, LATE_BUNDLE)))
+    runs = measure(args.policy, args.val, args.images, (False, True))
     (scores, seconds), (painted, painted_seconds) = runs
+    horizon = pol.spec.max_steps * pol.spec.strokes_per_step
     s = run_summary(args.run) if args.run else {}
     size_mb = args.policy.stat().st_size / 1e6
     lines = [
@@ -129,8 +141,9 @@ def main() -> None:
         "| strokes | " + " | ".join(str(n) for n in STROKES) + " |",
         "|---|" + "---|" * len(STROKES),
         "| MSE | " + " | ".join(f"{scores.get(n, float('nan')):.4f}" for n in STROKES) + " |",
-        f"| MSE as `brushbot paint` paints ({LATE_BUNDLE} strokes per bundle from stroke "
-        f"{pol.spec.max_steps // 2 * pol.spec.strokes_per_step} on"
+        f"| MSE as `brushbot paint` paints ({MIDDLE_BUNDLE} strokes per bundle from stroke "
+        f"{round(horizon * MIDDLE_FROM)} and {LATE_BUNDLE} from stroke {round(horizon * LATE_FROM)} on"
+        + (", exact fine round from stroke " + str(exact_start(pol.spec)) if pol.actor.direction == "refined" else "")
         + (f", cell-choice sharpness {finish:g} in the finishing half" if finish is not None else "") + ") | "
         + " | ".join(f"{painted.get(n, float('nan')):.4f}" for n in STROKES) + " |",
         "",

@@ -9,7 +9,7 @@ import torch
 import torch.nn.functional as F
 
 from brushbot.agent.policy_file import LoadedPolicy, load_policy
-from brushbot.agent.rollout import LATE_BUNDLE, MIDDLE_BUNDLE, bundle_sizes, exact_start, finish_sharpness, rollout
+from brushbot.agent.rollout import LATE_BUNDLE, MIDDLE_BUNDLE, paint_settings, rollout
 from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
 from brushbot.objectives.losses import PIXEL_LOSSES, uses_mask
@@ -88,19 +88,18 @@ class PolicyPlanner:
             start = F.pad(start, pad, value=1.0)
             if masks is not None:
                 masks = F.pad(masks, pad, value=0.0)
-        sizes = bundle_sizes(strokes, spec, self.late_bundle, self.middle_bundle)
-        done = torch.tensor(sizes).cumsum(0).tolist()
+        settings = paint_settings(strokes, spec, self.policy.actor.direction, self.late_bundle, self.middle_bundle,
+                                  self.exact)
+        done = torch.tensor(settings["sizes"]).cumsum(0).tolist()
 
         def on_step(i: int, _canvas: torch.Tensor) -> None:
             if progress:
                 progress(done[i - 1], strokes)
 
         with torch.inference_mode():
-            ctrl, rgb, final = rollout(self.policy.actor, targets, spec, sizes=sizes, canvas=start,
-                                       on_step=on_step, masks=masks, seed=self.seed, samples=self.samples,
-                                       select_loss=self._selection_loss(masks),
-                                       finish=finish_sharpness(spec, self.policy.actor.direction),
-                                       exact_from=exact_start(spec) if self.exact else None)
+            ctrl, rgb, final = rollout(self.policy.actor, targets, spec, canvas=start, on_step=on_step, masks=masks,
+                                       seed=self.seed, samples=self.samples, select_loss=self._selection_loss(masks),
+                                       **settings)
         ctrl, rgb = ctrl[:, :strokes], rgb[:, :strokes]
         scale = side / w  # policy canvas units → this canvas's units (width = 1)
         ctrl = ctrl * scale
