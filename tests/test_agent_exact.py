@@ -101,3 +101,20 @@ def test_the_exact_fine_round_never_keeps_a_worse_stroke_than_the_closed_form_on
             gains[exact] = straight_gains(canvas, y, torch.ones(1, 1, 128, 128), *ends, Brush().radius * 128)[..., 0]
     assert (gains[True] >= gains[False] - 1e-3).all()
     assert (gains[True] > gains[False] + 1e-3).sum() >= 4
+
+
+def test_picks_scored_in_groups_of_similar_length_score_alike(monkeypatch):
+    """A batch of many picks is scored in groups, each over the pixels its longest pick needs;
+    the gains are those of scoring all picks together."""
+    import brushbot.agent.exact as exact
+
+    torch.manual_seed(5)
+    canvas, target, weight = torch.rand(3, 3, SIZE, SIZE), torch.rand(3, 3, SIZE, SIZE), torch.rand(3, 1, SIZE, SIZE)
+    picks = [_variants(seed, 24, 4, 0.05) for seed in range(3)]
+    start, end = torch.cat([p[0] for p in picks]), torch.cat([p[1] for p in picks])
+    radius = Brush().radius * SIZE
+    grouped = straight_gains(canvas, target, weight, start, end, radius)
+    monkeypatch.setattr(exact, "GROUPS", 1)
+    together = straight_gains(canvas, target, weight, start, end, radius)
+    assert torch.allclose(grouped, together, rtol=1e-4, atol=1e-3)
+    assert grouped.shape == (3, 24, 4) and not torch.equal(grouped[0], grouped[1])

@@ -15,6 +15,13 @@ import torch
 
 from brushbot.render.straight import capsule_coverage, scan_pixels
 
+#: Picks are scored in groups of similar length, each read over as many pixels as its longest
+#: needs (one long stroke would otherwise pad every pick to its size): groups of at least this
+#: many picks, at most :data:`GROUPS` of them. Measured on the tiles of a 512-px paint (25
+#: paintings of 125 strokes in one batch) and on single paintings' bundles of 20.
+GROUP_PICKS = 32
+GROUPS = 4
+
 
 def straight_gains(canvas: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, start: torch.Tensor,
                    end: torch.Tensor, radius_px: float) -> torch.Tensor:
@@ -25,18 +32,38 @@ def straight_gains(canvas: torch.Tensor, target: torch.Tensor, weight: torch.Ten
     ``weight`` ``(B, 1, H, W)``."""
     b, _, h, w = canvas.shape
     k, m = start.shape[1:3]
+    # every pick of the batch in one row, reading its own painting's pixels
+    planes = torch.cat([canvas, target, weight.to(canvas.dtype)], 1).reshape(b, 7, h * w)
+    planes = planes.transpose(0, 1).reshape(1, 7, b * h * w)
+    offset = (torch.arange(b, device=start.device) * (h * w)).repeat_interleave(k)
+    start, end = start.reshape(1, b * k, m, 2), end.reshape(1, b * k, m, 2)
+    groups = min(GROUPS, b * k // GROUP_PICKS)
+    if groups < 2:
+        return _gains(planes, start, end, offset, radius_px, h, w).view(b, k, m)
+    extent = (torch.maximum(start, end).amax(2) - torch.minimum(start, end).amin(2)).amax(-1)[0]  # (B·k,)
+    gains = start.new_empty(b * k, m)
+    for part in extent.argsort().chunk(groups):
+        gains[part] = _gains(planes, start[:, part], end[:, part], offset[part], radius_px, h, w)[0]
+    return gains.view(b, k, m)
+
+
+def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset: torch.Tensor, radius_px: float,
+           h: int, w: int) -> torch.Tensor:
+    """:func:`straight_gains` of picks ``(1, K, m, 2)`` whose paintings' pixels start at ``offset``
+    ``(K,)`` in ``planes`` ``(1, 7, ·)`` (canvas, target, weight)."""
+    k, m = start.shape[1:3]
     flat, px, py = scan_pixels(start, end, radius_px, h, w)
     n = flat.shape[-1]
-    planes = torch.cat([canvas, target, weight.to(canvas.dtype)], 1).reshape(b, 7, h * w)
-    o, y, wt = planes.gather(2, flat.view(b, 1, k * n).expand(b, 7, k * n)).view(b, 7, k, n).split((3, 3, 1), 1)
+    idx = (flat + offset[:, None]).view(1, 1, k * n)
+    o, y, wt = planes.gather(2, idx.expand(1, 7, k * n)).view(1, 7, k, n).split((3, 3, 1), 1)
     # per pixel, what Σα·(…) (the first 8) and Σα²·(…) (the last 5) need (e = canvas − target, o = canvas)
     we, wo = wt * (o - y), wt * o
     feats = torch.cat([y, torch.ones_like(wt), we, (we * o).sum(1, keepdim=True),
-                       wt, wo, (wo * o).sum(1, keepdim=True)], 1)  # (B, 13, k, n)
-    both = capsule_coverage(px, py, start, end, radius_px, squares=True)  # (B, k, 2m, n): α², then α
-    sums = both @ feats.permute(0, 2, 3, 1)  # (B, k, 2m, 13)
+                       wt, wo, (wo * o).sum(1, keepdim=True)], 1)  # (1, 13, k, n)
+    both = capsule_coverage(px, py, start, end, radius_px, squares=True)  # (1, k, 2m, n): α², then α
+    sums = both @ feats.permute(0, 2, 3, 1)  # (1, k, 2m, 13)
     s1, s2 = sums[:, :, m:, :8], sums[:, :, :m, 8:]
-    colour = (s1[..., 0:3] / s1[..., 3:4].clamp_min(1e-6)).clamp(0.0, 1.0)  # (B, k, m, 3)
+    colour = (s1[..., 0:3] / s1[..., 3:4].clamp_min(1e-6)).clamp(0.0, 1.0)  # (1, k, m, 3)
     # Σ w[e² − (e + α(c − o))²] = −Σ w[2αe(c − o) + α²(c − o)²], expanded in the sums above
     lin = 2.0 * ((colour * s1[..., 4:7]).sum(-1) - s1[..., 7])
     quad = (colour * colour).sum(-1) * s2[..., 0] - 2.0 * (colour * s2[..., 1:4]).sum(-1) + s2[..., 4]
