@@ -1,5 +1,7 @@
 import numpy as np
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from brushbot.core.brush import Brush, Canvas
 from brushbot.core.painting import Painting
@@ -163,3 +165,26 @@ def test_gradients_still_flow_after_painting_in_inference_mode():
     ctrl = torch.rand(1, 2, 3, 2, requires_grad=True)
     composite(blank(1, 40, 40), ctrl, torch.rand(1, 2, 3), Brush()).sum().backward()
     assert ctrl.grad is not None and torch.isfinite(ctrl.grad).all()
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 8), st.booleans(), st.booleans())
+def test_straight_strokes_are_painted_as_their_polylines(seed, k, crowded, weighted):
+    """Straight strokes (the policy's, unless its head bends them) are painted as one segment
+    each when nothing is differentiated: the canvases and colours of the 8-segment polyline
+    painted stroke by stroke — overlapping or apart, at the border, dabs included."""
+    from brushbot.render.straight import is_straight
+
+    g = torch.Generator().manual_seed(seed)
+    a = torch.rand(2, k, 2, generator=g) * (0.4 if crowded else 1.1) + (0.3 if crowded else -0.05)
+    step = (torch.rand(2, k, 2, generator=g) - 0.5) * torch.rand(2, k, 1, generator=g) * 0.6
+    a, b = a.clamp(0, 1), (a + step).clamp(0, 1)
+    ctrl = torch.stack([a, (a + b) / 2, b], -2)
+    assert is_straight(ctrl)
+    target, start = torch.rand(2, 3, 48, 48, generator=g), torch.rand(2, 3, 48, 48, generator=g)
+    weight = torch.rand(2, 1, 48, 48, generator=g) if weighted else None
+    with torch.no_grad():
+        fast, rgb_fast = composite_fitted(start, ctrl, target, Brush(), weight=weight)
+    slow, rgb_slow = composite_fitted(start, ctrl.clone().requires_grad_(True), target, Brush(), weight=weight)
+    assert torch.allclose(rgb_fast, rgb_slow.detach(), atol=1e-5)
+    assert torch.allclose(fast, slow.detach(), atol=1e-5)

@@ -13,6 +13,7 @@ import torch
 
 from brushbot.core.brush import Brush
 from brushbot.render.raster import SEGMENTS, alpha_patches, patch_index, patch_size, to_pixels
+from brushbot.render.straight import is_straight
 
 
 def best_colour(alpha: torch.Tensor, old: torch.Tensor | None, goal: torch.Tensor,
@@ -46,6 +47,9 @@ def composite_fitted(
     k = ctrl.shape[1]
     if k == 0:
         return canvas, canvas.new_zeros(b, 0, 3)
+    painting = not (torch.is_grad_enabled() and (ctrl.requires_grad or canvas.requires_grad))
+    if painting and is_straight(ctrl):  # a straight stroke's polyline is its chord: one segment, the same
+        segments = 1  # coverage (with gradients, the middle point's would be lost)
     alpha, origin = alpha_patches(to_pixels(ctrl.reshape(b * k, 3, 2), w), brush.radius * w,
                                   patch_size(brush, w), h, w, segments)
     ph, pw = alpha.shape[-2:]
@@ -59,7 +63,7 @@ def composite_fitted(
     # The colour depends on the target and coverage only, so the whole bundle's is fitted at once.
     a_all = alpha.transpose(1, 2)  # (B, 1, K, n)
     colours = best_colour(a_all, None, goals, wts)  # (B, 3, K)
-    if not (torch.is_grad_enabled() and (ctrl.requires_grad or canvas.requires_grad)):
+    if painting:
         if k > 1:  # strokes that share no pixel are painted in any order alike: all at once
             painted = _paint_apart(canvas, alpha.view(b, k * n), idx.view(b, k * n), colours, n)
             if painted is not None:

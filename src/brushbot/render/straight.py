@@ -34,7 +34,7 @@ def scan_pixels(start: torch.Tensor, end: torch.Tensor, radius_px: float, height
     pixels within the coverage radius plus the farthest any variant's end lies from the mean
     stroke's line (no point of a segment lies farther from a line than both its ends) — each
     pixel once, and no search over a square patch."""
-    reach = radius_px + 1.0
+    reach = radius_px + 0.5  # coverage is 0 from r + ½ on
     ref_a = start.mean(2, keepdim=True)  # (B, k, 1, 2)
     d = end.mean(2, keepdim=True) - ref_a
     ends = torch.cat([start, end], 2) - ref_a  # (B, k, 2m, 2) from the mean stroke's start
@@ -88,3 +88,9 @@ def capsule_coverage(px: torch.Tensor, py: torch.Tensor, start: torch.Tensor, en
         return cover
     torch.mul(cover, cover, out=st[:, :, :m])
     return st
+
+
+def is_straight(ctrl: torch.Tensor, tol: float = 1e-6) -> bool:
+    """Whether every quadratic Bézier of ``ctrl`` ``(…, 3, 2)`` (any units) has its middle point
+    halfway between its ends, within ``tol``: then it is its chord."""
+    return bool(((ctrl[..., 1, :] - (ctrl[..., 0, :] + ctrl[..., 2, :]) / 2.0).abs() <= tol).all())
