@@ -33,8 +33,11 @@ def paint(
                                 help="Policy planner: paint each bundle of strokes this many ways and keep "
                                      "the best (slower, closer to the photo)."),
     late_bundle: int = typer.Option(None, "--late-bundle", min=1, max=40,
-                                    help="Policy planner: strokes placed together per step after the first "
-                                         "100 [default: 20; the policies were trained with 5]."),
+                                    help="Policy planner: strokes placed together per step from stroke 80 of "
+                                         "its 200 on [default: 20; the policies were trained with 5]."),
+    exact: bool = typer.Option(True, "--exact/--no-exact",
+                               help="Policy planner: from stroke 50 on, score each stroke's nearby variants "
+                                    "exactly on the canvas and keep the best (closer; --no-exact is faster)."),
     seed: int = typer.Option(0, "--seed", help="Random seed (planner choices, palette)."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
@@ -56,7 +59,8 @@ def paint(
                          "many candidates per stroke)")
     if late_bundle is not None and planner != "policy":
         raise InputError("--late-bundle applies to the policy planner")
-    plan = make_planner(planner, reward=reward, policy=policy, seed=seed, samples=samples, late_bundle=late_bundle)
+    plan = make_planner(planner, reward=reward, policy=policy, seed=seed, samples=samples, late_bundle=late_bundle,
+                        exact=exact)
     tiles = tiles if tiles is not None else (5 if planner == "policy" else 1)
     opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
                         width_mm=width_mm, seed=seed)
