@@ -543,7 +543,9 @@ class ProposalMap(nn.Module):
         b, c, size, _ = phi.shape
         g = self.grid
         lines = line_mean_matrix(g, self.max_length, size, str(phi.device))
-        means = (lines @ phi.reshape(b * c, size * size).t()).view(g * g, BINS, b, c)  # bin = angle · nL + length
+        # bin = angle · nL + length; the dense side contiguous (the product on a transposed view
+        # measured 0.45 against 0.42 ms for 10 channels)
+        means = (lines @ phi.reshape(b * c, size * size).t().contiguous()).view(g * g, BINS, b, c)
         inside = line_inside(g, self.max_length, size, str(phi.device))[..., None]  # (g², BINS, 1)
         gain = closed_form_gain(means[..., -CLOSED_FORM:], inside) * (self.area_units * self.prior_scale)[:, None]
         if self.features:
