@@ -47,6 +47,24 @@ def test_no_exact_paints_without_the_exact_round(tmp_path):
     assert np.allclose(exact[:50], closed[:50]) and not np.allclose(exact[50:], closed[50:])
 
 
+def test_middle_bundle_sets_the_middle_of_the_schedule(tmp_path):
+    """``--middle-bundle 5`` keeps the trained bundles until the late ones: the same first 30
+    strokes as the default, different ones from there; the search planner refuses it."""
+    plans = {}
+    for extra in ([], ["--middle-bundle", "5"]):
+        out = tmp_path / ("m" + "".join(extra))
+        r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "-n", "60",
+                                      "--tiles", "1", "--size", "128", "--png-width", "128", "-k", "0", *extra])
+        assert r.exit_code == 0, r.output
+        plans[len(extra)] = np.array([s["points"] for s in json.loads((out / "strokes.json").read_text())["strokes"]])
+    assert np.allclose(plans[0][:30], plans[2][:30]) and not np.allclose(plans[0][30:], plans[2][30:])
+    from brushbot.cli.errors import run_guarded
+
+    code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(tmp_path / "s"),
+                                   "--planner", "search", "--middle-bundle", "5"])
+    assert code == 2 and not (tmp_path / "s").exists()
+
+
 def test_unknown_policy_is_a_clear_error(tmp_path):
     from brushbot.cli.errors import run_guarded
 

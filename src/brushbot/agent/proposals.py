@@ -32,6 +32,11 @@ lines past the picture's border are rated by their part on it, which is what get
 from its full-resolution canvas (:class:`CanvasFeatures`); a shorter proposal length, and local
 rounds that reach over the round ends. With a neutral head that is MSE 0.0025 at 200 strokes
 on 8 faces/val (docs/TRAINING.md, session 7).
+
+At paint time (session 8) the finer local round hands its best-rated variants of each pick to
+an exact scorer (``agent/exact.py``: the renderer's coverage on the full-size canvas): the
+closed form finds the right neighbourhood but misjudges its members against each other
+(16 faces/val, cm-l1, MSE at 200 strokes 0.00261 → 0.00243; docs/TRAINING.md, session 8).
 """
 
 from __future__ import annotations

@@ -35,6 +35,10 @@ def paint(
     late_bundle: int = typer.Option(None, "--late-bundle", min=1, max=40,
                                     help="Policy planner: strokes placed together per step from stroke 80 of "
                                          "its 200 on [default: 20; the policies were trained with 5]."),
+    middle_bundle: int = typer.Option(None, "--middle-bundle", min=1, max=40,
+                                      help="Policy planner: strokes placed together per step from stroke 30 "
+                                           "until the late bundles [default: 10; 5 paints the middle of a "
+                                           "painting closer, in more steps]."),
     exact: bool = typer.Option(True, "--exact/--no-exact",
                                help="Policy planner: from stroke 50 on, score each stroke's nearby variants "
                                     "exactly on the canvas and keep the best (closer; --no-exact is faster)."),
@@ -57,10 +61,10 @@ def paint(
     if samples > 1 and planner != "policy":
         raise InputError("--samples applies to the policy planner (the search planner already picks the best of "
                          "many candidates per stroke)")
-    if late_bundle is not None and planner != "policy":
-        raise InputError("--late-bundle applies to the policy planner")
+    if (late_bundle is not None or middle_bundle is not None) and planner != "policy":
+        raise InputError("--late-bundle and --middle-bundle apply to the policy planner")
     plan = make_planner(planner, reward=reward, policy=policy, seed=seed, samples=samples, late_bundle=late_bundle,
-                        exact=exact)
+                        middle_bundle=middle_bundle, exact=exact)
     tiles = tiles if tiles is not None else (5 if planner == "policy" else 1)
     opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
                         width_mm=width_mm, seed=seed)
