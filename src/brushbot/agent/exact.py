@@ -6,7 +6,7 @@ a few pixels of length). Scoring those exactly — the renderer's own coverage o
 canvas, with the colour the stroke will be painted in — is cheap enough because all variants of
 a pick lie close to each other: only the pixels near them are read
 (:func:`~brushbot.render.straight.scan_pixels`), the coverage of each variant there, then every
-sum the gain needs as two batched matrix products.
+sum the gain needs from one batched matrix product.
 """
 
 from __future__ import annotations
