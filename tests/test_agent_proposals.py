@@ -443,3 +443,26 @@ def test_a_neutral_head_is_skipped_at_paint_time_with_the_same_strokes():
     assert actor.head_acts()
     with torch.no_grad():
         assert not torch.allclose(actor(obs), skipped)
+
+
+def test_a_neutral_fine_map_paints_the_same_without_refreshing_its_observation(monkeypatch):
+    """A refined actor with no learned map features and a neutral head reads only the painting's
+    full-resolution features, so the rollout skips refreshing its observation: the same strokes
+    as when it is refreshed every bundle."""
+    from brushbot.agent.observation import EnvSpec
+    from brushbot.agent.rollout import rollout
+
+    torch.manual_seed(0)
+    spec = EnvSpec(use_mask=True, max_steps=6)
+    actor = Actor(5, 16, 64, spec.actor_channels, direction="refined", map_features=0)
+    y, mask = torch.rand(2, 3, 128, 128), torch.rand(2, 1, 128, 128)
+    with torch.no_grad():
+        assert not actor.reads_observation(object())
+        skipped, _, canvas = rollout(actor, y, spec, masks=mask, exact_from=10)
+    monkeypatch.setattr(Actor, "reads_observation", lambda self, painting: True)
+    refreshed, _, again = rollout(actor, y, spec, masks=mask, exact_from=10)
+    assert torch.equal(skipped, refreshed) and torch.equal(canvas, again)
+    torch.nn.init.normal_(actor.head[2].weight, std=0.1)
+    with torch.no_grad():
+        monkeypatch.undo()
+        assert actor.reads_observation(object())  # a head that acts sees the observation

@@ -198,6 +198,13 @@ class Actor(nn.Module):
         out = self.head[2]
         return bool(out.weight.any() or out.bias.any())
 
+    def reads_observation(self, painting: CanvasFeatures | None) -> bool:
+        """Whether :meth:`forward` reads the observation's pixels: not a fine map with no learned
+        features, given a painting's full-resolution features, and a neutral head at paint time
+        (then a rollout need not refresh the observation: the same strokes, less work)."""
+        return not (self.direction == "refined" and painting is not None and not self.propose.features
+                    and not torch.is_grad_enabled() and not self.head_acts())
+
     def error_map(self, obs: torch.Tensor) -> torch.Tensor:
         err = (obs[:, 0:3] - obs[:, 3:6]).abs().mean(1, keepdim=True)
         if self.in_ch > 9:
@@ -230,24 +237,27 @@ class Actor(nn.Module):
             raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
         extra: list[torch.Tensor] = []
         centre = None
+        # a neutral head's output is 0.5 whatever it sees: painting skips computing what it sees
+        neutral = self.direction in PROPOSING and not torch.is_grad_enabled() and not self.head_acts()
         if self.direction in PROPOSING:
             phi = self.propose.pixel_features(obs, painting)
             gains = self.propose.rate(phi).detach()
             cells, bins = select_proposals(gains, k, explore=explore, generator=generator, max_length=self.max_length)
             base_turn, base_length = bin_turn_length(bins)
-            extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(obs.dtype)]
+            if not neutral:
+                extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(obs.dtype)]
             if self.direction == "refined":
                 centre, fine_turn, base_length = self.propose.refine(phi, cells, bins, painting)
-                shift = (centre - cell_centres(g, str(obs.device))[cells]) * g
-                twist = torch.remainder(fine_turn - base_turn + 0.5, 1.0) - 0.5  # a turn fraction
-                extra.append(torch.cat([shift, twist * (2 * ANGLES), base_length], -1))
+                if not neutral:
+                    shift = (centre - cell_centres(g, str(obs.device))[cells]) * g
+                    twist = torch.remainder(fine_turn - base_turn + 0.5, 1.0) - 0.5  # a turn fraction
+                    extra.append(torch.cat([shift, twist * (2 * ANGLES), base_length], -1))
                 base_turn = fine_turn
         else:
             s = self.sharpness if sharpness is None else sharpness
             cells = select_cells(self.error_map(obs), k, generator=generator, sharpness=s)
         h1, _, h2 = self.head
-        if self.direction in PROPOSING and not torch.is_grad_enabled() and not self.head_acts():
-            # a neutral head's output is 0.5 whatever it sees: painting skips computing what it sees
+        if neutral:
             logits = obs.new_zeros(b, k, 6)
         else:
             feat, ctx = self._features(obs.contiguous(memory_format=torch.channels_last))  # channels-last: faster

@@ -141,6 +141,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
         explore = later_ways.to(targets.dtype)[:, None] * SAMPLE_EXPLORE
     painting = CanvasFeatures(ys, ms, spec.obs_size) if actor.direction == "refined" else None
     obs = None
+    reads = actor.reads_observation(painting)
     done = 0
     for t, size in enumerate(sizes):
         step = min(done // k, spec.max_steps - 1)
@@ -148,7 +149,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
         if obs is None:  # built once, in the actor's memory layout, then refreshed in place
             step0 = torch.full((len(ys),), step, device=targets.device)
             obs = observe(now, ys, step0, spec, static=static).contiguous(memory_format=torch.channels_last)
-        else:
+        elif reads:
             refresh(obs, now, step, spec)
         if painting is not None:
             painting.update(now)
