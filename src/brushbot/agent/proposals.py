@@ -371,9 +371,6 @@ FINE_LENGTHS = (-0.06, 0.0, 0.06)
 #: from stroke 50): MSE at 200 strokes 0.00284 → 0.00267; 27 of the 81 gained a little more
 #: (16 faces: 0.00248 → 0.00242) at three times the cost.
 EXACT_CANDIDATES = 9
-#: Samples a line when the closed form only preselects the variants the exact round scores
-#: (32 faces/val, cm-l1, MSE at 200 strokes: 16 → 0.00266, 8 → 0.00267, 4 → 0.00270).
-EXACT_PRESELECT_SAMPLES = 8
 #: Features of a fine map are box-blurred over this many pixels of the 64² observation: the
 #: brush's width (0.05 of the canvas, 3.2 px there). Measured: no blur 0.0082, 3 px 0.0053
 #: (MSE, 8 faces, no local round, round ends not counted).
@@ -577,9 +574,8 @@ class ProposalMap(nn.Module):
         phi = torch.cat([phi[:, -CLOSED_FORM:], torch.ones_like(phi[:, :1])], 1)
         pick = torch.cat([cell_centres(self.grid, dev)[cells], _bin_table(dev)[bins]], -1)  # (B, k, 4)
         best = self._best_nested(phi, pick, coarse)
-        exact = painting is not None and painting.exact and painting.canvas is not None
-        var, gain = self._rate_variants(phi, best, fine, EXACT_PRESELECT_SAMPLES if exact else LINE_SAMPLES)
-        if exact:
+        var, gain = self._rate_variants(phi, best, fine)
+        if painting is not None and painting.exact and painting.canvas is not None:
             top = gain.topk(min(EXACT_CANDIDATES, gain.shape[-1]), -1).indices  # (B, k, m)
             cand = var.gather(2, top[..., None].expand(*top.shape, 4))
             best = self._best_exact(cand, painting)
@@ -604,16 +600,16 @@ class ProposalMap(nn.Module):
         won = var.gather(2, line[..., None, None].expand(b, k, 1, 3))[:, :, 0]
         return torch.cat([won, lengths[length][..., None]], -1)
 
-    def _rate_variants(self, phi: torch.Tensor, base: torch.Tensor, table: torch.Tensor,
-                       samples: int = LINE_SAMPLES) -> tuple[torch.Tensor, torch.Tensor]:
+    def _rate_variants(self, phi: torch.Tensor, base: torch.Tensor, table: torch.Tensor
+                       ) -> tuple[torch.Tensor, torch.Tensor]:
         """``base + table`` (strokes ``(B, k, 4)``: middle, turn, length fraction), as strokes
-        ``(B, k, n, 4)``, and their closed-form ratings ``(B, k, n)`` from ``samples`` points a line."""
+        ``(B, k, n, 4)``, and their closed-form ratings ``(B, k, n)``."""
         b, k, _ = base.shape
         n = table.shape[0]
         var = (base[:, :, None] + table).view(b, k * n, 4)
         var[..., 3].clamp_(MIN_CHORD, 1.0)
         chord = var[..., 3:] * self.max_length
-        means = line_means(phi, var[..., :2], var[..., 2:3], chord + self.local_extend, samples)  # round ends too
+        means = line_means(phi, var[..., :2], var[..., 2:3], chord + self.local_extend)  # over the round ends too
         gain = closed_form_gain(means[..., :-1], means[..., -1]) * stroke_area_units(chord[..., 0], self.brush_width,
                                                                                     self.fine)
         return var.view(b, k, n, 4), gain.view(b, k, n)
