@@ -5,7 +5,8 @@
   end, start-up included (measured as a subprocess).
 
 Run: `python benchmarks/bench_policy.py [--policy cm-l1] [--late-bundle 20 5 --rounds 3]`
-(``--late-bundle 5``: the trained bundle size throughout, as before session 7).
+(``--late-bundle 5``: the trained bundle size from stroke 80 on; the middle bundles of 10 from
+stroke 30 stay as `brushbot paint` has them).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def main() -> None:
     ap.add_argument("--policy", default="cm-l1")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--late-bundle", type=int, nargs="+", default=[LATE_BUNDLE],
-                    help="strokes per bundle after the first half of the horizon; several values are "
+                    help="strokes per bundle late in the horizon (from stroke 80 of 200); several values are "
                          "measured in alternation (the machine's timing drifts)")
     ap.add_argument("--rounds", type=int, default=1, help="end-to-end paints per value, alternated")
     args = ap.parse_args()
