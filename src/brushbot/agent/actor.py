@@ -198,12 +198,17 @@ class Actor(nn.Module):
         out = self.head[2]
         return bool(out.weight.any() or out.bias.any())
 
+    def _neutral_now(self) -> bool:
+        """Whether the head is skipped: a proposing actor's neutral head, painting (no
+        gradients), outputs 0.5 whatever it sees."""
+        return self.direction in PROPOSING and not torch.is_grad_enabled() and not self.head_acts()
+
     def reads_observation(self, painting: CanvasFeatures | None) -> bool:
         """Whether :meth:`forward` reads the observation's pixels: not a fine map with no learned
         features, given a painting's full-resolution features, and a neutral head at paint time
         (then a rollout need not refresh the observation: the same strokes, less work)."""
         return not (self.direction == "refined" and painting is not None and not self.propose.features
-                    and not torch.is_grad_enabled() and not self.head_acts())
+                    and self._neutral_now())
 
     def error_map(self, obs: torch.Tensor) -> torch.Tensor:
         err = (obs[:, 0:3] - obs[:, 3:6]).abs().mean(1, keepdim=True)
@@ -237,8 +242,7 @@ class Actor(nn.Module):
             raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
         extra: list[torch.Tensor] = []
         centre = None
-        # a neutral head's output is 0.5 whatever it sees: painting skips computing what it sees
-        neutral = self.direction in PROPOSING and not torch.is_grad_enabled() and not self.head_acts()
+        neutral = self._neutral_now()  # then painting skips computing what the head would see
         if self.direction in PROPOSING:
             phi = self.propose.pixel_features(obs, painting)
             gains = self.propose.rate(phi).detach()

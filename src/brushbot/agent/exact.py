@@ -60,7 +60,7 @@ def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset:
     we, wo = wt * (o - y), wt * o
     feats = torch.cat([y, torch.ones_like(wt), we, (we * o).sum(1, keepdim=True),
                        wt, wo, (wo * o).sum(1, keepdim=True)], 1)  # (1, 13, k, n)
-    both = capsule_coverage(px, py, start, end, radius_px, squares=True)  # (1, k, 2m, n): α², then α
+    both = capsule_coverage(px, py, start, end, radius_px)  # (1, k, 2m, n): α², then α
     sums = both @ feats.permute(0, 2, 3, 1)  # (1, k, 2m, 13)
     s1, s2 = sums[:, :, m:, :8], sums[:, :, :m, 8:]
     colour = (s1[..., 0:3] / s1[..., 3:4].clamp_min(1e-6)).clamp(0.0, 1.0)  # (1, k, m, 3)

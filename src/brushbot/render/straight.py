@@ -62,13 +62,13 @@ def scan_pixels(start: torch.Tensor, end: torch.Tensor, radius_px: float, height
 
 
 def capsule_coverage(px: torch.Tensor, py: torch.Tensor, start: torch.Tensor, end: torch.Tensor,
-                     radius_px: float, squares: bool = False) -> torch.Tensor:
-    """The renderer's coverage ``(B, k, m, n)`` of ``m`` capsules ``start``–``end`` ``(B, k, m, 2)``
-    at pixel centres ``px``, ``py`` ``(B, k, 1, n)``: each pixel's coordinates along and across
-    every stroke by one matrix product, then the distance to the stroke from the across part
-    and what lies past an end. (The renderer's ``sqrt(d² + 1e-6)`` differs by under 1e-6 px
-    where it matters, at the edge.) With ``squares``, ``(B, k, 2m, n)``: the squared coverage,
-    then the coverage, in one block (what one matrix product of sums over the pixels wants)."""
+                     radius_px: float) -> torch.Tensor:
+    """The renderer's coverage α of ``m`` capsules ``start``–``end`` ``(B, k, m, 2)`` at pixel
+    centres ``px``, ``py`` ``(B, k, 1, n)``, with its square, as one block ``(B, k, 2m, n)``: α²,
+    then α (what one matrix product of sums over the pixels wants). Each pixel's coordinates
+    along and across every stroke come from one matrix product, then the distance to the stroke
+    from the across part and what lies past an end. (The renderer's ``sqrt(d² + 1e-6)`` differs
+    by under 1e-6 px where it matters, at the edge.)"""
     m = start.shape[2]
     mid = (start + end) / 2.0
     chord = end - start
@@ -84,9 +84,7 @@ def capsule_coverage(px: torch.Tensor, py: torch.Tensor, start: torch.Tensor, en
     past = st[:, :, :m].abs_().sub_(length / 2.0).clamp_(min=0.0)
     cover = st[:, :, m:]
     cover.square_().addcmul_(past, past).sqrt_().neg_().add_(radius_px + 0.5).clamp_(0.0, 1.0)
-    if not squares:
-        return cover
-    torch.mul(cover, cover, out=st[:, :, :m])
+    torch.mul(cover, cover, out=st[:, :, :m])  # the along block, no longer needed, takes α²
     return st
 
 
