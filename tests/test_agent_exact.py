@@ -118,3 +118,45 @@ def test_picks_scored_in_groups_of_similar_length_score_alike(monkeypatch):
     together = straight_gains(canvas, target, weight, start, end, radius)
     assert torch.allclose(grouped, together, rtol=1e-4, atol=1e-3)
     assert grouped.shape == (3, 24, 4) and not torch.equal(grouped[0], grouped[1])
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 8), st.integers(1, 4), st.booleans())
+def test_strokes_painted_from_their_scores_are_those_the_compositor_paints(seed, k, m, grouped):
+    """One stroke of each pick painted from what scoring measured (its pixels, coverage and colour;
+    `paint_pixels`) gives the canvas the compositor paints from the strokes' control points, in
+    order (crowded picks share pixels), in scored groups or not."""
+    import brushbot.agent.exact as exact
+    from brushbot.render.straight import paint_pixels
+
+    torch.manual_seed(seed)
+    canvas, target, weight = torch.rand(2, 3, SIZE, SIZE), torch.rand(2, 3, SIZE, SIZE), torch.ones(2, 1, SIZE, SIZE)
+    start, end = _variants(seed, k, m, 0.08)
+    start, end = torch.cat([start, start.flip(1)]), torch.cat([end, end.flip(1)])
+    choice = torch.randint(0, m, (2, k))
+    old = exact.GROUP_PICKS, exact.GROUPS
+    exact.GROUP_PICKS, exact.GROUPS = (2, 3) if grouped else old
+    try:
+        _, scored = straight_gains(canvas, target, weight, start, end, Brush().radius * SIZE, keep=True)
+    finally:
+        exact.GROUP_PICKS, exact.GROUPS = old
+    pick = choice[..., None, None].expand(2, k, 1, 2)
+    a, e = start.gather(2, pick)[:, :, 0] / SIZE, end.gather(2, pick)[:, :, 0] / SIZE
+    want, want_rgb = composite_fitted(canvas, torch.stack([a, (a + e) / 2, e], 2), target, Brush())
+    pixel, alpha, colour = scored.chosen(choice)
+    assert torch.allclose(colour, want_rgb, atol=1e-5)
+    assert torch.allclose(paint_pixels(canvas, pixel, alpha, colour), want, atol=1e-5)
+
+
+def test_chosen_strokes_paint_only_the_control_points_they_are():
+    from brushbot.agent.exact import ChosenStrokes
+
+    start, end = torch.rand(2, 3, 2), torch.rand(2, 3, 2)
+    pixels = torch.zeros(2, 3, 4, dtype=torch.long)
+    chosen = ChosenStrokes(start, end, pixels, torch.zeros(2, 3, 4), torch.zeros(2, 3, 3))
+    ctrl = torch.stack([start, (start + end) / 2, end], 2)
+    assert chosen.paints(ctrl) and chosen.paints(ctrl + 1e-6)
+    assert not chosen.paints(ctrl + torch.tensor([0.0, 0.01]))  # moved: painted anew
+    bent = ctrl.clone()
+    bent[:, :, 1] += 0.01
+    assert not chosen.paints(bent) and not chosen.paints(ctrl[:, :2])

@@ -466,3 +466,20 @@ def test_a_neutral_fine_map_paints_the_same_without_refreshing_its_observation(m
     with torch.no_grad():
         monkeypatch.undo()
         assert actor.reads_observation(object())  # a head that acts sees the observation
+
+
+def test_a_paintings_gain_map_reads_only_its_error_anew():
+    """Rating a painting's features keeps the target's part of every line's gain from bundle to
+    bundle: the same map as rating all nine channels, on two canvases of one painting."""
+    from brushbot.agent.proposals import CanvasFeatures, ProposalMap
+
+    torch.manual_seed(9)
+    target, mask = torch.rand(2, 3, 128, 128), torch.rand(2, 1, 128, 128)
+    fine = ProposalMap(10, 16, 0.5, features=0, fine=True)
+    painting = CanvasFeatures(target, mask, 64)
+    for canvas in (torch.ones(2, 3, 128, 128), torch.rand(2, 3, 128, 128)):
+        phi = painting.update(canvas)
+        assert torch.allclose(fine.rate(phi, painting), fine.rate(phi.clone()), rtol=1e-5, atol=1e-4)
+    one = CanvasFeatures(target[1:], mask[1:], 64)
+    phi = one.update(canvas[1:])
+    assert torch.allclose(fine.rate(phi, one), fine.rate(phi.clone()), rtol=1e-5, atol=1e-4)

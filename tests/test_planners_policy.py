@@ -48,13 +48,16 @@ def test_the_seed_decides_the_painting():
     assert not torch.equal(s1, s2)
 
 
-def test_the_plan_is_exactly_what_was_painted():
+@pytest.mark.parametrize("policy", ["l2", "cm-l1"])
+def test_the_plan_is_exactly_what_was_painted(policy):
     """Asked for a count that no bundle size divides, past the point where bundles grow, the
-    planner paints exactly that many strokes, and its canvas is its strokes rendered afresh."""
+    planner paints exactly that many strokes, and its canvas is its strokes rendered afresh —
+    also where the exact round's own coverage painted them (cm-l1's neutral head keeps its
+    strokes; l2's trained head moves them)."""
     from brushbot.render.raster import blank, composite
 
     target = example()
-    plan = PolicyPlanner.from_name("l2").plan(target, 133, Brush())
+    plan = PolicyPlanner.from_name(policy).plan(target, 133, Brush())
     assert plan.ctrl.shape == (1, 133, 3, 2)
     again = composite(blank(1, 64, 64), plan.ctrl, plan.rgb, Brush())
     assert float((again - plan.canvas).abs().max()) < 1e-4

@@ -245,7 +245,7 @@ class Actor(nn.Module):
         neutral = self._neutral_now()  # then painting skips computing what the head would see
         if self.direction in PROPOSING:
             phi = self.propose.pixel_features(obs, painting)
-            gains = self.propose.rate(phi).detach()
+            gains = self.propose.rate(phi, painting).detach()
             cells, bins = select_proposals(gains, k, explore=explore, generator=generator, max_length=self.max_length)
             base_turn, base_length = bin_turn_length(bins)
             if not neutral:

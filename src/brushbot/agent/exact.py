@@ -11,6 +11,8 @@ sum the gain needs from one batched matrix product.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 
 from brushbot.render.straight import capsule_coverage, scan_pixels
@@ -23,13 +25,66 @@ GROUP_PICKS = 32
 GROUPS = 4
 
 
+@dataclass
+class Scored:
+    """What scoring the strokes of every pick found, to paint one of each with: per group of
+    picks (their numbers, None for all), the pixels read ``(K, n)`` (flat, in their painting),
+    every stroke's coverage there ``(K, m, n)`` and its colour ``(K, m, 3)``."""
+
+    parts: list[tuple[torch.Tensor | None, torch.Tensor, torch.Tensor, torch.Tensor]]
+
+    def chosen(self, choice: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The pixels ``(B, k, n)``, coverage ``(B, k, n)`` and colour ``(B, k, 3)`` of one stroke of
+        each pick, its number in ``choice`` ``(B, k)``; a group's spare pixels (where another's
+        picks read more) are pixel 0 with no coverage."""
+        b, k = choice.shape
+        flat = choice.reshape(-1)
+        if len(self.parts) == 1:
+            _, pixel, alpha, colour = self.parts[0]
+            rows = torch.arange(b * k, device=choice.device)
+            return pixel.view(b, k, -1), alpha[rows, flat].view(b, k, -1), colour[rows, flat].view(b, k, 3)
+        n = max(part[1].shape[-1] for part in self.parts)
+        pixel = flat.new_zeros(b * k, n)
+        alpha = self.parts[0][2].new_zeros(b * k, n)
+        colour = self.parts[0][3].new_empty(b * k, 3)
+        for picks, pix, cov, col in self.parts:
+            rows = torch.arange(len(picks), device=choice.device)
+            pixel[picks, :pix.shape[-1]] = pix
+            alpha[picks, :pix.shape[-1]] = cov[rows, flat[picks]]
+            colour[picks] = col[rows, flat[picks]]
+        return pixel.view(b, k, n), alpha.view(b, k, n), colour.view(b, k, 3)
+
+
+@dataclass
+class ChosenStrokes:
+    """The stroke an exact round chose for each pick, ``start``, ``end`` ``(B, k, 2)`` (canvas
+    units), with what painting it needs: its pixels, coverage there ``(B, k, n)`` and colour
+    ``(B, k, 3)`` (:func:`~brushbot.render.straight.paint_pixels`)."""
+
+    start: torch.Tensor
+    end: torch.Tensor
+    pixel: torch.Tensor
+    alpha: torch.Tensor
+    colour: torch.Tensor
+
+    def paints(self, ctrl: torch.Tensor, tol: float = 1e-5) -> bool:
+        """Whether control points ``ctrl`` ``(B, k, 3, 2)`` (canvas units) are these strokes, to
+        ``tol``: a head that refines the chosen strokes moves them, and they are measured anew."""
+        if ctrl.shape[:2] != self.start.shape[:2]:
+            return False
+        ends = torch.stack([self.start, (self.start + self.end) / 2.0, self.end], 2)
+        return bool(((ctrl - ends).abs() <= tol).all())
+
+
 def straight_gains(canvas: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, start: torch.Tensor,
-                   end: torch.Tensor, radius_px: float) -> torch.Tensor:
+                   end: torch.Tensor, radius_px: float,
+                   keep: bool = False) -> torch.Tensor | tuple[torch.Tensor, Scored]:
     """Weighted L2 gains ``(B, k, m)`` of painting, alone on ``canvas`` ``(B, 3, H, W)``, each of
     ``m`` straight strokes per pick ``start``–``end`` ``(B, k, m, 2)`` (pixels), in the colour
     :func:`~brushbot.render.fitted.composite_fitted` gives it (the mean target under its
     coverage): Σ w·((canvas − target)² − (painted − target)²) over pixels and channels, with
-    ``weight`` ``(B, 1, H, W)``."""
+    ``weight`` ``(B, 1, H, W)``. With ``keep``, also what was found to paint them with
+    (:class:`Scored`)."""
     b, _, h, w = canvas.shape
     k, m = start.shape[1:3]
     # every pick of the batch in one row, reading its own painting's pixels
@@ -39,18 +94,22 @@ def straight_gains(canvas: torch.Tensor, target: torch.Tensor, weight: torch.Ten
     start, end = start.reshape(1, b * k, m, 2), end.reshape(1, b * k, m, 2)
     groups = min(GROUPS, b * k // GROUP_PICKS)
     if groups < 2:
-        return _gains(planes, start, end, offset, radius_px, h, w).view(b, k, m)
+        gains, found = _gains(planes, start, end, offset, radius_px, h, w)
+        return (gains.view(b, k, m), Scored([(None, *found)])) if keep else gains.view(b, k, m)
     extent = (torch.maximum(start, end).amax(2) - torch.minimum(start, end).amin(2)).amax(-1)[0]  # (B·k,)
     gains = start.new_empty(b * k, m)
+    parts = []
     for part in extent.argsort().chunk(groups):
-        gains[part] = _gains(planes, start[:, part], end[:, part], offset[part], radius_px, h, w)[0]
-    return gains.view(b, k, m)
+        gains[part], found = _gains(planes, start[:, part], end[:, part], offset[part], radius_px, h, w)
+        parts.append((part, *found))
+    return (gains.view(b, k, m), Scored(parts)) if keep else gains.view(b, k, m)
 
 
 def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset: torch.Tensor, radius_px: float,
-           h: int, w: int) -> torch.Tensor:
-    """:func:`straight_gains` of picks ``(1, K, m, 2)`` whose paintings' pixels start at ``offset``
-    ``(K,)`` in ``planes`` ``(1, 7, ·)`` (canvas, target, weight)."""
+           h: int, w: int) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
+    """:func:`straight_gains` ``(K, m)`` of picks ``(1, K, m, 2)`` whose paintings' pixels start at
+    ``offset`` ``(K,)`` in ``planes`` ``(1, 7, ·)`` (canvas, target, weight), and the pixels
+    ``(K, n)``, coverage ``(K, m, n)`` and colours ``(K, m, 3)`` behind them."""
     k, m = start.shape[1:3]
     flat, px, py = scan_pixels(start, end, radius_px, h, w)
     n = flat.shape[-1]
@@ -67,4 +126,4 @@ def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset:
     # Σ w[e² − (e + α(c − o))²] = −Σ w[2αe(c − o) + α²(c − o)²], expanded in the sums above
     lin = 2.0 * ((colour * s1[..., 4:7]).sum(-1) - s1[..., 7])
     quad = (colour * colour).sum(-1) * s2[..., 0] - 2.0 * (colour * s2[..., 1:4]).sum(-1) + s2[..., 4]
-    return -(lin + quad)
+    return -(lin + quad)[0], (flat[0], both[0, :, m:], colour[0])

@@ -50,7 +50,7 @@ from torch import nn
 
 from brushbot.agent.actions import chord_on_paper
 from brushbot.agent.cells import cell_centres
-from brushbot.agent.exact import straight_gains
+from brushbot.agent.exact import ChosenStrokes, straight_gains
 from brushbot.agent.resample import downsample
 from brushbot.render.cache import cached_tensors
 
@@ -306,7 +306,13 @@ class CanvasFeatures:
         self.band = _box_blur(size, str(target.device))
         self.static = self._blur(target_sums(target, w))
         self.phi: torch.Tensor | None = None
+        self.error: torch.Tensor | None = None
         self.canvas: torch.Tensor | None = None
+        #: the strokes the last exact round chose, with their coverage, to paint them by
+        #: (:class:`~brushbot.agent.exact.ChosenStrokes`); None once the canvas changes
+        self.chosen: ChosenStrokes | None = None
+        #: the target's part of a map's closed-form gains, per line geometry (:meth:`ProposalMap.rate`)
+        self.static_gains: dict[tuple, torch.Tensor] = {}
         #: whether the fine round scores its best-rated variants exactly on the canvas
         #: (:func:`~brushbot.agent.exact.straight_gains`); a paint-time setting the rollout sets
         self.exact = False
@@ -317,8 +323,10 @@ class CanvasFeatures:
     def update(self, canvas: torch.Tensor) -> torch.Tensor:
         """The features ``(B, CLOSED_FORM, size, size)`` for the canvases ``(B, 3, H, W)`` now."""
         e2 = (canvas - self.target).pow(2).sum(1, keepdim=True).mul_(self.weight)
-        self.phi = torch.cat([self._blur(e2), self.static], 1)
+        self.error = self._blur(e2)
+        self.phi = torch.cat([self.error, self.static], 1)
         self.canvas = canvas
+        self.chosen = None
         return self.phi
 
 
@@ -543,20 +551,42 @@ class ProposalMap(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.rate(self.pixel_features(obs))
 
-    def rate(self, phi: torch.Tensor) -> torch.Tensor:
-        """The gain map ``(B, BINS, g, g)`` from :meth:`pixel_features`."""
+    def rate(self, phi: torch.Tensor, painting: CanvasFeatures | None = None) -> torch.Tensor:
+        """The gain map ``(B, BINS, g, g)`` from :meth:`pixel_features` (of ``painting``, if
+        given: then only the error channel's line means are computed anew)."""
         b, c, size, _ = phi.shape
         g = self.grid
         lines = line_mean_matrix(g, self.max_length, size, str(phi.device))
+        units = (self.area_units * self.prior_scale)[:, None]
+        if painting is not None and phi is painting.phi and not self.features:
+            return (self._painting_gain(painting, lines, size) * units).permute(2, 1, 0).reshape(b, BINS, g, g)
         # bin = angle · nL + length; the dense side contiguous (the product on a transposed view
         # measured 0.45 against 0.42 ms for 10 channels)
         means = (lines @ phi.reshape(b * c, size * size).t().contiguous()).view(g * g, BINS, b, c)
         inside = line_inside(g, self.max_length, size, str(phi.device))[..., None]  # (g², BINS, 1)
-        gain = closed_form_gain(means[..., -CLOSED_FORM:], inside) * (self.area_units * self.prior_scale)[:, None]
+        gain = closed_form_gain(means[..., -CLOSED_FORM:], inside) * units
         if self.features:
             h = F.leaky_relu(self.mix(torch.cat([means, means * means], -1)) + self.bin_bias[:, None], 0.2)
             gain = gain + self.out(h)[..., 0] * self.length[:, None]  # (g², BINS, B)
         return gain.permute(2, 1, 0).reshape(b, BINS, g, g)
+
+    def _painting_gain(self, painting: CanvasFeatures, lines: torch.Tensor, size: int) -> torch.Tensor:
+        """:func:`closed_form_gain` per pixel of every line ``(g², BINS, B)`` for a painting's
+        features. A gain is its error channel's line mean plus terms of the target alone, which
+        a painting's lines keep from stroke to stroke: those are computed once, and each bundle
+        reads one channel instead of nine (measured: 0.9 → 0.3 ms a bundle at 64², batch 1)."""
+        b = painting.target.shape[0]
+        key = (self.grid, self.max_length, size)
+        static = painting.static_gains.get(key)
+        if static is None:
+            target = painting.static.reshape(b * (CLOSED_FORM - 1), size * size).t().contiguous()
+            means = (lines @ target).view(-1, BINS, b, CLOSED_FORM - 1)
+            inside = line_inside(self.grid, self.max_length, size, str(target.device))[..., None]
+            static = painting.static_gains[key] = closed_form_gain(F.pad(means, (1, 0)), inside)
+        error = painting.error.reshape(b, size * size)
+        # one painting: a matrix-vector product, measured 0.13–0.2 against 0.23–0.33 ms
+        error = torch.mv(lines, error[0]) if b == 1 else lines @ error.t().contiguous()
+        return error.view(-1, BINS, b).add_(static)
 
     @torch.no_grad()
     def refine(self, phi: torch.Tensor, cells: torch.Tensor, bins: torch.Tensor,
@@ -622,9 +652,14 @@ class ProposalMap(nn.Module):
         size = painting.target.shape[-1]
         unit = _direction(cand[..., 2:3])
         start, chord = chord_on_paper(cand[..., :2].clamp(0.0, 1.0), unit, cand[..., 3:] * (self.max_length / 2))
-        gain = straight_gains(painting.canvas, painting.target, painting.weight, start * size,
-                              torch.addcmul(start, chord, unit) * size, self.brush_width / 2 * size)
-        return cand.gather(2, gain.argmax(-1)[..., None, None].expand(b, k, 1, 4))[:, :, 0]
+        end = torch.addcmul(start, chord, unit)
+        gain, scored = straight_gains(painting.canvas, painting.target, painting.weight, start * size, end * size,
+                                      self.brush_width / 2 * size, keep=True)
+        choice = gain.argmax(-1)  # (B, k)
+        pick = choice[..., None, None].expand(b, k, 1, 2)
+        painting.chosen = ChosenStrokes(start.gather(2, pick)[:, :, 0], end.gather(2, pick)[:, :, 0],
+                                        *scored.chosen(choice))
+        return cand.gather(2, choice[..., None, None].expand(b, k, 1, 4))[:, :, 0]
 
     def learns(self) -> bool:
         """Whether the learned correction can be non-zero (it starts at exactly zero)."""

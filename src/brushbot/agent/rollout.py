@@ -11,6 +11,7 @@ from brushbot.agent.proposals import CanvasFeatures
 from brushbot.objectives.losses import image_loss
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank
+from brushbot.render.straight import paint_pixels
 
 #: Cell-choice sharpness for the second half of the trained horizon, for policies that observe
 #: the content mask. Their error map is mask-weighted, and with the trained sharpness (2) the
@@ -160,7 +161,11 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
                        painting=painting)
         done += size
         ctrl = decode(action, spec.brush)
-        canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)
+        chosen = None if painting is None else painting.chosen
+        if chosen is not None and chosen.paints(ctrl):  # painted from the exact round's coverage
+            canvas, rgb = paint_pixels(now, chosen.pixel, chosen.alpha, chosen.colour), chosen.colour
+        else:
+            canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)
         if many:
             best = image_loss(select_loss, canvas, ys, ms).view(b, samples).argmin(1)
             keep = pick * samples + best

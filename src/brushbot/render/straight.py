@@ -92,3 +92,26 @@ def is_straight(ctrl: torch.Tensor, tol: float = 1e-6) -> bool:
     """Whether every quadratic Bézier of ``ctrl`` ``(…, 3, 2)`` (any units) has its middle point
     halfway between its ends, within ``tol``: then it is its chord."""
     return bool(((ctrl[..., 1, :] - (ctrl[..., 0, :] + ctrl[..., 2, :]) / 2.0).abs() <= tol).all())
+
+
+def paint_pixels(canvas: torch.Tensor, pixel: torch.Tensor, alpha: torch.Tensor, colour: torch.Tensor) -> torch.Tensor:
+    """Paint strokes given by their coverage ``alpha`` at flat pixels ``pixel`` ``(B, k, n)`` (each
+    pixel once per stroke; pixels with no coverage may repeat) in ``colour`` ``(B, k, 3)``, in
+    order, onto a copy of ``canvas`` ``(B, 3, H, W)`` — as the renderer composites them, without
+    measuring their coverage again (``agent/exact.py`` already has it). A stroke that inks no
+    pixel another one does is painted alike in any order, so those are all added at once; the
+    others one after another."""
+    b, _, h, w = canvas.shape
+    k, n = alpha.shape[1:]
+    out = canvas.reshape(b, 3, h * w).clone()
+    flat = pixel.reshape(b, k * n)
+    inked = alpha > 0
+    covered = alpha.new_zeros(b, h * w).scatter_add_(1, flat, inked.view(b, k * n).to(alpha.dtype))
+    shared = (covered.gather(1, flat).view(b, k, n) > 1).logical_and_(inked).any(-1)  # (B, k)
+    index = flat[:, None].expand(b, 3, k * n)
+    change = out.gather(2, index).view(b, 3, k, n).neg_().add_(colour.transpose(1, 2)[..., None])
+    out.scatter_add_(2, index, change.mul_((alpha * shared.logical_not()[..., None])[:, None]).view(b, 3, k * n))
+    for i, j in shared.nonzero().tolist():  # row-major: in each painting's stroke order
+        at = pixel[i, j].expand(3, n)
+        out[i].scatter_add_(1, at, (colour[i, j, :, None] - out[i].gather(1, at)).mul_(alpha[i, j]))
+    return out.view(b, 3, h, w)
