@@ -114,16 +114,17 @@ def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset:
     flat, px, py = scan_pixels(start, end, radius_px, h, w)
     n = flat.shape[-1]
     idx = (flat + offset[:, None]).view(1, 1, k * n)
-    o, y, wt = planes.gather(2, idx.expand(1, 7, k * n)).view(1, 7, k, n).split((3, 3, 1), 1)
-    # per pixel, what Σα·(…) (the first 8) and Σα²·(…) (the last 5) need (e = canvas − target, o = canvas)
+    o, y, wt = planes.gather(2, idx.expand(1, 7, k * n)).view(7, k, n).split((3, 3, 1), 0)
+    # per pixel, what Σα·(…) (8) and Σα²·(…) (5) need (e = canvas − target, o = canvas)
     we, wo = wt * (o - y), wt * o
-    feats = torch.cat([y, torch.ones_like(wt), we, (we * o).sum(1, keepdim=True),
-                       wt, wo, (wo * o).sum(1, keepdim=True)], 1)  # (1, 13, k, n)
-    both = capsule_coverage(px, py, start, end, radius_px)  # (1, k, 2m, n): α², then α
-    sums = both @ feats.permute(0, 2, 3, 1)  # (1, k, 2m, 13)
-    s1, s2 = sums[:, :, m:, :8], sums[:, :, :m, 8:]
-    colour = (s1[..., 0:3] / s1[..., 3:4].clamp_min(1e-6)).clamp(0.0, 1.0)  # (1, k, m, 3)
+    by_alpha = torch.cat([y, torch.ones_like(wt), we, (we * o).sum(0, keepdim=True)], 0)  # (8, k, n)
+    by_square = torch.cat([wt, wo, (wo * o).sum(0, keepdim=True)], 0)  # (5, k, n)
+    both = capsule_coverage(px, py, start, end, radius_px)[0]  # (k, 2m, n): α², then α
+    # each product on its own half (the two at once measured twice the time), pixel-major operands
+    s1 = torch.bmm(by_alpha.transpose(0, 1), both[:, m:].transpose(1, 2)).transpose(1, 2)  # (k, m, 8)
+    s2 = torch.bmm(by_square.transpose(0, 1), both[:, :m].transpose(1, 2)).transpose(1, 2)  # (k, m, 5)
+    colour = (s1[..., 0:3] / s1[..., 3:4].clamp_min(1e-6)).clamp(0.0, 1.0)  # (k, m, 3)
     # Σ w[e² − (e + α(c − o))²] = −Σ w[2αe(c − o) + α²(c − o)²], expanded in the sums above
     lin = 2.0 * ((colour * s1[..., 4:7]).sum(-1) - s1[..., 7])
     quad = (colour * colour).sum(-1) * s2[..., 0] - 2.0 * (colour * s2[..., 1:4]).sum(-1) + s2[..., 4]
-    return -(lin + quad)[0], (flat[0], both[0, :, m:], colour[0])
+    return -(lin + quad), (flat[0], both[:, m:], colour)
