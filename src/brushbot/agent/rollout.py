@@ -73,10 +73,14 @@ def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None, middle: i
     return sizes
 
 
-#: From this fraction of the trained horizon on (50 strokes for the bundled policies) a painting's
-#: fine round scores its best-rated variants exactly (``agent/exact.py``); before it the strokes
-#: are long and few, the closed form judges them well enough, and exact scores cost the most.
-EXACT_FROM = 0.25
+#: From this fraction of the trained horizon on a painting's fine round scores its best-rated
+#: variants exactly (``agent/exact.py``): from the first stroke. Until session 9 it started at a
+#: quarter (stroke 50), where exact scores of the long early strokes cost the most; since the
+#: chosen strokes are painted from the coverage the round measured, scoring the early bundles
+#: costs about what compositing them did, and paints them closer (64 faces/val, cm-l1, MSE at
+#: 30 / 50 / 100 / 200 strokes: 0.0934 / 0.0371 / 0.00659 / 0.00260 from stroke 50, 0.0891 /
+#: 0.0342 / 0.00631 / 0.00262 from stroke 0).
+EXACT_FROM = 0.0
 
 
 def exact_start(spec: EnvSpec) -> int:

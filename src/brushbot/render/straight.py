@@ -11,6 +11,7 @@ for the policy's bundles of 5–20 short strokes: 0.7–0.9 ms against 0.55–0.
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 
 from brushbot.render.cache import cached_tensors
@@ -34,27 +35,33 @@ def scan_pixels(start: torch.Tensor, end: torch.Tensor, radius_px: float, height
     pixels within the coverage radius plus the farthest any variant's end lies from the mean
     stroke's line (no point of a segment lies farther from a line than both its ends) — each
     pixel once, and no search over a square patch."""
-    reach = radius_px + 0.5  # coverage is 0 from r + ½ on
-    ref_a = start.mean(2, keepdim=True)  # (B, k, 1, 2)
-    d = end.mean(2, keepdim=True) - ref_a
-    ends = torch.cat([start, end], 2) - ref_a  # (B, k, 2m, 2) from the mean stroke's start
-    off = torch.addcmul(ends[..., 0] * d[..., 1], ends[..., 1], d[..., 0], value=-1.0).abs_().amax(2)
-    band = off / d[..., 0, :].norm(dim=-1).clamp_min(1e-3) + reach  # (B, k): distance from the line
-    steep = d[..., 0, 1].abs() > d[..., 0, 0].abs()  # (B, k): scan along y
-    du, dv = torch.where(steep[..., None], d[..., 0, :].flip(-1), d[..., 0, :]).unbind(-1)
-    a_uv = torch.where(steep[..., None], ref_a[..., 0, :].flip(-1), ref_a[..., 0, :])
-    along = torch.where(steep[..., None], ends[..., 1], ends[..., 0]) + a_uv[..., 0:1]  # (B, k, 2m): main axis
-    u0 = (along.amin(2) - reach).floor_()  # the first column's boundary
-    slope = dv / torch.where(du == 0, torch.ones_like(du), du)
-    half = band * slope.square().add_(1.0).sqrt_()  # the band's half height across the main axis
-    cols = int(float((along.amax(2) + reach - u0).amax())) + 1
-    rows = int(float(half.amax()) * 2) + 2
-    u = u0[..., None] + _centres(cols, start.dtype, str(start.device))  # (B, k, cols)
-    v_line = torch.addcmul(a_uv[..., 1:2], slope[..., None], u - a_uv[..., 0:1])
-    v = (v_line - half[..., None]).floor_()[..., None] + _centres(rows, start.dtype, str(start.device))
+    b, k = start.shape[:2]
+    reach = np.float32(radius_px + 0.5)  # coverage is 0 from r + ½ on
+    # each pick's scan geometry in numpy: a few dozen operations on a few numbers per pick, each a
+    # fraction of a torch operation's fixed cost (a painting's time goes to their count)
+    s, e = (t.detach().cpu().numpy().reshape(b * k, -1, 2) for t in (start, end))
+    ref = s.mean(1)  # (K, 2): the mean stroke's start
+    d = e.mean(1) - ref
+    ends = np.concatenate([s, e], 1) - ref[:, None]  # (K, 2m, 2) from the mean stroke's start
+    off = np.abs(ends[..., 0] * d[:, 1:] - ends[..., 1] * d[:, :1]).max(1)
+    band = off / np.maximum(np.hypot(d[:, 0], d[:, 1]), np.float32(1e-3)) + reach  # distance from the line
+    steep = np.abs(d[:, 1]) > np.abs(d[:, 0])  # scan along y
+    du, dv = np.where(steep, d[:, 1], d[:, 0]), np.where(steep, d[:, 0], d[:, 1])
+    au, av = np.where(steep, ref[:, 1], ref[:, 0]), np.where(steep, ref[:, 0], ref[:, 1])
+    along = np.where(steep[:, None], ends[..., 1], ends[..., 0]) + au[:, None]  # (K, 2m): main axis
+    u0 = np.floor(along.min(1) - reach)  # the first column's boundary
+    slope = dv / np.where(du == 0, np.float32(1.0), du)
+    half = band * np.sqrt(slope * slope + np.float32(1.0))  # the band's half height across the main axis
+    cols = int((along.max(1) + reach - u0).max()) + 1
+    rows = int(half.max() * 2) + 2
+    u = u0[:, None] + (np.arange(cols, dtype=np.float32) + np.float32(0.5))  # (K, cols): column centres
+    v = np.floor(av[:, None] + slope[:, None] * (u - au[:, None]) - half[:, None])  # each column's first row
+    u, v, steep = (torch.from_numpy(x).to(start.device) for x in (u, v, steep))
+    v = v[..., None] + _centres(rows, start.dtype, str(start.device))  # (K, cols, rows)
     u = u[..., None].expand_as(v)
-    px = torch.where(steep[..., None, None], v, u).flatten(2)  # (B, k, n)
-    py = torch.where(steep[..., None, None], u, v).flatten(2)
+    steep = steep.view(-1, 1, 1)
+    px = torch.where(steep, v, u).view(b, k, -1)  # (B, k, n)
+    py = torch.where(steep, u, v).view(b, k, -1)
     on = (px > 0) & (px < width) & (py > 0) & (py < height)
     flat = (py.long() * width).add_(px.long()).masked_fill_(~on, 0)
     off = ~on[:, :, None]
@@ -111,7 +118,11 @@ def paint_pixels(canvas: torch.Tensor, pixel: torch.Tensor, alpha: torch.Tensor,
     index = flat[:, None].expand(b, 3, k * n)
     change = out.gather(2, index).view(b, 3, k, n).neg_().add_(colour.transpose(1, 2)[..., None])
     out.scatter_add_(2, index, change.mul_((alpha * shared.logical_not()[..., None])[:, None]).view(b, 3, k * n))
-    for i, j in shared.nonzero().tolist():  # row-major: in each painting's stroke order
-        at = pixel[i, j].expand(3, n)
-        out[i].scatter_add_(1, at, (colour[i, j, :, None] - out[i].gather(1, at)).mul_(alpha[i, j]))
+    which, stroke = shared.nonzero().unbind(1)  # row-major: in each painting's stroke order
+    if len(which):
+        rows = out.unbind(0)
+        for i, at, a, c in zip(which.tolist(), pixel[which, stroke].unbind(0), alpha[which, stroke].unbind(0),
+                               colour[which, stroke, :, None].unbind(0), strict=True):
+            at = at.expand(3, n)
+            rows[i].scatter_add_(1, at, (c - rows[i].gather(1, at)).mul_(a))
     return out.view(b, 3, h, w)
