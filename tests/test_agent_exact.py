@@ -15,11 +15,12 @@ SIZE = 64
 
 def _variants(seed: int, k: int, m: int, spread: float) -> tuple[torch.Tensor, torch.Tensor]:
     """``k`` picks of ``m`` nearby straight strokes each, in pixels, on the canvas (some at its
-    border, some steep, some a dab)."""
+    border, some steep, some a dab), none longer than the brush's limit (half the canvas; the
+    compositor's patch holds no longer one) for a ``spread`` up to 0.08."""
     g = torch.Generator().manual_seed(seed)
     mid = torch.rand(1, k, 1, 2, generator=g) * 1.2 - 0.1
     theta = torch.rand(1, k, 1, 1, generator=g) * 6.3
-    half = torch.rand(1, k, 1, 1, generator=g) * 0.25 + 0.005
+    half = torch.rand(1, k, 1, 1, generator=g) * 0.175 + 0.005  # 2·0.18 + 2·√2·0.04 < 0.5
     unit = torch.cat([theta.cos(), theta.sin()], -1)
     jitter = (torch.rand(1, k, m, 2, 2, generator=g) - 0.5) * spread
     start = (mid - half * unit + jitter[..., 0, :]).clamp(0.0, 1.0) * SIZE
@@ -148,15 +149,32 @@ def test_strokes_painted_from_their_scores_are_those_the_compositor_paints(seed,
     assert torch.allclose(paint_pixels(canvas, pixel, alpha, colour), want, atol=1e-5)
 
 
-def test_chosen_strokes_paint_only_the_control_points_they_are():
-    from brushbot.agent.exact import ChosenStrokes
+def test_a_neutral_head_returns_the_exact_rounds_strokes_as_it_would_compute_them():
+    """At paint time a neutral head's strokes are the exact round's choice: the actor returns
+    them as actions at once, which decode to the control points the rollout paints, and to what
+    the head's own arithmetic gives (within float rounding)."""
+    from brushbot.agent.actions import decode
+    from brushbot.agent.actor import Actor
+    from brushbot.agent.observation import EnvSpec, observe
+    from brushbot.agent.proposals import CanvasFeatures
 
-    start, end = torch.rand(2, 3, 2), torch.rand(2, 3, 2)
-    pixels = torch.zeros(2, 3, 4, dtype=torch.long)
-    chosen = ChosenStrokes(start, end, pixels, torch.zeros(2, 3, 4), torch.zeros(2, 3, 3))
-    ctrl = torch.stack([start, (start + end) / 2, end], 2)
-    assert chosen.paints(ctrl) and chosen.paints(ctrl + 1e-6)
-    assert not chosen.paints(ctrl + torch.tensor([0.0, 0.01]))  # moved: painted anew
-    bent = ctrl.clone()
-    bent[:, :, 1] += 0.01
-    assert not chosen.paints(bent) and not chosen.paints(ctrl[:, :2])
+    torch.manual_seed(2)
+    spec = EnvSpec()
+    actor = Actor(in_ch=spec.actor_channels, direction="refined", map_features=0).eval()
+    y = torch.rand(1, 3, 128, 128)
+    canvas = torch.ones_like(y)
+    obs = observe(canvas, y, torch.zeros(1), spec)
+    painting = CanvasFeatures(y, None, spec.obs_size)
+    with torch.no_grad():
+        painting.update(canvas)
+        painting.exact = True
+        fast = actor(obs, painting=painting)
+        chosen = actor.chosen_strokes(painting)
+        assert chosen is not None
+        assert torch.allclose(decode(fast, spec.brush), chosen.ctrl(), atol=1e-5)
+        actor.chosen_strokes = lambda painting: None  # the head's own arithmetic from the same choice
+        painting.update(canvas)
+        slow = actor(obs, painting=painting)
+    assert torch.allclose(fast, slow, atol=1e-5)
+    torch.nn.init.normal_(actor.head[2].weight, std=0.1)  # a head that moves its strokes: none chosen
+    assert Actor.chosen_strokes(actor, painting) is None

@@ -16,6 +16,7 @@ from torch import nn
 
 from brushbot.agent.actions import chord_on_paper
 from brushbot.agent.cells import cell_centres, spread_top_k
+from brushbot.agent.exact import ChosenStrokes
 from brushbot.agent.proposals import (
     ANGLES,
     HEAD_BINS,
@@ -210,6 +211,14 @@ class Actor(nn.Module):
         return not (self.direction == "refined" and painting is not None and not self.propose.features
                     and self._neutral_now())
 
+    def chosen_strokes(self, painting: CanvasFeatures | None) -> ChosenStrokes | None:
+        """The strokes of the last bundle when they are the exact round's choice unchanged (a
+        neutral head at paint time), with the coverage it measured them by; else None (then the
+        actor's action is decoded and composited)."""
+        if painting is None or painting.chosen is None or not self._neutral_now():
+            return None
+        return painting.chosen
+
     def error_map(self, obs: torch.Tensor) -> torch.Tensor:
         err = (obs[:, 0:3] - obs[:, 3:6]).abs().mean(1, keepdim=True)
         if self.in_ch > 9:
@@ -252,6 +261,10 @@ class Actor(nn.Module):
                 extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(obs.dtype)]
             if self.direction == "refined":
                 centre, fine_turn, base_length = self.propose.refine(phi, cells, bins, painting)
+                chosen = self.chosen_strokes(painting)
+                if chosen is not None:  # what the rest would compute from them, to float rounding
+                    action = chosen.action(self.max_length)
+                    return (action, obs.new_zeros(b, k, 6)) if with_logits else action
                 if not neutral:
                     shift = (centre - cell_centres(g, str(obs.device))[cells]) * g
                     twist = torch.remainder(fine_turn - base_turn + 0.5, 1.0) - 0.5  # a turn fraction

@@ -57,23 +57,27 @@ class Scored:
 
 @dataclass
 class ChosenStrokes:
-    """The stroke an exact round chose for each pick, ``start``, ``end`` ``(B, k, 2)`` (canvas
-    units), with what painting it needs: its pixels, coverage there ``(B, k, n)`` and colour
-    ``(B, k, 3)`` (:func:`~brushbot.render.straight.paint_pixels`)."""
+    """The stroke an exact round chose for each pick: ``start``, ``end`` ``(B, k, 2)`` and chord
+    length ``(B, k, 1)`` in canvas units, direction ``(B, k, 1)`` (a fraction of a turn), with
+    what painting it needs: its pixels, coverage there ``(B, k, n)`` and colour ``(B, k, 3)``
+    (:func:`~brushbot.render.straight.paint_pixels`)."""
 
     start: torch.Tensor
     end: torch.Tensor
+    turn: torch.Tensor
+    chord: torch.Tensor
     pixel: torch.Tensor
     alpha: torch.Tensor
     colour: torch.Tensor
 
-    def paints(self, ctrl: torch.Tensor, tol: float = 1e-5) -> bool:
-        """Whether control points ``ctrl`` ``(B, k, 3, 2)`` (canvas units) are these strokes, to
-        ``tol``: a head that refines the chosen strokes moves them, and they are measured anew."""
-        if ctrl.shape[:2] != self.start.shape[:2]:
-            return False
-        ends = torch.stack([self.start, (self.start + self.end) / 2.0, self.end], 2)
-        return bool(((ctrl - ends).abs() <= tol).all())
+    def ctrl(self) -> torch.Tensor:
+        """Their control points ``(B, k, 3, 2)`` (canvas units): straight strokes."""
+        return torch.stack([self.start, (self.start + self.end) / 2.0, self.end], 2)
+
+    def action(self, max_length: float) -> torch.Tensor:
+        """The 6-number actions ``(B, k, 6)`` that decode to them (``agent.actions.decode``)."""
+        flat = torch.full_like(self.turn, 0.5)  # no bend, no shift
+        return torch.cat([self.start, self.turn, self.chord / max_length, flat, flat], -1)
 
 
 def straight_gains(canvas: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, start: torch.Tensor,

@@ -164,11 +164,12 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
                        explore=explore, strokes=None if size == k else size,
                        painting=painting)
         done += size
-        ctrl = decode(action, spec.brush)
-        chosen = None if painting is None else painting.chosen
-        if chosen is not None and chosen.paints(ctrl):  # painted from the exact round's coverage
+        chosen = actor.chosen_strokes(painting)
+        if chosen is not None:  # painted from the coverage the exact round measured
+            ctrl = chosen.ctrl()
             canvas, rgb = paint_pixels(now, chosen.pixel, chosen.alpha, chosen.colour), chosen.colour
         else:
+            ctrl = decode(action, spec.brush)
             canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)
         if many:
             best = image_loss(select_loss, canvas, ys, ms).view(b, samples).argmin(1)
