@@ -373,12 +373,6 @@ LOCAL_EXTEND = 0.5
 FINE_SHIFTS = tuple((dx, dy) for dy in (-0.15, 0.0, 0.15) for dx in (-0.15, 0.0, 0.15))
 FINE_TURNS = (-1 / 128, 0.0, 1 / 128)
 FINE_LENGTHS = (-0.06, 0.0, 0.06)
-#: Samples along each line of the finer round. Its variants differ by a pixel or a few degrees,
-#: and their best are scored exactly at paint time; 8 rate them as well as 16 at half the
-#: sampling (64 faces/val, MSE at 10 / 30 / 50 / 100 / 200 strokes, cm-l1: 0.2490 / 0.0891 /
-#: 0.0342 / 0.00631 / 0.00262 with 16, 0.2488 / 0.0890 / 0.0345 / 0.00630 / 0.00262 with 8;
-#: l2 0.00258 and 0.00257 at 200).
-FINE_LINE_SAMPLES = 8
 #: With a painting's canvas at hand (paint time), the finer round's best-rated this many variants
 #: of each pick are scored exactly (``agent/exact.py``) and the best kept: the closed form finds
 #: good strokes, but misjudges nearby ones against each other. Measured (32 faces/val, cm-l1, exact
@@ -645,8 +639,7 @@ class ProposalMap(nn.Module):
         var = (base[:, :, None] + table).view(b, k * n, 4)
         var[..., 3].clamp_(MIN_CHORD, 1.0)
         chord = var[..., 3:] * self.max_length
-        means = line_means(phi, var[..., :2], var[..., 2:3], chord + self.local_extend,  # over the round ends too
-                           FINE_LINE_SAMPLES)
+        means = line_means(phi, var[..., :2], var[..., 2:3], chord + self.local_extend)  # over the round ends too
         gain = closed_form_gain(means[..., :-1], means[..., -1]) * stroke_area_units(chord[..., 0], self.brush_width,
                                                                                     self.fine)
         return var.view(b, k, n, 4), gain.view(b, k, n)
