@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
 from brushbot.render.straight import capsule_coverage, scan_pixels
@@ -127,8 +128,11 @@ def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset:
     # each product on its own half (the two at once measured twice the time), pixel-major operands
     s1 = torch.bmm(by_alpha.transpose(0, 1), both[:, m:].transpose(1, 2)).transpose(1, 2)  # (k, m, 8)
     s2 = torch.bmm(by_square.transpose(0, 1), both[:, :m].transpose(1, 2)).transpose(1, 2)  # (k, m, 5)
-    colour = (s1[..., 0:3] / s1[..., 3:4].clamp_min(1e-6)).clamp(0.0, 1.0)  # (k, m, 3)
+    # the rest on a few numbers per stroke, in numpy (each operation a fraction of a torch one's cost)
+    s1, s2 = s1.cpu().numpy(), s2.cpu().numpy()
+    colour = np.clip(s1[..., 0:3] / np.maximum(s1[..., 3:4], np.float32(1e-6)), 0.0, 1.0)  # (k, m, 3)
     # Σ w[e² − (e + α(c − o))²] = −Σ w[2αe(c − o) + α²(c − o)²], expanded in the sums above
-    lin = 2.0 * ((colour * s1[..., 4:7]).sum(-1) - s1[..., 7])
-    quad = (colour * colour).sum(-1) * s2[..., 0] - 2.0 * (colour * s2[..., 1:4]).sum(-1) + s2[..., 4]
-    return -(lin + quad), (flat[0], both[:, m:], colour)
+    lin = np.float32(2.0) * ((colour * s1[..., 4:7]).sum(-1) - s1[..., 7])
+    quad = (colour * colour).sum(-1) * s2[..., 0] - np.float32(2.0) * (colour * s2[..., 1:4]).sum(-1) + s2[..., 4]
+    gains, colour = (torch.from_numpy(x).to(start.device) for x in (-(lin + quad), colour))
+    return gains, (flat[0], both[:, m:], colour)

@@ -77,18 +77,19 @@ def capsule_coverage(px: torch.Tensor, py: torch.Tensor, start: torch.Tensor, en
     from the across part and what lies past an end. (The renderer's ``sqrt(d² + 1e-6)`` differs
     by under 1e-6 px where it matters, at the edge.)"""
     m = start.shape[2]
-    mid = (start + end) / 2.0
-    chord = end - start
-    length = chord.norm(dim=-1, keepdim=True)  # (B, k, m, 1)
+    # each stroke's axes from its ends in numpy (a few numbers a stroke: see scan_pixels)
+    s, e = (t.detach().cpu().numpy() for t in (start, end))
+    mid, chord = (s + e) * np.float32(0.5), e - s
+    length = np.sqrt((chord * chord).sum(-1, keepdims=True))  # (B, k, m, 1)
     dot = length < 1e-6  # a dab: any direction measures the distance to its point
-    unit = torch.where(dot, chord.new_tensor([1.0, 0.0]), chord / length.clamp_min(1e-6))
-    ux, uy = unit.unbind(-1)  # (B, k, m)
-    cx, cy = mid.unbind(-1)
-    along = torch.stack([ux, uy, -(cx * ux + cy * uy)], -1)  # (B, k, m, 3)
-    across = torch.stack([-uy, ux, cx * uy - cy * ux], -1)
+    unit = np.where(dot, np.array([1.0, 0.0], np.float32), chord / np.maximum(length, np.float32(1e-6)))
+    ux, uy, cx, cy = unit[..., 0], unit[..., 1], mid[..., 0], mid[..., 1]  # (B, k, m)
+    rows = np.concatenate([np.stack([ux, uy, -(cx * ux + cy * uy)], -1),  # along, then across
+                           np.stack([-uy, ux, cx * uy - cy * ux], -1)], 2)  # (B, k, 2m, 3)
+    rows, half = (torch.from_numpy(x).to(px.device) for x in (rows, length * np.float32(0.5)))
     pix = torch.cat([px, py, torch.ones_like(px)], 2)  # (B, k, 3, n)
-    st = torch.cat([along, across], 2) @ pix  # (B, k, 2m, n): along, then across
-    past = st[:, :, :m].abs_().sub_(length / 2.0).clamp_(min=0.0)
+    st = rows @ pix  # (B, k, 2m, n): along, then across
+    past = st[:, :, :m].abs_().sub_(half).clamp_(min=0.0)
     cover = st[:, :, m:]
     cover.square_().addcmul_(past, past).sqrt_().neg_().add_(radius_px + 0.5).clamp_(0.0, 1.0)
     torch.mul(cover, cover, out=st[:, :, :m])  # the along block, no longer needed, takes α²
