@@ -33,8 +33,8 @@ def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
 
 
 def test_no_exact_paints_without_the_exact_round(tmp_path):
-    """``--no-exact`` keeps the closed-form fine round: a different painting from the first
-    bundle on, of as many strokes."""
+    """``--no-exact`` keeps the closed-form fine round: the first 50 strokes are the same
+    painting, the rest differ."""
     plans = {}
     for flag in ("--exact", "--no-exact"):
         out = tmp_path / flag
@@ -44,7 +44,7 @@ def test_no_exact_paints_without_the_exact_round(tmp_path):
         plans[flag] = np.array([s["points"] for s in json.loads((out / "strokes.json").read_text())["strokes"]])
     exact, closed = plans["--exact"], plans["--no-exact"]
     assert len(exact) == len(closed)
-    assert not np.allclose(exact[:5], closed[:5]) and not np.allclose(exact[50:], closed[50:])
+    assert np.allclose(exact[:50], closed[:50]) and not np.allclose(exact[50:], closed[50:])
 
 
 def test_middle_bundle_sets_the_middle_of_the_schedule(tmp_path):

@@ -194,13 +194,12 @@ def test_a_refined_actor_starts_neutral_and_its_head_learns():
     assert all(torch.equal(v, t.actor.propose.state_dict()[k]) for k, v in before.items())
 
 
-def test_model_card_measures_as_trained_and_as_painted(tmp_path, monkeypatch):
+def test_model_card_measures_as_trained_and_as_painted(tmp_path):
     """The card's two rows: the trained bundles throughout, and as `brushbot paint` paints
-    (the exact fine round from the first stroke, bigger bundles from stroke 30 on); with the
-    exact round from stroke 50 instead, the first 30 strokes are the same painting."""
+    (bigger bundles from stroke 30 on, the exact fine round from stroke 50); the first 30
+    strokes are the same painting."""
     from pathlib import Path
 
-    import brushbot.agent.rollout as rollout
     from brushbot.core.image_io import save_png
     from brushbot.learning.model_card import STROKES, measure
 
@@ -213,10 +212,7 @@ def test_model_card_measures_as_trained_and_as_painted(tmp_path, monkeypatch):
         save_png(tmp_path / f"face{i}.png", img)
     (trained, _), (painted, _) = measure(policy, tmp_path, 2, (False, True))
     assert sorted(trained) == sorted(painted) == sorted(STROKES)
-    assert trained[10] != painted[10]
-    monkeypatch.setattr(rollout, "EXACT_FROM", 0.25)
-    (trained, _), (painted, _) = measure(policy, tmp_path, 2, (False, True))
-    assert all(trained[n] == painted[n] for n in STROKES if n <= 30) and trained[200] != painted[200]
+    assert all(trained[n] == painted[n] for n in STROKES if n <= 30)
     assert trained[200] != painted[200]
 
 

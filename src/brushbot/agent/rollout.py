@@ -73,14 +73,16 @@ def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None, middle: i
     return sizes
 
 
-#: From this fraction of the trained horizon on a painting's fine round scores its best-rated
-#: variants exactly (``agent/exact.py``): from the first stroke. Until session 9 it started at a
-#: quarter (stroke 50), where exact scores of the long early strokes cost the most; since the
-#: chosen strokes are painted from the coverage the round measured, scoring the early bundles
-#: costs about what compositing them did, and paints them closer (64 faces/val, cm-l1, MSE at
-#: 30 / 50 / 100 / 200 strokes: 0.0934 / 0.0371 / 0.00659 / 0.00260 from stroke 50, 0.0891 /
-#: 0.0342 / 0.00631 / 0.00262 from stroke 0).
-EXACT_FROM = 0.0
+#: From this fraction of the trained horizon on (50 strokes for the bundled policies) a painting's
+#: fine round scores its best-rated variants exactly (``agent/exact.py``); before it the strokes
+#: are long and few, and the closed form judges them well enough for the painting at 200 strokes.
+#: Scoring from the first stroke (session 9: about the same time, since the chosen strokes are
+#: painted from the coverage the round measured) paints the early strokes closer but ends a
+#: little worse — MSE at 30 / 50 / 100 / 200 strokes, cm-l1, 64 faces/val: 0.0934 / 0.0371 /
+#: 0.00659 / 0.00260 from stroke 50, 0.0891 / 0.0342 / 0.00631 / 0.00262 from stroke 0; 200
+#: faces at 200 strokes 0.00250 / 0.00252; the policy-against-search benchmark's 32 faces
+#: 1.23 × / 1.25 × the search's — and the bar is at 200 strokes.
+EXACT_FROM = 0.25
 
 
 def exact_start(spec: EnvSpec) -> int:

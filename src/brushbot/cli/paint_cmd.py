@@ -40,8 +40,8 @@ def paint(
                                            "until the late bundles [default: 10; 5 paints the middle of a "
                                            "painting closer, in more steps]."),
     exact: bool = typer.Option(True, "--exact/--no-exact",
-                               help="Policy planner: score each stroke's nearby variants exactly on the "
-                                    "canvas and keep the best (closer; --no-exact rates them in closed form)."),
+                               help="Policy planner: from stroke 50 on, score each stroke's nearby variants "
+                                    "exactly on the canvas and keep the best (closer; --no-exact is faster)."),
     seed: int = typer.Option(0, "--seed", help="Random seed (planner choices, palette)."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
