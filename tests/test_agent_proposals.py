@@ -483,3 +483,23 @@ def test_a_paintings_gain_map_reads_only_its_error_anew():
     one = CanvasFeatures(target[1:], mask[1:], 64)
     phi = one.update(canvas[1:])
     assert torch.allclose(fine.rate(phi, one), fine.rate(phi.clone()), rtol=1e-5, atol=1e-4)
+
+
+def test_the_overlap_table_measures_every_offset_as_a_direct_float64_measurement_does():
+    """The table measures half the offsets and mirrors the rest (both chords are symmetric about
+    their middles): the same as measuring every offset, in float64, one by one."""
+    from brushbot.agent.proposals import BINS, OVERLAP_DISTANCE, _bin_table, overlap_table, segment_distance
+
+    grid, suppress = 5, 1
+    clash, rel = overlap_table(grid, suppress, "cpu", 0.5)
+    turn, length = _bin_table("cpu").double().unbind(-1)
+    half = (length * 0.25)[:, None] * torch.stack([(turn * 2 * torch.pi).cos(), (turn * 2 * torch.pi).sin()], -1)
+    w = 2 * grid - 1
+    for index in range(w * w):
+        dy, dx = divmod(index, w)
+        o = torch.tensor([dx - grid + 1, dy - grid + 1], dtype=torch.float64) / grid
+        want = segment_distance(-half[:, None], half[:, None], o - half[None], o + half[None]) < OVERLAP_DISTANCE
+        if abs(dx - grid + 1) <= suppress and abs(dy - grid + 1) <= suppress:
+            want[:] = True
+        assert torch.equal(clash[:, :, index], want), index
+    assert clash.shape == (BINS, BINS, w * w) and rel[0, grid * grid - 1] == w * w - 1

@@ -18,6 +18,21 @@ def test_version():
     assert r.exit_code == 0 and __version__ in r.output
 
 
+def test_one_command_imports_only_its_module_and_help_lists_them_all():
+    """`brushbot paint …` starts without importing the other commands' modules; the whole app,
+    asked for afterwards, has every command once."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from brushbot.cli.app import get_app; get_app('paint'); "
+            "print('brushbot.cli.robot_cmd' in sys.modules, 'brushbot.cli.paint_cmd' in sys.modules); "
+            "app = get_app(); get_app(); print(sorted(c.name for c in app.registered_commands), "
+            "[g.name for g in app.registered_groups])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
+    assert out[0] == "False True"
+    assert out[1] == "['evaluate', 'mask', 'paint', 'palette', 'render', 'train'] ['robot']"
+
+
 def test_paint_with_the_search_planner_writes_every_output(tmp_path):
     out = tmp_path / "out"
     r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "--planner",

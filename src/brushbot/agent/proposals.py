@@ -172,24 +172,30 @@ def overlap_table(grid: int, suppress: int, device: str, max_length: float = 0.5
     """What a pick rules out, by bins and relative cell offsets: ``clash`` ``(BINS, BINS, (2g−1)²)``
     booleans — a proposal of bin j centred (dx, dy) cells from a pick of bin i overlaps it
     (chords closer than :data:`OVERLAP_DISTANCE`) or lies within ``suppress`` cells — and
-    ``rel`` ``(g², g²)``, the offset index of cell b seen from cell a."""
-    turn, length = _bin_table("cpu").double().unbind(-1)
+    ``rel`` ``(g², g²)``, the offset index of cell b seen from cell a.
+
+    Built once per process, at a painting's start: both chords are symmetric about their
+    middles, so an offset clashes as its opposite does and only half of them are measured (in
+    float32: 0.33 → 0.07 s, the same table)."""
+    turn, length = _bin_table("cpu").unbind(-1)
     theta = turn * (2 * torch.pi)
     half = (length * max_length / 2)[:, None] * torch.stack([theta.cos(), theta.sin()], -1)  # (BINS, 2)
     w = 2 * grid - 1
     steps = torch.arange(-(grid - 1), grid)
     oy, ox = torch.meshgrid(steps, steps, indexing="ij")
-    offset = torch.stack([ox, oy], -1).double() / grid  # (w, w, 2)
-    shape = (BINS, BINS, w, w, 2)
-    a1, b1 = (-half).view(BINS, 1, 1, 1, 2).expand(shape), half.view(BINS, 1, 1, 1, 2).expand(shape)
-    a2 = (offset.view(1, 1, w, w, 2) - half.view(1, BINS, 1, 1, 2)).expand(shape)
-    b2 = (offset.view(1, 1, w, w, 2) + half.view(1, BINS, 1, 1, 2)).expand(shape)
-    near = (ox.abs() <= suppress) & (oy.abs() <= suppress)
-    clash = (segment_distance(a1, b1, a2, b2) < OVERLAP_DISTANCE) | near
+    n = (w * w + 1) // 2  # offsets up to the middle (0, 0), in row-major order; the rest mirror them
+    offset = (torch.stack([ox, oy], -1).float() / grid).view(w * w, 2)[:n]
+    shape = (BINS, BINS, n, 2)
+    a1, b1 = (-half).view(BINS, 1, 1, 2).expand(shape), half.view(BINS, 1, 1, 2).expand(shape)
+    a2 = (offset.view(1, 1, n, 2) - half.view(1, BINS, 1, 2)).expand(shape)
+    b2 = (offset.view(1, 1, n, 2) + half.view(1, BINS, 1, 2)).expand(shape)
+    near = ((ox.abs() <= suppress) & (oy.abs() <= suppress)).view(w * w)[:n]
+    measured = (segment_distance(a1, b1, a2, b2) < OVERLAP_DISTANCE) | near  # (BINS, BINS, n)
+    clash = torch.cat([measured, measured[..., :-1].flip(-1)], -1)  # offset w² − 1 − i is offset i's opposite
     cy, cx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
     cy, cx = cy.flatten(), cx.flatten()
     rel = (cy[None, :] - cy[:, None] + grid - 1) * w + (cx[None, :] - cx[:, None] + grid - 1)
-    return clash.reshape(BINS, BINS, w * w).to(device), rel.to(device)
+    return clash.contiguous().to(device), rel.to(device)
 
 
 def proposal_actions(cells: torch.Tensor, bins: torch.Tensor, grid: int, max_length: float) -> torch.Tensor:

@@ -36,20 +36,22 @@ def _root(
     """brushbot: photo → brush-stroke plan → painting."""
 
 
-_registered = False
+_registered: set[str] = set()
 
 
-def get_app() -> typer.Typer:
-    """The app with every command module attached (each exposes ``register(app)``)."""
-    global _registered
-    if not _registered:
-        from brushbot.cli import commands
+def get_app(command: str | None = None) -> typer.Typer:
+    """The app with every command module attached (each exposes ``register(app)``), or only
+    ``command``'s when it is one: the others' imports are a tenth of a second of start-up that
+    one command does not need."""
+    from brushbot.cli import commands
 
-        for module in commands.modules():
+    for module in commands.modules(command):
+        if module.__name__ not in _registered:
             module.register(app)
-        _registered = True
+            _registered.add(module.__name__)
     return app
 
 
 def main() -> None:
-    sys.exit(run_guarded(get_app()))
+    command = next((arg for arg in sys.argv[1:] if not arg.startswith("-")), None)
+    sys.exit(run_guarded(get_app(command)))

@@ -34,14 +34,18 @@ def to_dict(painting: Painting) -> dict[str, Any]:
     """The JSON document for a painting; geometry in millimetres."""
     mm = painting.canvas.width_mm
     strokes = []
-    for s in painting:
-        item: dict[str, Any] = {"id": s.id, "points": np.round(s.ctrl * mm, 4).tolist()}
-        if abs(s.width - painting.brush.width) > 1e-9:
-            item["width_mm"] = round(s.width * mm, 4)
-        if s.color >= 0:
-            item["color"] = s.color
+    # the arrays converted once, not stroke by stroke (a 512-px paint writes over 3,000 strokes)
+    points = np.round(painting.ctrl * mm, 4).tolist()
+    own_width = (np.abs(painting.widths - painting.brush.width) > 1e-9).tolist()
+    for i, (sid, pts, colour, width, own) in enumerate(zip(painting.ids.tolist(), points, painting.color.tolist(),
+                                                              painting.widths.tolist(), own_width, strict=True)):
+        item: dict[str, Any] = {"id": sid, "points": pts}
+        if own:
+            item["width_mm"] = round(width * mm, 4)
+        if colour >= 0:
+            item["color"] = colour
         else:
-            item["hex"] = rgb_to_hex(s.rgb)
+            item["hex"] = rgb_to_hex(painting.rgb[i])
         strokes.append(item)
     return {
         "format": FORMAT,
@@ -72,7 +76,15 @@ def to_dict(painting: Painting) -> dict[str, Any]:
 
 
 def dumps(painting: Painting) -> str:
-    return json.dumps(to_dict(painting), indent=1) + "\n"
+    """The document, indented, with one stroke a line: readable, and written by json's C encoder
+    (indented output is encoded in Python: 0.2 s for a 512-px paint's 3,000 strokes)."""
+    doc = to_dict(painting)
+    strokes = doc.pop("strokes")
+    head = json.dumps(doc, indent=1)
+    if not strokes:
+        return head[:-2] + ',\n "strokes": []\n}\n'
+    rows = ",\n  ".join(json.dumps(item, separators=(", ", ": ")) for item in strokes)
+    return head[:-2] + ',\n "strokes": [\n  ' + rows + "\n ]\n}\n"
 
 
 def save(painting: Painting, path: str | Path) -> None:
