@@ -176,7 +176,7 @@ def overlap_table(grid: int, suppress: int, device: str, max_length: float = 0.5
 
     Built once per process, at a painting's start: both chords are symmetric about their
     middles, so an offset clashes as its opposite does and only half of them are measured (in
-    float32: 0.33 → 0.07 s, the same table)."""
+    float32: 0.31 → 0.09 s, the same table)."""
     turn, length = _bin_table("cpu").unbind(-1)
     theta = turn * (2 * torch.pi)
     half = (length * max_length / 2)[:, None] * torch.stack([theta.cos(), theta.sin()], -1)  # (BINS, 2)

@@ -5,8 +5,10 @@ coverage is the renderer's (``render/raster.py``: ``clamp(r + ½ − distance, 0
 centres) without sampling a polyline or measuring a square patch: along the stroke's main axis
 (x, or y for a steep one) every pixel column of its extent, and in each the short run of pixels
 within reach of it. The fine round scores several nearby strokes of each pick this way
-(``agent/exact.py``). (Compositing a bundle this way measured slower than the patch renderer
-for the policy's bundles of 5–20 short strokes: 0.7–0.9 ms against 0.55–0.65.)
+(``agent/exact.py``), and the strokes it chooses are then painted from the coverage it measured
+(:func:`paint_pixels`). (Measuring a bundle's coverage this way only to composite it measured
+slower than the patch renderer for the policy's bundles of 5–20 short strokes: 0.7–0.9 ms
+against 0.55–0.65; it pays when the coverage is already there.)
 """
 
 from __future__ import annotations
