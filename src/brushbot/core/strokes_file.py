@@ -9,7 +9,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import jsonschema
 import numpy as np
 
 from brushbot.core.atomic import write_text
@@ -92,7 +91,8 @@ def save(painting: Painting, path: str | Path) -> None:
     write_text(path, dumps(painting))
 
 
-def _path_of(error: jsonschema.ValidationError) -> str:
+def _path_of(error: Any) -> str:
+    """A ``jsonschema.ValidationError``'s place in the document."""
     return error.json_path
 
 
@@ -108,6 +108,8 @@ def validate(doc: Any) -> None:
             f"strokes file version {version!r} is not supported (this brushbot reads version {VERSION}); "
             "upgrade brushbot or re-plan the painting"
         )
+    import jsonschema  # only reading validates: writing a painting need not import it (0.1 s of start-up)
+
     validator = jsonschema.Draft202012Validator(schema())
     error = jsonschema.exceptions.best_match(validator.iter_errors(doc))
     if error is not None:
