@@ -143,8 +143,7 @@ def main() -> None:
         "| MSE | " + " | ".join(f"{scores.get(n, float('nan')):.4f}" for n in STROKES) + " |",
         f"| MSE as `brushbot paint` paints ({MIDDLE_BUNDLE} strokes per bundle from stroke "
         f"{round(horizon * MIDDLE_FROM)} and {LATE_BUNDLE} from stroke {round(horizon * LATE_FROM)} on"
-        + (", exact fine round" + (f" from stroke {exact_start(pol.spec)}" if exact_start(pol.spec) else "")
-           if pol.actor.direction == "refined" else "")
+        + (f", exact fine round from stroke {exact_start(pol.spec)}" if pol.actor.direction == "refined" else "")
         + (f", cell-choice sharpness {finish:g} in the finishing half" if finish is not None else "") + ") | "
         + " | ".join(f"{painted.get(n, float('nan')):.4f}" for n in STROKES) + " |",
         "",
