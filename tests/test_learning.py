@@ -226,3 +226,49 @@ def test_a_re_measured_card_keeps_everything_but_its_validation():
     got = replace_validation(card, fresh)
     assert got == ["# Policy", "", "## Training", "- command: x", "", "## Validation (new)", "| MSE | 2 |",
                    "| MSE as paint | 3 |", "", "Painting all 2 images took 2 s.", "", "Lineage: kept."]
+
+
+def test_training_as_painted_learns_the_first_strokes_only_and_paints_the_rest_as_planned(tmp_path):
+    """--as-painted: episodes end after the strokes painted in trained-size bundles, the head
+    learns, the policy file keeps how far it refines, and past that its strokes are the
+    planner's, exactly as with a neutral head."""
+    from brushbot.agent.proposals import CanvasFeatures
+    from brushbot.agent.rollout import head_strokes
+
+    cfg = tiny_config(reward="cm-l1", direction="refined", proposal_weight=0.0, as_painted=True, max_steps=14,
+                      noise=0.0, explore=0.0)
+    t = make_trainer(cfg)
+    assert head_strokes(t.spec) == 10 and cfg.episode_steps == 2
+    t.train(max_updates=4)
+    assert t.actor.head[2].weight.any() and t.actor.head_strokes == 10
+    assert int(t.buffer.step[: len(t.buffer)].max()) < cfg.episode_steps
+    save_policy(tmp_path / "p.pt", t.actor, t.spec, 8, "cm-l1")
+    pol = load_policy(tmp_path / "p.pt")
+    assert pol.actor.head_strokes == 10
+    neutral = load_policy(tmp_path / "p.pt").actor
+    torch.nn.init.zeros_(neutral.head[2].weight)
+    torch.nn.init.zeros_(neutral.head[2].bias)
+    y, m = torch.rand(2, 3, 128, 128), torch.rand(2, 1, 128, 128)
+    canvas = torch.rand(2, 3, 128, 128)
+    obs = observe(canvas, y, torch.tensor([2, 2]), pol.spec, m)
+    acts = {}
+    for done in (0, 10):
+        for name, actor in (("trained", pol.actor), ("neutral", neutral)):
+            painting = CanvasFeatures(y, m, pol.spec.obs_size)
+            painting.update(canvas)
+            painting.done = done
+            with torch.no_grad():
+                acts[name, done] = actor(obs, painting=painting)
+    assert not torch.allclose(acts["trained", 0], acts["neutral", 0])
+    assert torch.equal(acts["trained", 10], acts["neutral", 10])
+
+
+def test_validation_measures_the_policy_as_brushbot_paint_paints_it():
+    from brushbot.agent.rollout import paint_settings
+
+    t = make_trainer(tiny_config(reward="l2", direction="refined", proposal_weight=0.0))
+    got = t.validate()
+    canvas = rollout(t.actor, t.val, t.spec, **paint_settings(200, t.spec, "refined"))[2]
+    assert set(got) == {"val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"}
+    assert got["val_mse_200"] == pytest.approx(float(mse(canvas, t.val).mean()), rel=1e-6)
+    assert got["val_mse_10"] > got["val_mse_30"] > got["val_mse_200"]

@@ -53,6 +53,11 @@ REACH_CELLS = 3.0
 DIRECTIONS = ("absolute", "centred", "structure", "proposed", "refined")
 #: The modes whose strokes come from a proposal map.
 PROPOSING = ("proposed", "refined")
+#: Whether a neutral head's strokes are painted from their measured coverage before the exact
+#: round too (``ProposalMap.refine``'s ``measure``): the closed-form choice of each pick, scored
+#: alone on the scan lines the exact round reads, instead of composited over 74-px patches (the
+#: size the longest stroke needs). The same strokes and canvases to float rounding (tested).
+MEASURE_CHOSEN = True
 #: How far (in cells) a proposed stroke's middle can move from its cell's centre.
 PROPOSED_REACH_CELLS = 1.5
 
@@ -156,6 +161,10 @@ class Actor(nn.Module):
         self.strokes, self.obs_size, self.in_ch, self.direction = strokes, obs_size, in_ch, direction
         self.max_length = max_length
         self.sharpness = 2.0  # how strongly the cell choice prefers the worst cells
+        #: a refined head trained only on a painting's first this many strokes (``brushbot train
+        #: --as-painted``) refines only those; after them the closed-form and exact rounds' choice
+        #: is painted as it is (None: the head refines every stroke)
+        self.head_strokes: int | None = None
         self.local = nn.Sequential(
             nn.Conv2d(in_ch, width, 4, stride=2, padding=1), nn.GroupNorm(8, width), nn.LeakyReLU(0.2, inplace=True),
             nn.Conv2d(width, width * 2, 4, stride=2, padding=1), nn.GroupNorm(8, width * 2),
@@ -199,23 +208,27 @@ class Actor(nn.Module):
         out = self.head[2]
         return bool(out.weight.any() or out.bias.any())
 
-    def _neutral_now(self) -> bool:
-        """Whether the head is skipped: a proposing actor's neutral head, painting (no
-        gradients), outputs 0.5 whatever it sees."""
-        return self.direction in PROPOSING and not torch.is_grad_enabled() and not self.head_acts()
+    def _neutral_now(self, painting: CanvasFeatures | None = None) -> bool:
+        """Whether the head is skipped, painting (no gradients): a proposing actor's neutral head
+        outputs 0.5 whatever it sees, and a head trained only on the first strokes is not used
+        past its :attr:`head_strokes` in ``painting``."""
+        if self.direction not in PROPOSING or torch.is_grad_enabled():
+            return False
+        past_head = self.head_strokes is not None and painting is not None and painting.done >= self.head_strokes
+        return past_head or not self.head_acts()
 
     def reads_observation(self, painting: CanvasFeatures | None) -> bool:
         """Whether :meth:`forward` reads the observation's pixels: not a fine map with no learned
         features, given a painting's full-resolution features, and a neutral head at paint time
         (then a rollout need not refresh the observation: the same strokes, less work)."""
         return not (self.direction == "refined" and painting is not None and not self.propose.features
-                    and self._neutral_now())
+                    and self._neutral_now(painting))
 
     def chosen_strokes(self, painting: CanvasFeatures | None) -> ChosenStrokes | None:
         """The strokes of the last bundle when they are the exact round's choice unchanged (a
         neutral head at paint time), with the coverage it measured them by; else None (then the
         actor's action is decoded and composited)."""
-        if painting is None or painting.chosen is None or not self._neutral_now():
+        if painting is None or painting.chosen is None or not self._neutral_now(painting):
             return None
         return painting.chosen
 
@@ -251,7 +264,7 @@ class Actor(nn.Module):
             raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
         extra: list[torch.Tensor] = []
         centre = None
-        neutral = self._neutral_now()  # then painting skips computing what the head would see
+        neutral = self._neutral_now(painting)  # then painting skips computing what the head would see
         if self.direction in PROPOSING:
             phi = self.propose.pixel_features(obs, painting)
             gains = self.propose.rate(phi, painting).detach()
@@ -260,7 +273,8 @@ class Actor(nn.Module):
             if not neutral:
                 extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(obs.dtype)]
             if self.direction == "refined":
-                centre, fine_turn, base_length = self.propose.refine(phi, cells, bins, painting)
+                centre, fine_turn, base_length = self.propose.refine(phi, cells, bins, painting,
+                                                                     measure=neutral and MEASURE_CHOSEN)
                 chosen = self.chosen_strokes(painting)
                 if chosen is not None:  # what the rest would compute from them, to float rounding
                     action = chosen.action(self.max_length)

@@ -28,6 +28,7 @@ def without_unused_map(actor: Actor) -> Actor:
                  max_length=actor.max_length, map_features=0)
     lean.load_state_dict({k: v for k, v in actor.state_dict().items()
                           if not k.startswith("propose.") or k == "propose.prior_scale"})
+    lean.head_strokes = actor.head_strokes
     return lean.train(actor.training)
 
 
@@ -39,7 +40,8 @@ def save_policy(path: str | Path, actor: Actor, spec: EnvSpec, width: int, rewar
         "actor": {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()},
         "arch": {"strokes": spec.strokes_per_step, "width": width, "obs_size": spec.obs_size,
                  "use_mask": spec.use_mask, "direction": actor.direction,
-                 **({"map_features": actor.propose.features} if actor.direction in PROPOSING else {})},
+                 **({"map_features": actor.propose.features} if actor.direction in PROPOSING else {}),
+                 **({"head_strokes": actor.head_strokes} if actor.head_strokes is not None else {})},
         "spec": {"max_steps": spec.max_steps, "brush_width": spec.brush.width,
                  "brush_max_length": spec.brush.max_length},
         "meta": dict(meta or {}),
@@ -74,5 +76,6 @@ def load_policy(path: str | Path) -> LoadedPolicy:
                   direction=arch.get("direction", "absolute"), max_length=spec.brush.max_length,
                   map_features=arch.get("map_features", 8))
     actor.load_state_dict(widen_bins(doc["actor"]))
+    actor.head_strokes = arch.get("head_strokes")
     actor.eval()
     return LoadedPolicy(actor, spec, doc["reward"], doc.get("meta", {}))

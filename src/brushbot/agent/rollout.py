@@ -52,6 +52,13 @@ MIDDLE_BUNDLE = 10
 MIDDLE_FROM = 0.15
 
 
+def head_strokes(spec: EnvSpec) -> int:
+    """The strokes a painting paints in bundles of the trained size (before :data:`MIDDLE_FROM`):
+    those a head trained as painted (``brushbot train --as-painted``) learns on and refines."""
+    k = spec.strokes_per_step
+    return max(k, round(spec.max_steps * k * MIDDLE_FROM) // k * k)
+
+
 def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None, middle: int | None = None) -> list[int]:
     """How many strokes each bundle of a painting of ``strokes`` paints: the trained bundle size,
     with ``middle`` that many per bundle from :data:`MIDDLE_FROM` of the trained horizon on, and
@@ -161,6 +168,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
         if painting is not None:
             painting.update(now)
             painting.exact = exact_from is not None and done >= exact_from
+            painting.done = done
         late = finish is not None and finishing(step, spec)
         action = actor(obs, generator=gen, sharpness=finish if late else None, turns=turns,
                        explore=explore, strokes=None if size == k else size,

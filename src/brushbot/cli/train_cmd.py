@@ -64,6 +64,11 @@ def train(
                                   help="Gumbel noise on a proposed actor's choice while training (fraction of the "
                                        "map's best gain; 0 = the greedy choice it paints with)."),
     noise: float = typer.Option(0.03, "--noise", min=0.0, help="Std of the exploration noise on actions."),
+    as_painted: bool = typer.Option(False, "--as-painted",
+                                    help="With --direction refined: train the head on the paintings `brushbot paint` "
+                                         "makes (proposals from the full-resolution canvas; use --canvas-size 128), "
+                                         "on their first 30 strokes (painted in bundles of the trained size), "
+                                         "the only ones it then refines."),
     improve_samples: int = typer.Option(0, "--improve-samples", min=0, max=256,
                                         help="Also pull each actor stroke towards the best of this many exactly "
                                              "scored variations of it (local search; 0 = off)."),
@@ -82,13 +87,16 @@ def train(
 
     if direction not in DIRECTIONS:
         raise InputError(f"unknown --direction {direction!r}; choose from {', '.join(DIRECTIONS)}")
+    if as_painted and direction != "refined":
+        raise InputError("--as-painted trains a refined actor's head: add --direction refined")
     if device.startswith("cuda") and not torch.cuda.is_available():
         raise InputError("--device cuda: no CUDA device is available here")
     cfg = TrainConfig(reward=reward, seed=seed, device=device, envs=envs, batch=batch, val_every=val_every,
                       val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200),
                       critic_warmup=critic_warmup, improve_samples=improve_samples, lr_actor=lr_actor,
                       finish_sharpness=finish_sharpness, direction=direction,
-                      proposal_weight=proposal_weight, canvas_size=canvas_size, explore=explore, noise=noise)
+                      proposal_weight=proposal_weight, canvas_size=canvas_size, explore=explore, noise=noise,
+                      as_painted=as_painted)
     with progress_bar("preparing") as update:
         def status(what: str, i: int, n: int) -> None:
             update(i, n, description=what)

@@ -18,7 +18,8 @@ import torch.nn.functional as F
 
 from brushbot.agent.actor import PROPOSING, Actor
 from brushbot.agent.observation import EnvSpec, observe
-from brushbot.agent.rollout import finishing, rollout
+from brushbot.agent.proposals import CanvasFeatures
+from brushbot.agent.rollout import finishing, head_strokes, paint_settings, rollout
 from brushbot.core.brush import Brush
 from brushbot.learning.critic import Critic
 from brushbot.learning.env import Objective, critic_input, transition
@@ -89,6 +90,12 @@ class TrainConfig:
     explore: float = 0.1
     """Gumbel noise on a proposed actor's cell choice while training, as a fraction of the map's
     best gain."""
+    as_painted: bool = False
+    """Train a refined actor's head on the paintings ``brushbot paint`` makes: the proposals from
+    the full-resolution training canvases (give ``canvas_size`` 128, the size it paints at), not
+    from the 64² observation, and episodes of the strokes painted in bundles of the trained size
+    (the first 30 of 200); the head then refines only those, and the rest are painted as the
+    closed-form and exact rounds choose them."""
     width: int = 16
     """Base channel count of the networks."""
     direction: str = "absolute"
@@ -109,6 +116,11 @@ class TrainConfig:
     def spec(self) -> EnvSpec:
         use = uses_mask(self.reward) if self.use_mask is None else self.use_mask
         return EnvSpec(self.brush, self.strokes_per_step, self.max_steps, self.obs_size, use)
+
+    @property
+    def episode_steps(self) -> int:
+        """Bundles per training episode: the whole horizon, or as painted those of the trained size."""
+        return head_strokes(self.spec) // self.strokes_per_step if self.as_painted else self.max_steps
 
 
 def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
@@ -135,6 +147,10 @@ class Trainer:
         self.spec = cfg.spec
         self.actor = Actor(cfg.strokes_per_step, cfg.width, cfg.obs_size, self.spec.actor_channels,
                            direction=cfg.direction, max_length=cfg.brush.max_length).to(dev)
+        if cfg.as_painted:
+            if cfg.direction != "refined":
+                raise ValueError("as_painted trains a refined actor's head (direction='refined')")
+            self.actor.head_strokes = head_strokes(self.spec)
         self.critic = Critic(cfg.width, cfg.obs_size, self.spec.critic_channels).to(dev)
         self.actor_t = copy.deepcopy(self.actor)
         self.critic_t = copy.deepcopy(self.critic)
@@ -170,6 +186,14 @@ class Trainer:
             return self.cfg.reward_scale
         return 1.0 if self.cfg.reward == "gan" else 100.0
 
+    def _painting(self, y: torch.Tensor, m: torch.Tensor | None, canvas: torch.Tensor) -> CanvasFeatures | None:
+        """As painted: the full-resolution features the actor's proposals come from at paint time."""
+        if not self.cfg.as_painted:
+            return None
+        painting = CanvasFeatures(y, m, self.cfg.obs_size)
+        painting.update(canvas)
+        return painting
+
     def _scaled_reward(self, c0, c1, y, m) -> torch.Tensor:
         return self.objective.reward(c0, c1, y, m) * self.reward_scale
 
@@ -189,7 +213,8 @@ class Trainer:
         step = torch.full((c.envs,), self.env_t)
         self.actor.eval()
         a = self.actor(observe(self.env_canvas, y, step, self.spec, m), generator=self.gen,
-                       sharpness=self._sharpness(step), explore=c.explore)
+                       sharpness=self._sharpness(step), explore=c.explore,
+                       painting=self._painting(y, m, self.env_canvas))
         self.actor.train()
         a = (a + c.noise * torch.randn(a.shape, generator=self.gen)).clamp(0, 1)
         new = transition(self.env_canvas, y, a, self.spec)
@@ -197,7 +222,7 @@ class Trainer:
         self.env_canvas = new
         self.env_t += 1
         self.env_steps += c.envs
-        if self.env_t >= c.max_steps:
+        if self.env_t >= c.episode_steps:
             self._reset_envs()
 
     # --- learning ----------------------------------------------------------------------------
@@ -207,11 +232,11 @@ class Trainer:
         y, m = self._targets(idx)
         with torch.no_grad():  # critic target: γ · (r' + V'(s', π'(s'))) unless the episode ended
             a1 = self.actor_t(observe(c1, y, t + 1, self.spec, m), generator=self.gen,
-                              sharpness=self._sharpness(t + 1))
+                              sharpness=self._sharpness(t + 1), painting=self._painting(y, m, c1))
             c2 = transition(c1, y, a1, self.spec)
             q_next = (self.critic_t(critic_input(c1, c2, y, t + 2, self.spec, m))
                       + self._scaled_reward(c1, c2, y, m))
-            done = (t + 1 >= c.max_steps).float()
+            done = (t + 1 >= c.episode_steps).float()
             target_v = c.gamma * (1.0 - done) * q_next
         v = self.critic(critic_input(c0, c1, y, t + 1, self.spec, m))
         critic_loss = F.mse_loss(v, target_v)
@@ -222,7 +247,7 @@ class Trainer:
         # actor: maximise r(s, π(s)) + V(s, trans(s, π(s))) through renderer, reward and critic
         obs0 = observe(c0, y, t, self.spec, m)
         a_pi, logits = self.actor(obs0, with_logits=True, generator=self.gen, sharpness=self._sharpness(t),
-                                  explore=c.explore)
+                                  explore=c.explore, painting=self._painting(y, m, c0))
         c1_pi = transition(c0, y, a_pi, self.spec)
         r_pi = self._scaled_reward(c0, c1_pi, y, m)
         q_pi = r_pi
@@ -292,17 +317,22 @@ class Trainer:
 
     @torch.no_grad()
     def validate(self, strokes: tuple[int, ...] = (10, 30, 100, 200)) -> dict[str, float]:
-        """Plain MSE of the greedy policy on validation targets at 128² after N strokes."""
-        k = self.cfg.strokes_per_step
-        want = {-(-n // k): n for n in strokes}
+        """Plain MSE of the greedy policy on validation targets at 128² after N strokes, painted
+        as ``brushbot paint`` paints (its bundle sizes, finishing sharpness and exact round), so
+        the best policy of a run is the best as shipped."""
+        settings = paint_settings(max(strokes), self.spec, self.actor.direction)
+        done, want = 0, {}
+        for i, size in enumerate(settings["sizes"]):  # each count's first bundle that reaches it
+            done += size
+            want.update({n: i + 1 for n in strokes if n <= done and n not in want})
+        at = {step: [n for n in strokes if want[n] == step] for step in want.values()}
         out: dict[str, float] = {}
 
         def record(step: int, canvas: torch.Tensor) -> None:
-            if step in want:
-                out[f"val_mse_{want[step]}"] = float(mse(canvas, self.val).mean())
+            for n in at.get(step, []):
+                out[f"val_mse_{n}"] = float(mse(canvas, self.val).mean())
 
-        rollout(self.actor, self.val, self.spec, steps=max(want), on_step=record, masks=self.val_masks,
-                finish=self.cfg.finish_sharpness)
+        rollout(self.actor, self.val, self.spec, on_step=record, masks=self.val_masks, **settings)
         return out
 
     # --- the loop ----------------------------------------------------------------------------
