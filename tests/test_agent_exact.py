@@ -179,23 +179,3 @@ def test_a_neutral_head_returns_the_exact_rounds_strokes_as_it_would_compute_the
     torch.nn.init.normal_(actor.head[2].weight, std=0.1)  # a head that moves its strokes: none chosen
     assert Actor.chosen_strokes(actor, painting) is None
 
-
-def test_a_neutral_head_paints_its_strokes_from_their_measured_coverage_before_the_exact_round_too(monkeypatch):
-    """Before the exact round a neutral head's strokes are the closed-form choice; measuring that
-    one stroke of each pick and painting it from its coverage paints what the compositor paints."""
-    import brushbot.agent.actor as actor_module
-    from brushbot.agent.actor import Actor
-    from brushbot.agent.observation import EnvSpec
-    from brushbot.agent.rollout import rollout
-
-    torch.manual_seed(3)
-    spec = EnvSpec()
-    actor = Actor(in_ch=spec.actor_channels, direction="refined", map_features=0).eval()
-    y = torch.rand(2, 3, 128, 128)
-    runs = {}
-    for measure in (True, False):
-        monkeypatch.setattr(actor_module, "MEASURE_CHOSEN", measure)
-        runs[measure] = rollout(actor, y, spec, steps=4)
-    (ctrl, rgb, canvas), (ctrl0, rgb0, canvas0) = runs[True], runs[False]
-    assert torch.allclose(ctrl, ctrl0, atol=1e-5) and torch.allclose(rgb, rgb0, atol=1e-5)
-    assert torch.allclose(canvas, canvas0, atol=1e-5)

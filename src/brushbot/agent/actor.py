@@ -53,11 +53,6 @@ REACH_CELLS = 3.0
 DIRECTIONS = ("absolute", "centred", "structure", "proposed", "refined")
 #: The modes whose strokes come from a proposal map.
 PROPOSING = ("proposed", "refined")
-#: Whether a neutral head's strokes are painted from their measured coverage before the exact
-#: round too (``ProposalMap.refine``'s ``measure``): the closed-form choice of each pick, scored
-#: alone on the scan lines the exact round reads, instead of composited over 74-px patches (the
-#: size the longest stroke needs). The same strokes and canvases to float rounding (tested).
-MEASURE_CHOSEN = True
 #: How far (in cells) a proposed stroke's middle can move from its cell's centre.
 PROPOSED_REACH_CELLS = 1.5
 
@@ -273,8 +268,7 @@ class Actor(nn.Module):
             if not neutral:
                 extra = [F.one_hot(head_bins(bins), HEAD_BINS).to(obs.dtype)]
             if self.direction == "refined":
-                centre, fine_turn, base_length = self.propose.refine(phi, cells, bins, painting,
-                                                                     measure=neutral and MEASURE_CHOSEN)
+                centre, fine_turn, base_length = self.propose.refine(phi, cells, bins, painting)
                 chosen = self.chosen_strokes(painting)
                 if chosen is not None:  # what the rest would compute from them, to float rounding
                     action = chosen.action(self.max_length)

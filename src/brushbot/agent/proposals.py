@@ -598,18 +598,14 @@ class ProposalMap(nn.Module):
 
     @torch.no_grad()
     def refine(self, phi: torch.Tensor, cells: torch.Tensor, bins: torch.Tensor,
-               painting: CanvasFeatures | None = None, measure: bool = False
-               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+               painting: CanvasFeatures | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """The local rounds: of every pick ``(B, k)`` and its :data:`LOCAL_VARIANTS` neighbours
         (shifted, turned, of every local length), the one the closed-form prior rates best, then
         the same around it on a finer scale; as its middle ``(B, k, 2)`` (canvas units),
         direction ``(B, k, 1)`` (fraction of a turn) and length ``(B, k, 1)`` (fraction of the
         limit). Not differentiable (the head's refinements of it are). With ``painting`` set to
         ``exact``, the finer round's :data:`EXACT_CANDIDATES` best-rated variants are scored
-        exactly on its canvas and the best of those kept. ``measure``: also outside the exact
-        round, the chosen strokes' coverage is measured on ``painting``'s canvas (its one
-        closed-form best scored alone), for the rollout to paint them from
-        (``painting.chosen``)."""
+        exactly on its canvas and the best of those kept."""
         dev = str(phi.device)
         coarse, fine = _local_variants(self.grid, dev)
         # the closed-form features and a channel of ones, whose line means are the part on the picture
@@ -617,9 +613,8 @@ class ProposalMap(nn.Module):
         pick = torch.cat([cell_centres(self.grid, dev)[cells], _bin_table(dev)[bins]], -1)  # (B, k, 4)
         best = self._best_nested(phi, pick, coarse)
         var, gain = self._rate_variants(phi, best, fine)
-        if painting is not None and (painting.exact or measure) and painting.canvas is not None:
-            m = EXACT_CANDIDATES if painting.exact else 1
-            top = gain.topk(min(m, gain.shape[-1]), -1).indices  # (B, k, m)
+        if painting is not None and painting.exact and painting.canvas is not None:
+            top = gain.topk(min(EXACT_CANDIDATES, gain.shape[-1]), -1).indices  # (B, k, m)
             cand = var.gather(2, top[..., None].expand(*top.shape, 4))
             best = self._best_exact(cand, painting)
         else:
