@@ -178,4 +178,3 @@ def test_a_neutral_head_returns_the_exact_rounds_strokes_as_it_would_compute_the
     assert torch.allclose(fast, slow, atol=1e-5)
     torch.nn.init.normal_(actor.head[2].weight, std=0.1)  # a head that moves its strokes: none chosen
     assert Actor.chosen_strokes(actor, painting) is None
-

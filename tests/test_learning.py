@@ -239,6 +239,10 @@ def test_training_as_painted_learns_the_first_strokes_only_and_paints_the_rest_a
                       noise=0.0, explore=0.0)
     t = make_trainer(cfg)
     assert head_strokes(t.spec) == 10 and cfg.episode_steps == 2
+    y0, m0 = t._targets(torch.arange(2))
+    assert isinstance(t._painting(y0, m0, torch.ones_like(y0)), CanvasFeatures)  # proposals as at paint time
+    plain = make_trainer(tiny_config(reward="cm-l1", direction="refined", proposal_weight=0.0))
+    assert plain._painting(y0, m0, torch.ones_like(y0)) is None and plain.cfg.episode_steps == 4
     t.train(max_updates=4)
     assert t.actor.head[2].weight.any() and t.actor.head_strokes == 10
     assert int(t.buffer.step[: len(t.buffer)].max()) < cfg.episode_steps
