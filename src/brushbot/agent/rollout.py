@@ -8,7 +8,7 @@ from brushbot.agent.actions import decode
 from brushbot.agent.actor import PROPOSING, Actor, isophote_turns
 from brushbot.agent.observation import EnvSpec, observe, refresh, static_obs
 from brushbot.agent.proposals import CanvasFeatures
-from brushbot.objectives.losses import image_loss
+from brushbot.objectives.losses import image_loss, mse
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank
 from brushbot.render.straight import paint_pixels
@@ -193,3 +193,20 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     if not ctrls:  # nothing to paint
         return canvas.new_zeros(b, 0, 3, 2), canvas.new_zeros(b, 0, 3), canvas
     return torch.cat(ctrls, 1), torch.cat(cols, 1), canvas
+
+
+def mse_curve(actor: Actor, targets: torch.Tensor, spec: EnvSpec, counts: tuple[int, ...],
+              masks: torch.Tensor | None = None, **settings) -> dict[int, float]:
+    """Plain MSE of one painting of ``targets`` after each of ``counts`` strokes, taken at the
+    first bundle that reaches the count; ``settings`` are :func:`rollout`'s (``sizes`` needed:
+    :func:`paint_settings`, or the trained bundles). How a run validates and a model card measures."""
+    ends = torch.tensor(settings["sizes"]).cumsum(0).tolist()
+    out: dict[int, float] = {}
+
+    def record(step: int, canvas: torch.Tensor) -> None:
+        for n in counts:
+            if n not in out and n <= ends[step - 1]:
+                out[n] = float(mse(canvas, targets).mean())
+
+    rollout(actor, targets, spec, on_step=record, masks=masks, **settings)
+    return out

@@ -19,7 +19,7 @@ import torch.nn.functional as F
 from brushbot.agent.actor import PROPOSING, Actor
 from brushbot.agent.observation import EnvSpec, observe
 from brushbot.agent.proposals import CanvasFeatures
-from brushbot.agent.rollout import finishing, head_strokes, paint_settings, rollout
+from brushbot.agent.rollout import finishing, head_strokes, mse_curve, paint_settings
 from brushbot.core.brush import Brush
 from brushbot.learning.critic import Critic
 from brushbot.learning.env import Objective, critic_input, transition
@@ -27,7 +27,7 @@ from brushbot.learning.improve import improved_actions
 from brushbot.learning.proposal_loss import proposal_loss
 from brushbot.learning.replay import ReplayBuffer
 from brushbot.objectives.discriminator import Discriminator, discriminator_step
-from brushbot.objectives.losses import mse, uses_mask
+from brushbot.objectives.losses import uses_mask
 from brushbot.render.raster import blank
 
 
@@ -186,11 +186,14 @@ class Trainer:
             return self.cfg.reward_scale
         return 1.0 if self.cfg.reward == "gan" else 100.0
 
-    def _painting(self, y: torch.Tensor, m: torch.Tensor | None, canvas: torch.Tensor) -> CanvasFeatures | None:
-        """As painted: the full-resolution features the actor's proposals come from at paint time."""
+    def _painting(self, y: torch.Tensor, m: torch.Tensor | None, canvas: torch.Tensor,
+                  same_targets: CanvasFeatures | None = None) -> CanvasFeatures | None:
+        """As painted: the full-resolution features the actor's proposals come from at paint time;
+        ``same_targets``, features of these targets already, is updated to ``canvas`` (their
+        target-only part is not computed again)."""
         if not self.cfg.as_painted:
             return None
-        painting = CanvasFeatures(y, m, self.cfg.obs_size)
+        painting = same_targets or CanvasFeatures(y, m, self.cfg.obs_size)
         painting.update(canvas)
         return painting
 
@@ -230,9 +233,10 @@ class Trainer:
         c = self.cfg
         c0, c1, idx, t, a = self.buffer.sample(c.batch, self.gen)
         y, m = self._targets(idx)
+        painting = self._painting(y, m, c1)
         with torch.no_grad():  # critic target: γ · (r' + V'(s', π'(s'))) unless the episode ended
             a1 = self.actor_t(observe(c1, y, t + 1, self.spec, m), generator=self.gen,
-                              sharpness=self._sharpness(t + 1), painting=self._painting(y, m, c1))
+                              sharpness=self._sharpness(t + 1), painting=painting)
             c2 = transition(c1, y, a1, self.spec)
             q_next = (self.critic_t(critic_input(c1, c2, y, t + 2, self.spec, m))
                       + self._scaled_reward(c1, c2, y, m))
@@ -247,7 +251,7 @@ class Trainer:
         # actor: maximise r(s, π(s)) + V(s, trans(s, π(s))) through renderer, reward and critic
         obs0 = observe(c0, y, t, self.spec, m)
         a_pi, logits = self.actor(obs0, with_logits=True, generator=self.gen, sharpness=self._sharpness(t),
-                                  explore=c.explore, painting=self._painting(y, m, c0))
+                                  explore=c.explore, painting=self._painting(y, m, c0, painting))
         c1_pi = transition(c0, y, a_pi, self.spec)
         r_pi = self._scaled_reward(c0, c1_pi, y, m)
         q_pi = r_pi
@@ -321,19 +325,8 @@ class Trainer:
         as ``brushbot paint`` paints (its bundle sizes, finishing sharpness and exact round), so
         the best policy of a run is the best as shipped."""
         settings = paint_settings(max(strokes), self.spec, self.actor.direction)
-        done, want = 0, {}
-        for i, size in enumerate(settings["sizes"]):  # each count's first bundle that reaches it
-            done += size
-            want.update({n: i + 1 for n in strokes if n <= done and n not in want})
-        at = {step: [n for n in strokes if want[n] == step] for step in want.values()}
-        out: dict[str, float] = {}
-
-        def record(step: int, canvas: torch.Tensor) -> None:
-            for n in at.get(step, []):
-                out[f"val_mse_{n}"] = float(mse(canvas, self.val).mean())
-
-        rollout(self.actor, self.val, self.spec, on_step=record, masks=self.val_masks, **settings)
-        return out
+        curve = mse_curve(self.actor, self.val, self.spec, strokes, self.val_masks, **settings)
+        return {f"val_mse_{n}": v for n, v in curve.items()}
 
     # --- the loop ----------------------------------------------------------------------------
     def train(self, seconds: float | None = None, max_updates: int | None = None,

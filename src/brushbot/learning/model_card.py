@@ -24,12 +24,11 @@ from brushbot.agent.rollout import (
     bundle_sizes,
     exact_start,
     finish_sharpness,
+    mse_curve,
     paint_settings,
-    rollout,
 )
 from brushbot.core.atomic import write_text
 from brushbot.learning.data import load_folder
-from brushbot.objectives.losses import mse
 
 STROKES = (10, 30, 100, 200)
 LICENCE = ("Trained on `faces/train` of the developers' data folder: CelebA-derived face crops, "
@@ -56,16 +55,9 @@ def measure(policy_path: Path, val: Path, images: int,
         strokes = max(STROKES)
         settings = (paint_settings(strokes, pol.spec, pol.actor.direction) if painted
                     else {"sizes": bundle_sizes(strokes, pol.spec)})
-        done = torch.tensor(settings["sizes"]).cumsum(0).tolist()
-        out: dict[int, float] = {}
-
-        def record(step: int, canvas: torch.Tensor, out: dict[int, float] = out, done: list[int] = done) -> None:
-            if done[step - 1] in STROKES:
-                out[done[step - 1]] = float(mse(canvas, targets).mean())
-
         start = time.perf_counter()
         with torch.inference_mode():
-            rollout(pol.actor, targets, pol.spec, on_step=record, masks=masks, **settings)
+            out = mse_curve(pol.actor, targets, pol.spec, STROKES, masks, **settings)
         results.append((out, time.perf_counter() - start))
     return results
 
