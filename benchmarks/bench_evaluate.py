@@ -3,8 +3,8 @@
     python benchmarks/bench_evaluate.py                  # speed only (no data needed)
     python benchmarks/bench_evaluate.py --data ../shared/data --scoring 200
 
-- content masks: a batch of 64 faces at 128², float32 and bfloat16; with --data, how face-focused
-  the mask is (its value at MTCNN's landmarks relative to its mean, on 200 faces/val crops);
+- content masks: a batch of 64 faces at 128², float32 and bfloat16 (how face-focused the mask is:
+  benchmarks/bench_mask_focus.py);
 - MTCNN / Haar detection rates on faces/val and natural/train (with --data), and throughput;
 - evaluate's scoring cost (everything but the planner) for N images × 750 strokes with a
   random-stroke planner, extrapolated to the issue's 200 images × 5 policies.
@@ -63,26 +63,6 @@ def bench_masks(faces: torch.Tensor) -> None:
         print(f"content_masks 64×128² {prec:9s}: {dt:.2f} s ({dt / len(faces) * 1000:.0f} ms/image)")
 
 
-def bench_mask_focus(data: Path, n: int = 200) -> None:
-    targets = load_targets(list_images(data / "faces/val", n), 128)
-    found = MTCNN().detect(targets)
-    for side in (128, 224):
-        masks = content_masks(targets, "auto", short_side=side)[:, 0].numpy()
-        at_marks, box_ratio = [], []
-        for m, r in zip(masks, found, strict=True):
-            if not len(r.boxes):
-                continue
-            x1, y1, x2, y2 = np.clip(r.boxes[0], 0, 128).astype(int)
-            box = np.zeros(m.shape, bool)
-            box[y1:y2, x1:x2] = True
-            xy = np.clip(r.landmarks[0].round().astype(int), 0, 127)
-            at_marks.append(m[xy[:, 1], xy[:, 0]].mean() / m.mean())
-            if (~box).any():
-                box_ratio.append(m[box].mean() / m[~box].mean())
-        print(f"mask focus, working side {side}: at landmarks {np.mean(at_marks):.2f}× the mean, "
-              f"face box / outside {np.mean(box_ratio):.2f} (n={len(at_marks)})")
-
-
 def bench_detectors(data: Path | None, faces: torch.Tensor) -> None:
     mtcnn, haar = MTCNN(), HaarFaceDetector()
     dt, _ = timed(mtcnn.face_probs, faces)
@@ -137,8 +117,6 @@ def main() -> None:
     else:
         faces = load_targets([EXAMPLES / "grace_hopper.jpg"], 128).expand(64, -1, -1, -1).contiguous()
     bench_masks(faces)
-    if args.data is not None:
-        bench_mask_focus(args.data)
     bench_detectors(args.data, faces)
     if args.scoring:
         bench_scoring(args.data, args.scoring)

@@ -35,10 +35,9 @@ def main() -> None:
                     help="also time the first search reward one image at a time on the first N images")
     args = ap.parse_args()
     targets = load_folder(args.faces, 128, limit=args.images).float() / 255
-    from brushbot.agent.observation import MASK_SHORT_SIDE
     from brushbot.perception.content_mask import content_masks
 
-    masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
+    masks = content_masks(targets)
     rows = []
     for name in args.policies:
         for k in args.samples:

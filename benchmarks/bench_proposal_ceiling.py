@@ -117,10 +117,9 @@ def main() -> None:
     ap.add_argument("--no-exact", action="store_true", help="leave out the (slow) exact-proposal rows")
     args = ap.parse_args()
     targets = load_folder(args.faces, 128, limit=args.images).float() / 255
-    from brushbot.agent.observation import MASK_SHORT_SIDE
     from brushbot.perception.content_mask import content_masks
 
-    masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
+    masks = content_masks(targets)
     brush = Brush()
     rows = []
     for loss in () if args.no_exact else ("l2", "cm-l1"):

@@ -20,7 +20,7 @@ def test_the_wheel_carries_weights_schema_and_firmware_sources(tmp_path):
     wheel = next(tmp_path.glob("brushbot-*.whl"))
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "brushbot/core/strokes.schema.json" in names
-    assert "brushbot/_weights/vgg16_l17.pt" in names
+    assert "brushbot/_weights/vgg16_imagenet_l17.pt" in names
     assert "brushbot/_weights/mtcnn/pnet.pt" in names
     for policy in (ROOT / "weights" / "policies").glob("*.pt"):
         assert f"brushbot/_weights/policies/{policy.name}" in names
@@ -32,7 +32,7 @@ def test_the_wheel_carries_weights_schema_and_firmware_sources(tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(wheel)],
                    check=True)
     code = ("import brushbot, sys; from brushbot.perception.weights_path import weights_file; "
-            "p = weights_file('vgg16_l17.pt'); print(brushbot.__file__); print(p)")
+            "p = weights_file('vgg16_imagenet_l17.pt'); print(brushbot.__file__); print(p)")
     out = subprocess.run([sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, {str(target)!r}); {code}"],
                          capture_output=True, text=True, cwd=tmp_path)
     assert out.returncode == 0, out.stderr

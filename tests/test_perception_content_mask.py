@@ -99,7 +99,7 @@ def test_weights_resolver_env_override_and_missing(tmp_path: Path, monkeypatch: 
     assert weights_path.weights_file("x.bin") == tmp_path / "x.bin"
     with pytest.raises(weights_path.MissingWeightsError, match="not found"):
         weights_path.weights_file("no-such-file.pt")
-    assert weights_path.weights_file("vgg16_l17.pt").is_file()  # falls back to the repo folder
+    assert weights_path.weights_file("vgg16_imagenet_l17.pt").is_file()  # falls back to the repo folder
 
 
 def test_work_size_keeps_aspect_with_short_side_224() -> None:

@@ -14,10 +14,6 @@ from brushbot.agent.actor import coord_channels
 from brushbot.agent.resample import downsample
 from brushbot.core.brush import Brush
 
-#: Short side at which content masks are computed for policies, training and painting alike (VGG
-#: seeing 128 px is 3× cheaper than 224; see perception).
-MASK_SHORT_SIDE = 128
-
 
 @dataclass(frozen=True)
 class EnvSpec:

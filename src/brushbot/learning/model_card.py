@@ -46,10 +46,9 @@ def measure(policy_path: Path, val: Path, images: int,
     targets = load_folder(val, 128, limit=images).float() / 255
     masks = None
     if pol.spec.use_mask:
-        from brushbot.agent.observation import MASK_SHORT_SIDE
         from brushbot.perception.content_mask import content_masks
 
-        masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
+        masks = content_masks(targets)
     results = []
     for painted in ways:
         strokes = max(STROKES)

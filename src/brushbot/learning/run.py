@@ -15,7 +15,6 @@ from pathlib import Path
 import torch
 
 from brushbot import __version__
-from brushbot.agent.observation import MASK_SHORT_SIDE
 from brushbot.agent.policy_file import save_policy
 from brushbot.agent.proposals import widen_bins
 from brushbot.core.atomic import atomic_path
@@ -32,7 +31,7 @@ def dataset_masks(images_u8: torch.Tensor, progress: Callable[[int, int], None] 
     """Content masks for every training image, computed once and cached by the perception layer."""
     from brushbot.perception.mask_cache import dataset_masks as cached_masks
 
-    return cached_masks(images_u8, progress=progress, short_side=MASK_SHORT_SIDE)
+    return cached_masks(images_u8, progress=progress)
 
 
 def widen_inputs(state: dict, like: dict) -> dict:
@@ -81,7 +80,7 @@ class Run:
         if self.trainer.spec.use_mask:
             from brushbot.perception.content_mask import content_masks
 
-            self.trainer.val_masks = content_masks(self.trainer.val, short_side=MASK_SHORT_SIDE)
+            self.trainer.val_masks = content_masks(self.trainer.val)
         if state is not None:
             self.trainer.load_state_dict(state)
         elif init_from is not None:

@@ -1,12 +1,17 @@
 """Content masks: where a photo's recognisable content is, as a weight map in [0, 1].
 
-The paper's mask: the target through VGG-16 ``features[:17]`` (pool3), averaged over channels,
-min–max normalised, resized to the canvas. The network sees every image at one scale (shorter
-side 224 px, see :data:`WORK_SHORT_SIDE`), so the single-image and the batched variant agree and a
-mask does not change with the canvas resolution it is resized to.
-Masks are normalised *after* resizing, so every mask spans exactly [0, 1]; a degenerate constant
-feature map becomes all ones, which turns a content-masked loss into the plain loss. (A flat photo
-is not such a case: the network's zero padding makes its borders light up.)
+The paper's mask: the target through ImageNet VGG-16 ``features[:17]`` (pool3), averaged over
+channels, min–max normalised, resized to the canvas. One mask everywhere: painting, training,
+evaluation, ``brushbot mask`` and the search planner all call this module, and the network always
+sees the photo with its shorter side at 224 px (VGG-16's training scale; 28² pool3 cells for a
+square), so a mask does not depend on the canvas it is resized to.
+
+Border: the network zero-pads every conv, and a zero (after ImageNet normalisation: mid-grey)
+frame around the photo reads as a strong edge, lighting up the image border. The photo is therefore
+reflect-padded by :data:`REFLECT_PAD` px before the network and the padded cells are cut from the
+feature map (``benchmarks/bench_mask_focus.py`` measures the border with and without).
+Masks are normalised *after* resizing, so every mask spans exactly [0, 1]; a constant feature map
+becomes all ones, which turns a content-masked loss into the plain loss.
 """
 
 from __future__ import annotations
@@ -24,12 +29,11 @@ from brushbot.core.image_io import load_image
 from brushbot.perception.vgg import load_vgg
 
 Precision = Literal["float32", "bfloat16", "auto"]
-#: The network sees every image with its shorter side at VGG-16's training scale (224 px), whatever
-#: the canvas size: a 128² face canvas is upsampled to 224² (28² pool3 cells, as in the paper's
-#: VGG input) rather than giving a blocky 16² map. Measured on 195 faces/val crops: the mask at the
-#: five MTCNN landmarks is 1.13× its image mean at 224 px, 1.10× at 128 px — a weak face focus
-#: either way with these edge-tuned weights (see weights/vgg16_l17.md).
+#: The shorter side the network sees, whatever the canvas size.
 WORK_SHORT_SIDE = 224
+#: Reflect padding (px at the working scale) against the border artefact; a multiple of pool3's stride.
+REFLECT_PAD = 32
+POOL3_STRIDE = 8
 _EPS = 1e-12
 
 
@@ -55,34 +59,41 @@ def normalise(maps: torch.Tensor) -> torch.Tensor:
     return torch.where(span > _EPS, (maps - lo) / span.clamp_min(_EPS), torch.ones_like(maps))
 
 
-def work_size(height: int, width: int, short_side: int = WORK_SHORT_SIDE) -> tuple[int, int]:
-    """The (H, W) the network sees for an image of this size: shorter side = ``short_side``."""
-    scale = short_side / min(height, width)
-    return max(short_side, round(height * scale)), max(short_side, round(width * scale))
+def work_size(height: int, width: int) -> tuple[int, int]:
+    """The (H, W) the network sees for an image of this size: shorter side = :data:`WORK_SHORT_SIDE`."""
+    scale = WORK_SHORT_SIDE / min(height, width)
+    return max(WORK_SHORT_SIDE, round(height * scale)), max(WORK_SHORT_SIDE, round(width * scale))
 
 
 @torch.no_grad()
-def feature_mean(images: torch.Tensor, precision: Precision = "auto",
-                 short_side: int = WORK_SHORT_SIDE) -> torch.Tensor:
+def feature_mean(images: torch.Tensor, precision: Precision = "auto", pad: int = REFLECT_PAD) -> torch.Tensor:
     """Channel mean of pool3 features at the working scale: ``(B, 3, H, W)`` RGB [0, 1] → ``(B, 1, h, w)``.
 
-    Small enough (28² for a square) to cache per training image and upsample when needed.
+    Small enough (28² for a square) to cache per training image and upsample when needed. ``pad``
+    is for measuring the border artefact; everything else uses the default.
     """
     if images.ndim != 4 or images.shape[1] != 3:
         raise ValueError(f"expected (B, 3, H, W) images, got {tuple(images.shape)}")
     net = load_vgg(str(images.device))
     h, w = images.shape[-2:]
     x = images.float()
-    wh, ww = work_size(h, w, short_side)
+    wh, ww = work_size(h, w)
     if (wh, ww) != (h, w):
         x = F.interpolate(x, size=(wh, ww), mode="bilinear", align_corners=False, antialias=wh < h)
-    x = x.clamp(0.0, 1.0).contiguous(memory_format=torch.channels_last)
+    x = x.clamp(0.0, 1.0)
+    if pad:
+        x = F.pad(x, (pad, pad, pad, pad), mode="reflect")
+    x = x.contiguous(memory_format=torch.channels_last)
     if use_bf16(precision, images.device):
         with torch.autocast(images.device.type, dtype=torch.bfloat16):
             feats = net(x)
     else:
         feats = net(x)
-    return feats.float().mean(dim=1, keepdim=True)
+    means = feats.float().mean(dim=1, keepdim=True)
+    if pad:
+        cut = pad // POOL3_STRIDE
+        means = means[..., cut : cut + wh // POOL3_STRIDE, cut : cut + ww // POOL3_STRIDE]
+    return means
 
 
 def masks_from_features(means: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
@@ -92,26 +103,23 @@ def masks_from_features(means: torch.Tensor, size: tuple[int, int]) -> torch.Ten
 
 
 @torch.no_grad()
-def content_masks(images: torch.Tensor, precision: Precision = "auto",
-                  short_side: int = WORK_SHORT_SIDE) -> torch.Tensor:
-    """Batched masks for training: ``(B, 3, H, W)`` RGB in [0, 1] → ``(B, 1, H, W)`` float32 in [0, 1].
+def content_masks(images: torch.Tensor, precision: Precision = "auto") -> torch.Tensor:
+    """Batched masks: ``(B, 3, H, W)`` RGB in [0, 1] → ``(B, 1, H, W)`` float32 in [0, 1].
 
-    ``precision="auto"`` uses bfloat16 where the CPU has it natively (masks within 0.01 of float32,
-    ~4× faster); pass ``"float32"`` for the exact port. Masks depend only on the target: compute
-    them once per image (or cache :func:`feature_mean`), not once per step. ``short_side=128``
-    is ~3× cheaper for 128² canvases, at the cost of a blockier, edge-like mask.
+    ``precision="auto"`` uses bfloat16 where the CPU has it natively (~4× faster); pass
+    ``"float32"`` for the exact port. Masks depend only on the target: compute them once per image
+    (or cache :func:`feature_mean`, see ``mask_cache``), not once per step.
     """
-    means = feature_mean(images, precision, short_side)
+    means = feature_mean(images, precision)
     return masks_from_features(means, (int(images.shape[-2]), int(images.shape[-1])))
 
 
-def content_mask(image: np.ndarray, size: tuple[int, int], precision: Precision = "float32",
-                 short_side: int = WORK_SHORT_SIDE) -> np.ndarray:
+def content_mask(image: np.ndarray, size: tuple[int, int], precision: Precision = "float32") -> np.ndarray:
     """The mask of one photo: ``(H, W, 3)`` float RGB in [0, 1] → ``(size[0], size[1])`` float32."""
     if image.ndim != 3 or image.shape[2] != 3:
         raise ValueError(f"expected an (H, W, 3) RGB image, got shape {image.shape}")
     x = torch.from_numpy(np.ascontiguousarray(image, dtype=np.float32)).permute(2, 0, 1)[None]
-    return masks_from_features(feature_mean(x, precision, short_side), size)[0, 0].numpy()
+    return masks_from_features(feature_mean(x, precision), size)[0, 0].numpy()
 
 
 def load_mask_image(path: str | Path, size: tuple[int, int]) -> np.ndarray:

@@ -18,6 +18,7 @@ import torch
 
 from brushbot.core.atomic import atomic_path
 from brushbot.perception.content_mask import (
+    REFLECT_PAD,
     WORK_SHORT_SIDE,
     Precision,
     feature_mean,
@@ -28,7 +29,7 @@ from brushbot.perception.vgg import WEIGHTS_NAME
 from brushbot.perception.weights_path import weights_file
 
 #: Bump when the mask computation changes in a way the key does not capture.
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 
 def default_cache_dir() -> Path:
@@ -36,25 +37,25 @@ def default_cache_dir() -> Path:
     return Path(base) / "brushbot" / "masks"
 
 
-def cache_key(images_u8: torch.Tensor, precision: Precision, short_side: int = WORK_SHORT_SIDE) -> str:
+def cache_key(images_u8: torch.Tensor, precision: Precision) -> str:
     """Hash of the pixels and of everything that shapes their masks."""
     resolved = "bfloat16" if use_bf16(precision, images_u8.device) else "float32"
     w = weights_file(WEIGHTS_NAME)
     h = hashlib.sha256()
-    h.update(f"v{CACHE_VERSION}|{tuple(images_u8.shape)}|{short_side}|{resolved}|{w.stat().st_size}".encode())
+    h.update(f"v{CACHE_VERSION}|{tuple(images_u8.shape)}|{WORK_SHORT_SIDE}|{REFLECT_PAD}|{resolved}|{w.name}|{w.stat().st_size}"
+             .encode())
     h.update(np.ascontiguousarray(images_u8.cpu().numpy()).tobytes())
     return h.hexdigest()[:32]
 
 
 def dataset_masks(images_u8: torch.Tensor, cache_dir: Path | None = None, precision: Precision = "auto",
-                  batch: int = 64, progress: Callable[[int, int], None] | None = None,
-                  short_side: int = WORK_SHORT_SIDE) -> torch.Tensor:
+                  batch: int = 64, progress: Callable[[int, int], None] | None = None) -> torch.Tensor:
     """Masks ``(N, 1, H, W)`` in [0, 1] for uint8 images ``(N, 3, H, W)``; cached in ``cache_dir``
     (default ``~/.cache/brushbot/masks``, or ``$BRUSHBOT_CACHE``)."""
     if images_u8.dtype != torch.uint8 or images_u8.ndim != 4:
         raise ValueError("expected uint8 images (N, 3, H, W)")
     folder = cache_dir or default_cache_dir()
-    path = folder / f"{cache_key(images_u8, precision, short_side)}.npy"
+    path = folder / f"{cache_key(images_u8, precision)}.npy"
     n, size = len(images_u8), (int(images_u8.shape[-2]), int(images_u8.shape[-1]))
     if path.is_file():
         means = torch.from_numpy(np.load(path))
@@ -63,7 +64,7 @@ def dataset_masks(images_u8: torch.Tensor, cache_dir: Path | None = None, precis
     else:
         parts = []
         for lo in range(0, n, batch):
-            parts.append(feature_mean(images_u8[lo : lo + batch].float() / 255.0, precision, short_side))
+            parts.append(feature_mean(images_u8[lo : lo + batch].float() / 255.0, precision))
             if progress:
                 progress(min(lo + batch, n), n)
         means = torch.cat(parts)

@@ -18,10 +18,9 @@ def needs_mask(planner: object, reward: str | None) -> bool:
 def photo_mask(image: np.ndarray) -> np.ndarray:
     """The VGG content mask of the whole working photo, as the policies saw it in training; tiles
     take their crop of it (importance relative to the whole picture)."""
-    from brushbot.agent.observation import MASK_SHORT_SIDE
     from brushbot.perception.content_mask import content_mask
 
-    return content_mask(image, image.shape[:2], precision="auto", short_side=MASK_SHORT_SIDE)
+    return content_mask(image, image.shape[:2], precision="auto")
 
 
 def user_mask(path: Path | None, size: tuple[int, int]) -> np.ndarray | None:

@@ -73,10 +73,9 @@ class PolicyPlanner:
         white paper; strokes that land only on the padding are dropped."""
         spec = self.policy.spec
         if spec.use_mask and masks is None:
-            from brushbot.agent.observation import MASK_SHORT_SIDE
             from brushbot.perception.content_mask import content_masks
 
-            masks = content_masks(targets, short_side=MASK_SHORT_SIDE)
+            masks = content_masks(targets)
         if not spec.use_mask:
             masks = None
         b, _, h, w = targets.shape
