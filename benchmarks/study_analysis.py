@@ -1,0 +1,90 @@
+"""The content-mask study's pre-registered analysis (docs/RESULTS.md, "Content-mask study").
+
+Primary: strokes to the first MTCNN detection (p > 0.5, checked every 5 strokes; none within 200
+counts as 205), each map against ``none`` by a paired two-sided Wilcoxon signed-rank test, medians
+with bootstrap 95 % intervals; detection by 20 / 30 / 50 strokes against ``none`` by an exact
+McNemar test. Secondary: MSE at 200 strokes, MSE inside the target's face box at 30 and 200, Haar.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+THRESHOLD = 0.5
+NEVER = 205
+AT = (20, 30, 50)
+
+
+def first_detection(prob: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    hit = prob > THRESHOLD
+    return np.where(hit.any(1), steps[hit.argmax(1)], NEVER)
+
+
+def boot_ci(x: np.ndarray, fn=np.median, reps: int = 2000, seed: int = 0) -> tuple[float, float]:
+    rng = np.random.default_rng(seed)
+    vals = [fn(x[rng.integers(0, len(x), len(x))]) for _ in range(reps)]
+    return float(np.percentile(vals, 2.5)), float(np.percentile(vals, 97.5))
+
+
+def mcnemar(a: np.ndarray, b: np.ndarray) -> float:
+    """Exact two-sided McNemar p for paired booleans."""
+    n01, n10 = int((~a & b).sum()), int((a & ~b).sum())
+    return 1.0 if n01 + n10 == 0 else float(stats.binomtest(n01, n01 + n10, 0.5).pvalue)
+
+
+def analyse(path: Path, plot: Path | None = None) -> str:
+    r = dict(np.load(path))
+    maps = [k.removesuffix(".prob") for k in r if k.endswith(".prob")]
+    steps = r[f"{maps[0]}.steps"]
+    first = {m: first_detection(r[f"{m}.prob"], steps) for m in maps}
+    n = len(first[maps[0]])
+    lines = [f"n = {n} paintings ({int(r['target_face'].sum())} targets with an MTCNN face)", "",
+             "| map | median strokes to 1st detection [95 % CI] | vs none | Wilcoxon p | "
+             + " | ".join(f"detected by {k} (McNemar p)" for k in AT) + " |",
+             "|---|---|---|---|" + "---|" * len(AT)]
+    base = first.get("none")
+    for m in maps:
+        f = first[m]
+        lo, hi = boot_ci(f)
+        cmp, p = "—", "—"
+        if base is not None and m != "none":
+            change = (np.median(f) - np.median(base)) / np.median(base)
+            cmp = f"{change:+.0%}"
+            p = f"{stats.wilcoxon(f, base).pvalue:.2g}" if np.any(f != base) else "1"
+        cells = []
+        for k in AT:
+            d = f <= k
+            q = f" ({mcnemar(base <= k, d):.2g})" if base is not None and m != "none" else ""
+            cells.append(f"{d.mean():.1%}{q}")
+        lines.append(f"| {m} | {np.median(f):.0f} [{lo:.0f}, {hi:.0f}] | {cmp} | {p} | " + " | ".join(cells) + " |")
+    lines += ["", "| map | MSE@200 [95 % CI] | face-box MSE@30 | face-box MSE@200 | Haar at 30 / 50 / 200 |",
+              "|---|---|---|---|---|"]
+    i30, i200 = list(steps).index(30), list(steps).index(200)
+    for m in maps:
+        mse, box = r[f"{m}.mse"], r[f"{m}.box_mse"]
+        lo, hi = boot_ci(mse[:, i200], np.mean)
+        haar = " / ".join(f"{v:.1%}" for v in (r[f"{m}.haar"] > THRESHOLD).mean(0))
+        lines.append(f"| {m} | {mse[:, i200].mean():.5f} [{lo:.5f}, {hi:.5f}] | {box[:, i30].mean():.4f} | "
+                     f"{box[:, i200].mean():.5f} | {haar} |")
+    text = "\n".join(lines)
+    print(text)
+    if plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 3.6), dpi=120)
+        for m in maps:
+            ax.plot(steps, (r[f"{m}.prob"] > THRESHOLD).mean(0), label=m)
+        ax.set_xlabel("strokes")
+        ax.set_ylabel("paintings with a face (MTCNN p > 0.5)")
+        ax.set_title(f"{path.stem}: n = {n}")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(plot)
+    return text
