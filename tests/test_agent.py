@@ -6,8 +6,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from brushbot.agent.actions import decode, shorten
-from brushbot.agent.actor import Actor, select_cells
+from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec, observe
+from brushbot.agent.placement.structure import select_cells
 from brushbot.agent.rollout import rollout
 from brushbot.core.brush import Brush
 from brushbot.core.geometry import arc_length
@@ -56,7 +57,8 @@ def test_cell_neighbourhoods_match_unfold():
 
 def test_cell_suppression_matches_a_plain_loop():
     """The cached neighbour table suppresses exactly the cells within SUPPRESS of each pick."""
-    from brushbot.agent.actor import GRID, SUPPRESS
+    from brushbot.agent.cells import GRID
+    from brushbot.agent.placement.structure import SUPPRESS
 
     err = torch.rand(3, 1, 64, 64)
     got = select_cells(err, 5, generator=torch.Generator().manual_seed(4))
@@ -100,18 +102,17 @@ def test_refreshed_observation_equals_a_fresh_one():
 
 
 def test_finishing_sharpness_changes_only_the_second_half():
-    from brushbot.agent.rollout import finish_sharpness
-
     torch.manual_seed(0)
     spec = EnvSpec(max_steps=4)
-    actor = Actor(in_ch=spec.actor_channels)
+    actor = Actor(in_ch=spec.actor_channels, placement="structure")
     y = torch.rand(2, 3, 64, 64)
-    plain, _, _ = rollout(actor, y, spec, seed=1)
-    soft, _, _ = rollout(actor, y, spec, seed=1, finish=0.0)
+    plain, _, _ = rollout(actor, y, spec, reward="l2", seed=1)
+    soft, _, _ = rollout(actor, y, spec, reward="l2", seed=1, finish=0.0)
     half = spec.max_steps // 2 * spec.strokes_per_step
     assert torch.equal(plain[:, :half], soft[:, :half])
     assert not torch.equal(plain[:, half:], soft[:, half:])
-    assert finish_sharpness(spec) is None and finish_sharpness(EnvSpec(use_mask=True)) == 1.0
+    assert actor.placement.finish_sharpness(False) is None and actor.placement.finish_sharpness(True) == 1.0
+    assert Actor(placement="refined").placement.finish_sharpness(True) is None  # it has no cell choice
 
 
 def _stripes(vertical: bool, size: int = 64) -> torch.Tensor:
@@ -127,7 +128,7 @@ def test_structure_actor_follows_the_isophote_by_default():
     """With its turn at the neutral 0.5, a structure actor paints along the stripes of the target,
     whichever way they run, and the action stays the absolute 6-number one."""
     torch.manual_seed(0)
-    actor = Actor(5, 8, 64, 9, direction="structure")
+    actor = Actor(5, 8, 64, 9, placement="structure")
     with torch.no_grad():
         actor.head[-1].weight.zero_()
         actor.head[-1].bias.zero_()
@@ -141,61 +142,34 @@ def test_structure_actor_follows_the_isophote_by_default():
         assert torch.allclose(action[..., 2], torch.full((1, 5), along), atol=1e-4)
 
 
-def test_structure_turn_is_learnable_and_absolute_actor_unchanged():
+def test_structure_turn_is_learnable():
     torch.manual_seed(0)
-    actor = Actor(5, 8, 64, 9, direction="structure")
+    actor = Actor(5, 8, 64, 9, placement="structure")
     obs = torch.rand(2, 9, 64, 64)
     action = actor(obs)
     action[..., 2].sum().backward()
     assert actor.head[-1].weight.grad[2].abs().sum() > 0  # the turn's gradient reaches the head
-    plain = Actor(5, 8, 64, 9)
-    plain.load_state_dict(actor.state_dict())  # same parameters: the mode is not a weight
-    gen = torch.Generator().manual_seed(1)
-    with torch.no_grad():
-        raw = plain(obs, generator=gen)
-    assert not torch.allclose(raw[..., 2], action.detach()[..., 2])
 
 
-def test_unknown_direction_mode_is_refused():
+def test_unknown_placement_is_refused():
     import pytest
 
-    with pytest.raises(ValueError, match="direction"):
-        Actor(direction="sideways")
+    with pytest.raises(ValueError, match="placement"):
+        Actor(placement="sideways")
 
 
 def test_precomputed_isophote_turns_give_the_same_actions():
     """A rollout computes the target's isophote field once per painting; the actions must be
     those the actor computes from the observation itself."""
-    from brushbot.agent.actor import isophote_turns
+    from brushbot.agent.placement.structure import isophote_turns
 
     torch.manual_seed(0)
-    actor = Actor(5, 8, 64, 9, direction="structure")
+    actor = Actor(5, 8, 64, 9, placement="structure")
     obs = torch.rand(3, 9, 64, 64)
     with torch.no_grad():
         a = actor(obs, generator=torch.Generator().manual_seed(2))
-        b = actor(obs, generator=torch.Generator().manual_seed(2), turns=isophote_turns(obs[:, 3:6]))
-    assert torch.equal(a, b)
-
-
-def test_centred_strokes_are_centred_on_the_learned_point():
-    """A centred actor's stroke runs from half its length before the point the network chose to
-    half its length after it (where the start is not clamped at the border)."""
-    import math
-
-    torch.manual_seed(0)
-    actor = Actor(5, 8, 64, 9, direction="centred", max_length=0.5)
-    plain = Actor(5, 8, 64, 9, direction="absolute")
-    plain.load_state_dict(actor.state_dict())
-    obs = torch.rand(4, 9, 64, 64)
-    with torch.no_grad():
-        a = actor(obs, generator=torch.Generator().manual_seed(3))
-        point = plain(obs, generator=torch.Generator().manual_seed(3))[..., :2]  # same cells and numbers
-    theta = a[..., 2] * 2 * math.pi
-    half = a[..., 3] * 0.25
-    mid = a[..., :2] + half[..., None] * torch.stack([theta.cos(), theta.sin()], -1)
-    free = ((a[..., :2] > 0) & (a[..., :2] < 1)).all(-1)
-    assert free.sum() >= 10
-    assert torch.allclose(mid[free], point[free], atol=1e-5)
+        b, _, chosen = actor.act(obs, isophote_turns(obs[:, 3:6]), generator=torch.Generator().manual_seed(2))
+    assert torch.equal(a, b) and chosen is None
 
 
 @given(strokes=st.integers(0, 400), late=st.one_of(st.none(), st.integers(1, 40)),
@@ -225,12 +199,12 @@ def test_late_bundles_keep_the_strokes_before_them_and_the_trained_slots():
 
     torch.manual_seed(0)
     spec = EnvSpec(max_steps=4)
-    actor = Actor(in_ch=spec.actor_channels, direction="refined", map_features=0)
+    actor = Actor(in_ch=spec.actor_channels, placement="refined")
     torch.nn.init.normal_(actor.head[2].weight, std=0.1)  # a head that reads its inputs, slot included
     y = torch.rand(2, 3, 64, 64)
-    plain, _, _ = rollout(actor, y, spec)
-    same, _, _ = rollout(actor, y, spec, sizes=bundle_sizes(20, spec))
+    plain, _, _ = rollout(actor, y, spec, reward="l2")
+    same, _, _ = rollout(actor, y, spec, reward="l2", sizes=bundle_sizes(20, spec))
     assert torch.equal(plain, same)
-    late, _, canvas = rollout(actor, y, spec, sizes=bundle_sizes(30, spec, late=10))
+    late, _, canvas = rollout(actor, y, spec, reward="l2", sizes=bundle_sizes(30, spec, late=10))
     assert late.shape[1] == 30
     assert torch.equal(late[:, :10], plain[:, :10]) and not torch.equal(late[:, 10:20], plain[:, 10:20])

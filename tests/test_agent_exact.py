@@ -56,21 +56,25 @@ def test_the_pixels_read_hold_every_pixel_any_variant_covers_once(seed, k, m, sp
 
 
 @settings(max_examples=15, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.integers(1, 4), st.integers(1, 5))
-def test_exact_gains_are_those_of_the_stroke_painted_alone(seed, k, m):
+@given(st.integers(0, 2**31 - 1), st.integers(1, 4), st.integers(1, 5), st.sampled_from(["l2", "cm-l1"]))
+def test_exact_gains_are_those_of_the_stroke_painted_alone(seed, k, m, loss):
     """Each stroke painted by the compositor on its own, in its fitted colour: the drop in the
-    weighted squared error is what ``straight_gains`` says, to float precision."""
+    weighted per-pixel error (squared from its sums, or L1* pixel by pixel) is what
+    ``straight_gains`` says, to float precision."""
+    from brushbot.objectives.losses import pixel_error
+
     torch.manual_seed(seed)
     canvas, target, weight = torch.rand(2, 3, SIZE, SIZE), torch.rand(2, 3, SIZE, SIZE), torch.rand(2, 1, SIZE, SIZE)
     start, end = _variants(seed, k, m, 0.08)
     start, end = torch.cat([start, start.flip(1)]), torch.cat([end, end.flip(1)])  # a batch of 2
     brush = Brush()
-    got = straight_gains(canvas, target, weight, start, end, brush.radius * SIZE)
+    got = straight_gains(canvas, target, weight, start, end, brush.radius * SIZE, loss=loss)
     for i in range(k):
         for j in range(m):
             a, e = start[:, i, j] / SIZE, end[:, i, j] / SIZE
             painted, _ = composite_fitted(canvas, torch.stack([a, (a + e) / 2, e], 1)[:, None], target, brush)
-            want = (weight * ((canvas - target) ** 2 - (painted - target) ** 2)).sum((1, 2, 3))
+            drop = pixel_error(loss, canvas, target) - pixel_error(loss, painted, target)
+            want = (weight * drop).sum((1, 2, 3))
             assert torch.allclose(got[:, i, j], want, rtol=1e-4, atol=1e-3)
 
 
@@ -79,7 +83,10 @@ def test_the_exact_fine_round_never_keeps_a_worse_stroke_than_the_closed_form_on
     them, so each pick's stroke gains, exactly, at least as much; on this target most gain more."""
     from brushbot.agent.actions import chord_on_paper
     from brushbot.agent.observation import EnvSpec, observe
-    from brushbot.agent.proposals import CanvasFeatures, ProposalMap, _direction, select_proposals
+    from brushbot.agent.proposals.gain_map import GainMap
+    from brushbot.agent.proposals.lines import unit_vectors
+    from brushbot.agent.proposals.painting import TargetFeatures
+    from brushbot.agent.proposals.selection import select_proposals
     from brushbot.render.raster import blank
 
     torch.manual_seed(3)
@@ -87,16 +94,16 @@ def test_the_exact_fine_round_never_keeps_a_worse_stroke_than_the_closed_form_on
     y = torch.stack([0.5 + 0.4 * torch.sin(9 * xx + 4 * yy), 0.5 + 0.4 * torch.cos(7 * yy), 0.4 + 0.3 * xx])[None]
     canvas = blank(1, 128, 128)
     obs = observe(canvas, y, torch.zeros(1), EnvSpec())
-    fine = ProposalMap(9, 16, 0.5, features=0, fine=True)
-    painting = CanvasFeatures(y, None, 64)
+    fine = GainMap(16, 0.5)
+    painting = TargetFeatures(y, None, 64, "l2")
     gains = {}
     with torch.no_grad():
-        phi = fine.pixel_features(obs, painting) if painting.update(canvas) is not None else None
+        phi = fine.pixel_features(obs, painting.at(canvas, False))
         cells, bins = select_proposals(fine.rate(phi), 8)
         for exact in (False, True):
-            painting.exact = exact
-            mid, turn, length = fine.refine(phi, cells, bins, painting)
-            unit = _direction(turn)
+            mid, turn, length, chosen = fine.refine(phi, cells, bins, painting.at(canvas, exact))
+            assert (chosen is not None) == exact
+            unit = unit_vectors(turn)
             start, chord = chord_on_paper(mid.clamp(0, 1), unit, length * 0.25)
             ends = (start * 128)[:, :, None], (torch.addcmul(start, chord, unit) * 128)[:, :, None]
             gains[exact] = straight_gains(canvas, y, torch.ones(1, 1, 128, 128), *ends, Brush().radius * 128)[..., 0]
@@ -156,25 +163,40 @@ def test_a_neutral_head_returns_the_exact_rounds_strokes_as_it_would_compute_the
     from brushbot.agent.actions import decode
     from brushbot.agent.actor import Actor
     from brushbot.agent.observation import EnvSpec, observe
-    from brushbot.agent.proposals import CanvasFeatures
+    from brushbot.agent.proposals.painting import TargetFeatures
 
     torch.manual_seed(2)
     spec = EnvSpec()
-    actor = Actor(in_ch=spec.actor_channels, direction="refined", map_features=0).eval()
+    actor = Actor(in_ch=spec.actor_channels, placement="refined").eval()
     y = torch.rand(1, 3, 128, 128)
     canvas = torch.ones_like(y)
     obs = observe(canvas, y, torch.zeros(1), spec)
-    painting = CanvasFeatures(y, None, spec.obs_size)
+    view = TargetFeatures(y, None, spec.obs_size, "l2").at(canvas, True)
     with torch.no_grad():
-        painting.update(canvas)
-        painting.exact = True
-        fast = actor(obs, painting=painting)
-        chosen = actor.chosen_strokes(painting)
+        fast, _, chosen = actor.act(obs, view)
         assert chosen is not None
         assert torch.allclose(decode(fast, spec.brush), chosen.ctrl(), atol=1e-5)
-        actor.chosen_strokes = lambda painting: None  # the head's own arithmetic from the same choice
-        painting.update(canvas)
-        slow = actor(obs, painting=painting)
-    assert torch.allclose(fast, slow, atol=1e-5)
-    torch.nn.init.normal_(actor.head[2].weight, std=0.1)  # a head that moves its strokes: none chosen
-    assert Actor.chosen_strokes(actor, painting) is None
+        picks = actor.placement.pick(obs, 5, view, generator=None, sharpness=None, explore=0.0, neutral=True)
+        slow = actor.placement.place(torch.full((1, 5, 6), 0.5), picks, obs)  # the head's arithmetic, same choice
+        assert torch.allclose(fast, slow, atol=1e-5)
+        torch.nn.init.normal_(actor.head[2].weight, std=0.1)  # a head that moves its strokes: none chosen
+        assert actor.act(obs, view)[2] is None
+
+
+def test_the_exact_round_scores_by_the_loss_the_reward_names(monkeypatch):
+    """Which per-pixel loss the exact round ranks strokes by comes from one table keyed by the
+    reward: today cm-l1 is scored by mask-weighted L2; naming cm-l1 there paints other strokes."""
+    from brushbot.agent.actor import Actor
+    from brushbot.agent.observation import EnvSpec
+    from brushbot.agent.rollout import rollout
+    from brushbot.objectives import losses
+
+    assert losses.scoring_loss("cm-l1") == "cm-l2" and losses.scoring_loss("l2") == "l2"
+    torch.manual_seed(4)
+    spec = EnvSpec(use_mask=True, max_steps=3)
+    actor = Actor(in_ch=spec.actor_channels, placement="refined")
+    y, mask = torch.rand(1, 3, 128, 128), torch.rand(1, 1, 128, 128)
+    l2, _, _ = rollout(actor, y, spec, reward="cm-l1", masks=mask, exact_from=0)
+    monkeypatch.setitem(losses.SCORING_LOSS, "cm-l1", "cm-l1")
+    l1, _, _ = rollout(actor, y, spec, reward="cm-l1", masks=mask, exact_from=0)
+    assert not torch.equal(l1, l2)

@@ -1,4 +1,4 @@
-"""The proposal map (agent/proposals.py) and its training target (learning/proposal_loss.py)."""
+"""The gain map and its proposals (agent/proposals/), and the refined placement over them."""
 
 import math
 
@@ -6,14 +6,32 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brushbot.agent.actions import decode
+from brushbot.agent.actions import chord_on_paper, decode
 from brushbot.agent.actor import Actor
-from brushbot.agent.proposals import ANGLES, BINS, LENGTHS, bin_turn_length, proposal_actions, select_proposals
+from brushbot.agent.cells import cell_centres
+from brushbot.agent.proposals.bins import ANGLES, BINS, LENGTHS, bin_turn_length
+from brushbot.agent.proposals.gain_map import GainMap
+from brushbot.agent.proposals.selection import select_proposals
 from brushbot.core.brush import Brush
-from brushbot.learning.proposal_loss import GAIN_UNITS, gain_targets, proposal_loss
-from brushbot.objectives.losses import image_loss
-from brushbot.render.fitted import composite_fitted
+from brushbot.planners.scoring import stroke_gains
 from brushbot.render.raster import blank
+
+
+def proposal_actions(cells: torch.Tensor, bins: torch.Tensor, grid: int, max_length: float) -> torch.Tensor:
+    """The 6-number actions of proposals: straight strokes centred on their cells (the part on the paper)."""
+    centre = cell_centres(grid, "cpu")[cells]
+    turn, length = bin_turn_length(bins)
+    theta = turn * (2 * torch.pi)
+    start, chord = chord_on_paper(centre, torch.cat([theta.cos(), theta.sin()], -1), length * (max_length / 2))
+    flat = torch.full_like(turn, 0.5)
+    return torch.cat([start, turn, chord / max_length, flat, flat], -1)
+
+
+def gain_targets(cells, bins, canvas, target, weight, loss, brush, grid):
+    """Exact gain, in map units (loss decrease per pixel and channel × 1000), of proposals painted alone."""
+    ctrl = decode(proposal_actions(cells, bins, grid, brush.max_length), brush)
+    gain, _ = stroke_gains(ctrl, canvas, target, weight, loss, brush)
+    return gain * (1000.0 / (3 * canvas.shape[-1] * canvas.shape[-2]))
 
 
 def test_selection_takes_the_best_cells_and_their_best_bins():
@@ -57,61 +75,12 @@ def test_proposals_are_straight_strokes_centred_on_their_cells():
     assert torch.allclose(chord, length[..., 0] * brush.max_length, atol=1e-5)
 
 
-def test_gain_targets_are_the_loss_decrease_of_painting_the_proposal():
-    """For an L1 loss the scorer's colour is the one the environment paints with, so the target is
-    exactly the reward (in map units) of painting that one stroke."""
-    torch.manual_seed(0)
-    brush = Brush()
-    y = torch.rand(2, 3, 64, 64)
-    mask = torch.rand(2, 1, 64, 64)
-    canvas = blank(2, 64, 64)
-    cells, bins = torch.tensor([[40], [200]]), torch.tensor([[3], [20]])
-    got = gain_targets(cells, bins, canvas, y, mask, "cm-l1", brush, 16)
-    ctrl = decode(proposal_actions(cells, bins, 16, brush.max_length), brush)
-    after, _ = composite_fitted(canvas, ctrl, y, brush)
-    want = (image_loss("cm-l1", canvas, y, mask) - image_loss("cm-l1", after, y, mask)) * GAIN_UNITS
-    assert torch.allclose(got[:, 0], want, rtol=1e-3, atol=1e-5)
-
-
-def test_the_map_learns_the_gains_of_a_fixed_painting():
-    torch.manual_seed(0)
-    actor = Actor(5, 8, 64, 9, direction="proposed")
-    y = torch.rand(2, 3, 64, 64)
-    canvas = blank(2, 64, 64)
-    from brushbot.agent.observation import EnvSpec, observe
-
-    obs = observe(canvas, y, torch.zeros(2), EnvSpec())
-    opt = torch.optim.Adam(actor.parameters(), lr=3e-3)
-    gen = torch.Generator().manual_seed(1)
-    losses = []
-    for _ in range(40):
-        loss = proposal_loss(actor.proposals(obs), canvas, y, None, "l2", Brush(), 32, gen)
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-        losses.append(float(loss.detach()))
-    assert sum(losses[-5:]) < 0.5 * sum(losses[:5])
-
-
-def test_a_neutral_head_paints_exactly_the_proposals():
-    torch.manual_seed(0)
-    actor = Actor(5, 8, 64, 9, direction="proposed", max_length=0.5)
-    with torch.no_grad():
-        actor.head[2].weight.zero_()
-        actor.head[2].bias.zero_()
-        obs = torch.rand(3, 9, 64, 64)
-        a = actor(obs)
-        cells, bins = select_proposals(actor.proposals(obs), 5)
-    assert torch.allclose(a, proposal_actions(cells, bins, 16, 0.5), atol=1e-5)
-
-
-
 @settings(max_examples=30, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.integers(1, 40))
 def test_closed_form_gain_is_the_weighted_gain_of_the_mean_colour(seed, n):
     """Line means of the closed-form features give exactly mean(w·e²) − mean(w·(y − c)²) over the
     same pixels, with c their mean target colour."""
-    from brushbot.agent.proposals import closed_form_features, closed_form_gain
+    from brushbot.agent.proposals.closed_form import closed_form_features, closed_form_gain
 
     g = torch.Generator().manual_seed(seed)
     obs = torch.rand(1, 10, 1, n, generator=g, dtype=torch.float64)
@@ -127,7 +96,6 @@ def test_an_untrained_map_already_ranks_proposals_like_the_exact_gains():
     """The closed-form prior alone: on a blank canvas its ratings follow the exact gains, and the
     proposal it rates best is nearly the best one."""
     from brushbot.agent.observation import EnvSpec, observe
-    from brushbot.agent.proposals import ProposalMap
 
     torch.manual_seed(0)
     yy, xx = torch.meshgrid(torch.linspace(0, 1, 64), torch.linspace(0, 1, 64), indexing="ij")
@@ -137,7 +105,8 @@ def test_an_untrained_map_already_ranks_proposals_like_the_exact_gains():
     canvas = blank(1, 64, 64)
     obs = observe(canvas, y, torch.zeros(1), EnvSpec())
     with torch.no_grad():
-        pred = ProposalMap(9, 16, 0.5)(obs).permute(0, 2, 3, 1).reshape(1, -1)
+        gain_map = GainMap(16, 0.5)
+        pred = gain_map.rate(gain_map.pixel_features(obs)).permute(0, 2, 3, 1).reshape(1, -1)
     cells = torch.arange(256).repeat_interleave(BINS)[None]
     bins = torch.arange(BINS).repeat(256)[None]
     exact = gain_targets(cells, bins, canvas, y, None, "l2", Brush(), 16)
@@ -146,50 +115,7 @@ def test_an_untrained_map_already_ranks_proposals_like_the_exact_gains():
     assert exact[0, pred[0].argmax()] > 0.8 * exact[0].max()
 
 
-def test_a_map_that_learned_nothing_is_saved_as_its_prior_alone(tmp_path):
-    """Saving drops a proposal map's correction while it is still exactly zero: the file is
-    smaller, the actions the same; a map that learned keeps it."""
-    from brushbot.agent.observation import EnvSpec
-    from brushbot.agent.policy_file import load_policy, save_policy
-
-    torch.manual_seed(0)
-    spec = EnvSpec(use_mask=True)
-    actor = Actor(5, 8, 64, spec.actor_channels, direction="proposed").eval()
-    save_policy(tmp_path / "p.pt", actor, spec, 8, "cm-l1")
-    loaded = load_policy(tmp_path / "p.pt").actor
-    assert loaded.propose.features == 0
-    obs = torch.rand(3, spec.actor_channels, 64, 64)
-    with torch.no_grad():
-        assert torch.allclose(loaded(obs), actor(obs), atol=1e-6)
-        actor.propose.out.bias.fill_(0.1)  # as if the regression had moved it
-    save_policy(tmp_path / "q.pt", actor, spec, 8, "cm-l1")
-    assert load_policy(tmp_path / "q.pt").actor.propose.features == 8
-
-
-def test_a_prior_only_policy_file_can_start_a_run_whose_map_learns(tmp_path):
-    from brushbot.agent.observation import EnvSpec
-    from brushbot.agent.policy_file import save_policy
-    from brushbot.learning.run import Run
-
-    spec = EnvSpec(use_mask=True)
-    lean = Actor(5, 8, 64, spec.actor_channels, direction="proposed", map_features=0).eval()
-    save_policy(tmp_path / "lean.pt", lean, spec, 8, "cm-l1")
-
-    class Bare(Run):  # only what _init_from needs
-        def __init__(self, trainer, cfg):
-            self.trainer, self.cfg = trainer, cfg
-
-    from test_learning import make_trainer, tiny_config
-
-    cfg = tiny_config(reward="cm-l1", direction="proposed")
-    t = make_trainer(cfg)
-    Bare(t, cfg)._init_from(tmp_path / "lean.pt")
-    obs = torch.rand(2, spec.actor_channels, 64, 64)
-    with torch.no_grad():
-        assert torch.allclose(t.actor.eval()(obs), lean(obs), atol=1e-6)
-
-
-# --- the fine map and its local round (direction="refined") -----------------------------------
+# --- the local rounds (the refined placement) ------------------------------------------------
 
 @settings(max_examples=25, deadline=None)
 @given(st.floats(0.3, 0.7), st.floats(0.3, 0.7), st.floats(0.0, 1.0), st.floats(0.05, 0.4),
@@ -197,7 +123,7 @@ def test_a_prior_only_policy_file_can_start_a_run_whose_map_learns(tmp_path):
 def test_line_means_of_a_linear_ramp_are_its_value_at_the_middle(cx, cy, turn, length, a, b):
     """Bilinear samples of a plane are exact and symmetric about the middle, so the mean along any
     line inside the canvas is the plane's value there."""
-    from brushbot.agent.proposals import line_means
+    from brushbot.agent.proposals.lines import line_means
 
     s = 64
     coords = (torch.arange(s, dtype=torch.float64) + 0.5) / s
@@ -220,15 +146,15 @@ def _bar_target(centre=(0.50, 0.55), turn=0.09, length=0.4, width=0.07):
 
 def test_the_local_round_moves_a_pick_onto_the_stroke_the_target_has():
     from brushbot.agent.observation import EnvSpec, observe
-    from brushbot.agent.proposals import ProposalMap
 
     y = _bar_target()
     obs = observe(blank(1, 64, 64), y, torch.zeros(1), EnvSpec())
-    fine = ProposalMap(9, 16, 0.5, features=0, fine=True)
+    fine = GainMap(16, 0.5)
     with torch.no_grad():
         phi = fine.pixel_features(obs)
         cells, bins = select_proposals(fine.rate(phi), 1)
-        mid, turn, length = fine.refine(phi, cells, bins)
+        mid, turn, length, chosen = fine.refine(phi, cells, bins)
+    assert chosen is None  # no painting to score on
     coarse_mid = ((torch.stack([cells % 16, cells // 16], -1).float() + 0.5) / 16)[0, 0]
     coarse_turn, _ = bin_turn_length(bins)
     bar = torch.tensor([0.50, 0.55])
@@ -241,38 +167,17 @@ def test_the_local_round_moves_a_pick_onto_the_stroke_the_target_has():
     assert abs(float(length) * 0.5 - 0.4) <= 0.08  # the local lengths are 0.075 apart here
 
 
-def test_a_refined_actor_with_a_neutral_head_paints_better_than_a_proposed_one():
-    """The fine map's local round is what the refined mode adds before any learning: painted with
-    heads that change nothing, it lowers the error more on the same target (measured 0.0011 vs
-    0.0021 here; the first few bundles are about alike)."""
-    from brushbot.agent.observation import EnvSpec
-    from brushbot.agent.rollout import rollout
-    from brushbot.objectives.losses import mse
-
-    torch.manual_seed(0)
-    yy, xx = torch.meshgrid(*(2 * [torch.linspace(0, 1, 128)]), indexing="ij")
-    y = torch.stack([0.5 + 0.4 * torch.sin(6 * xx + 2 * yy), 0.5 + 0.4 * torch.cos(5 * yy), 0.4 + 0.3 * xx])[None]
-    spec = EnvSpec()  # 40 bundles of 5
-    errors = {}
-    for mode in ("proposed", "refined"):
-        actor = Actor(5, 8, 64, 9, direction=mode, map_features=0)
-        with torch.no_grad():
-            actor.head[2].weight.zero_()
-            actor.head[2].bias.zero_()
-        errors[mode] = float(mse(rollout(actor, y, spec)[2], y).mean())
-    assert errors["refined"] < 0.7 * errors["proposed"]
-
-
 def test_a_refined_policy_file_keeps_its_mode_and_actions(tmp_path):
     from brushbot.agent.observation import EnvSpec
     from brushbot.agent.policy_file import load_policy, save_policy
 
     torch.manual_seed(0)
     spec = EnvSpec(use_mask=True)
-    actor = Actor(5, 8, 64, spec.actor_channels, direction="refined").eval()
+    actor = Actor(5, 8, 64, spec.actor_channels, placement="refined").eval()
+    torch.nn.init.normal_(actor.head[2].weight, std=0.1)  # a head that acts
     save_policy(tmp_path / "r.pt", actor, spec, 8, "cm-l1")
     loaded = load_policy(tmp_path / "r.pt").actor
-    assert loaded.direction == "refined" and loaded.propose.fine and loaded.propose.features == 0
+    assert loaded.placement.name == "refined"
     obs = torch.rand(2, spec.actor_channels, 64, 64)
     with torch.no_grad():
         assert torch.allclose(loaded(obs), actor(obs), atol=1e-6)
@@ -281,7 +186,8 @@ def test_a_refined_policy_file_keeps_its_mode_and_actions(tmp_path):
 def test_nested_line_means_are_the_line_means_of_each_length():
     """One set of nearest-first samples gives every local length: the nearest m of them are m
     evenly spaced samples along a line m / LINE_SAMPLES of the longest."""
-    from brushbot.agent.proposals import LINE_SAMPLES, LOCAL_COUNTS, line_means, nested_line_means
+    from brushbot.agent.proposals.lines import LINE_SAMPLES, line_means
+    from brushbot.agent.proposals.local_rounds import LOCAL_COUNTS, nested_line_means
 
     g = torch.Generator().manual_seed(3)
     phi = torch.rand(2, 4, 64, 64, generator=g, dtype=torch.float64)
@@ -299,9 +205,9 @@ def test_the_fine_blur_is_a_box_average_over_the_pixels_in_the_picture():
     counted (what pooling computes, 4–6 × slower)."""
     import torch.nn.functional as F
 
-    from brushbot.agent.proposals import FINE_BLUR, ProposalMap, closed_form_features
+    from brushbot.agent.proposals.closed_form import FINE_BLUR, closed_form_features
 
-    fine = ProposalMap(10, 16, 0.5, features=0, fine=True)
+    fine = GainMap(16, 0.5)
     obs = torch.rand(3, 10, 64, 64, generator=torch.Generator().manual_seed(5))
     with torch.no_grad():
         got = fine.pixel_features(obs)
@@ -315,7 +221,7 @@ def test_the_fine_blur_is_a_box_average_over_the_pixels_in_the_picture():
 def test_selected_strokes_never_overlap(seed, k):
     """No two strokes of a bundle come closer than the overlap distance (their gains were each
     counted as if painted alone)."""
-    from brushbot.agent.proposals import OVERLAP_DISTANCE, segment_distance
+    from brushbot.agent.proposals.selection import OVERLAP_DISTANCE, segment_distance
 
     gains = torch.rand(2, BINS, 16, 16, generator=torch.Generator().manual_seed(seed))
     cells, bins = select_proposals(gains, k, explore=0.5, generator=torch.Generator().manual_seed(seed))
@@ -355,7 +261,7 @@ def test_a_chord_keeps_the_part_on_the_paper(x, y, turn, half):
 def test_a_line_past_the_border_is_rated_by_its_part_on_the_picture():
     """Samples off the picture count as zeros in a line's means; with the part on the picture
     given, the gain is that of the samples on it, over the whole line."""
-    from brushbot.agent.proposals import CLOSED_FORM, closed_form_features, closed_form_gain
+    from brushbot.agent.proposals.closed_form import CLOSED_FORM, closed_form_features, closed_form_gain
 
     torch.manual_seed(0)
     obs = torch.rand(1, 10, 1, 12)
@@ -373,36 +279,19 @@ def test_canvas_features_are_the_pixels_sums_pooled_and_blurred():
     map blurs them; at twice its size, those of the full canvas averaged over 2 × 2 pixels first."""
     import torch.nn.functional as F
 
-    from brushbot.agent.proposals import (
-        CanvasFeatures,
-        ProposalMap,
-        _box_blur,
-        closed_form_features,
-    )
+    from brushbot.agent.proposals.closed_form import box_blur, closed_form_features
+    from brushbot.agent.proposals.painting import TargetFeatures
 
     torch.manual_seed(1)
     canvas, target, mask = torch.rand(2, 3, 64, 64), torch.rand(2, 3, 64, 64), torch.rand(2, 1, 64, 64)
     obs = torch.cat([canvas, target, torch.zeros(2, 3, 64, 64), mask], 1)
-    fine = ProposalMap(10, 16, 0.5, features=0, fine=True)
-    assert torch.allclose(CanvasFeatures(target, mask, 64).update(canvas), fine.pixel_features(obs), atol=1e-6)
+    fine = GainMap(16, 0.5)
+    at64 = TargetFeatures(target, mask, 64, "cm-l2").at(canvas, False).phi
+    assert torch.allclose(at64, fine.pixel_features(obs), atol=1e-6)
     want = F.avg_pool2d(closed_form_features(obs), 2)
-    blur = _box_blur(32, "cpu")
-    assert torch.allclose(CanvasFeatures(target, mask, 32).update(canvas), blur @ want @ blur.t(), atol=1e-6)
-
-
-def test_a_policy_saved_with_three_lengths_loads_with_the_short_one_added(tmp_path):
-    from brushbot.agent.observation import EnvSpec
-    from brushbot.agent.policy_file import load_policy, save_policy
-
-    spec = EnvSpec(use_mask=True)
-    actor = Actor(in_ch=spec.actor_channels, direction="refined", map_features=0)
-    path = tmp_path / "p.pt"
-    save_policy(path, actor, spec, 16, "cm-l1")
-    doc = torch.load(path, weights_only=True)
-    doc["actor"]["propose.prior_scale"] = torch.full((ANGLES * 3,), 2.0)  # as before session 7
-    torch.save(doc, path)
-    scale = load_policy(path).actor.propose.prior_scale.view(ANGLES, len(LENGTHS))
-    assert torch.equal(scale[:, :3], torch.full((ANGLES, 3), 2.0)) and torch.equal(scale[:, 3:], torch.ones(ANGLES, 1))
+    blur = box_blur(32, "cpu")
+    assert torch.allclose(TargetFeatures(target, mask, 32, "cm-l2").at(canvas, False).phi, blur @ want @ blur.t(),
+                          atol=1e-6)
 
 
 def test_a_stroke_past_the_border_is_rated_as_painted():
@@ -411,7 +300,6 @@ def test_a_stroke_past_the_border_is_rated_as_painted():
     exact gain of the part that gets painted (the samples off the picture once darkened its
     colour by 7/16)."""
     from brushbot.agent.observation import EnvSpec, observe
-    from brushbot.agent.proposals import ProposalMap
 
     target = torch.zeros(1, 3, 128, 128)
     target[..., :6, :] = 0.9
@@ -419,7 +307,8 @@ def test_a_stroke_past_the_border_is_rated_as_painted():
     obs = observe(canvas, target, torch.zeros(1), EnvSpec())
     cell, along = torch.tensor([[0]]), torch.tensor([[0]])  # the corner cell; bin 0: along x, longest
     with torch.no_grad():
-        rated = ProposalMap(9, 16, 0.5, features=0, fine=True)(obs)[0, 0, 0, 0]
+        fine = GainMap(16, 0.5)
+        rated = fine.rate(fine.pixel_features(obs))[0, 0, 0, 0]
     exact = gain_targets(cell, along, canvas, target, None, "l2", Brush(), 16)[0, 0]
     assert 0.9 < float(rated / exact) < 1.1
 
@@ -428,7 +317,7 @@ def test_a_neutral_head_is_skipped_at_paint_time_with_the_same_strokes():
     """A refined actor whose head's output layer is zero paints as proposed whatever it sees, so
     painting (no gradients) skips computing its input; training (gradients) does not."""
     torch.manual_seed(0)
-    actor = Actor(5, 16, 64, 10, direction="refined", map_features=0)
+    actor = Actor(5, 16, 64, 10, placement="refined")
     obs = torch.rand(2, 10, 64, 64)
     assert not actor.head_acts()
     calls = []
@@ -446,21 +335,21 @@ def test_a_neutral_head_is_skipped_at_paint_time_with_the_same_strokes():
 
 
 def test_a_neutral_fine_map_paints_the_same_without_refreshing_its_observation(monkeypatch):
-    """A refined actor with no learned map features and a neutral head reads only the painting's
-    full-resolution features, so the rollout skips refreshing its observation: the same strokes
-    as when it is refreshed every bundle."""
+    """A refined actor with a neutral head reads only the painting's full-resolution features, so
+    the rollout skips refreshing its observation: the same strokes as when it is refreshed every
+    bundle."""
     from brushbot.agent.observation import EnvSpec
     from brushbot.agent.rollout import rollout
 
     torch.manual_seed(0)
     spec = EnvSpec(use_mask=True, max_steps=6)
-    actor = Actor(5, 16, 64, spec.actor_channels, direction="refined", map_features=0)
+    actor = Actor(5, 16, 64, spec.actor_channels, placement="refined")
     y, mask = torch.rand(2, 3, 128, 128), torch.rand(2, 1, 128, 128)
     with torch.no_grad():
         assert not actor.reads_observation(object())
-        skipped, _, canvas = rollout(actor, y, spec, masks=mask, exact_from=10)
-    monkeypatch.setattr(Actor, "reads_observation", lambda self, painting: True)
-    refreshed, _, again = rollout(actor, y, spec, masks=mask, exact_from=10)
+        skipped, _, canvas = rollout(actor, y, spec, reward="cm-l1", masks=mask, exact_from=10)
+    monkeypatch.setattr(Actor, "reads_observation", lambda self, view: True)
+    refreshed, _, again = rollout(actor, y, spec, reward="cm-l1", masks=mask, exact_from=10)
     assert torch.equal(skipped, refreshed) and torch.equal(canvas, again)
     torch.nn.init.normal_(actor.head[2].weight, std=0.1)
     with torch.no_grad():
@@ -471,28 +360,28 @@ def test_a_neutral_fine_map_paints_the_same_without_refreshing_its_observation(m
 def test_a_paintings_gain_map_reads_only_its_error_anew():
     """Rating a painting's features keeps the target's part of every line's gain from bundle to
     bundle: the same map as rating all nine channels, on two canvases of one painting."""
-    from brushbot.agent.proposals import CanvasFeatures, ProposalMap
+    from brushbot.agent.proposals.painting import TargetFeatures
 
     torch.manual_seed(9)
     target, mask = torch.rand(2, 3, 128, 128), torch.rand(2, 1, 128, 128)
-    fine = ProposalMap(10, 16, 0.5, features=0, fine=True)
-    painting = CanvasFeatures(target, mask, 64)
+    fine = GainMap(16, 0.5)
+    painting = TargetFeatures(target, mask, 64, "cm-l2")
     for canvas in (torch.ones(2, 3, 128, 128), torch.rand(2, 3, 128, 128)):
-        phi = painting.update(canvas)
-        assert torch.allclose(fine.rate(phi, painting), fine.rate(phi.clone()), rtol=1e-5, atol=1e-4)
-    one = CanvasFeatures(target[1:], mask[1:], 64)
-    phi = one.update(canvas[1:])
-    assert torch.allclose(fine.rate(phi, one), fine.rate(phi.clone()), rtol=1e-5, atol=1e-4)
+        view = painting.at(canvas, False)
+        assert torch.allclose(fine.rate(view.phi, view), fine.rate(view.phi.clone()), rtol=1e-5, atol=1e-4)
+    one = TargetFeatures(target[1:], mask[1:], 64, "cm-l2").at(canvas[1:], False)
+    assert torch.allclose(fine.rate(one.phi, one), fine.rate(one.phi.clone()), rtol=1e-5, atol=1e-4)
 
 
 def test_the_overlap_table_measures_every_offset_as_a_direct_float64_measurement_does():
     """The table measures half the offsets and mirrors the rest (both chords are symmetric about
     their middles): the same as measuring every offset, in float64, one by one."""
-    from brushbot.agent.proposals import BINS, OVERLAP_DISTANCE, _bin_table, overlap_table, segment_distance
+    from brushbot.agent.proposals.bins import bin_table
+    from brushbot.agent.proposals.selection import OVERLAP_DISTANCE, overlap_table, segment_distance
 
     grid, suppress = 5, 1
     clash, rel = overlap_table(grid, suppress, "cpu", 0.5)
-    turn, length = _bin_table("cpu").double().unbind(-1)
+    turn, length = bin_table("cpu").double().unbind(-1)
     half = (length * 0.25)[:, None] * torch.stack([(turn * 2 * torch.pi).cos(), (turn * 2 * torch.pi).sin()], -1)
     w = 2 * grid - 1
     for index in range(w * w):

@@ -106,7 +106,7 @@ def test_train_command_end_to_end_then_resume(tmp_path):
 
 
 def test_structure_policy_trains_and_fine_tunes_only_as_structure(tmp_path):
-    """`--direction structure` is kept by the policy file, and fine-tuning it as another stroke
+    """`--placement structure` is kept by the policy file, and fine-tuning it as another stroke
     placement is refused with one clear line (the weights would mean something else)."""
     from brushbot.agent.policy_file import load_policy
     from brushbot.cli.errors import run_guarded
@@ -118,17 +118,17 @@ def test_structure_policy_trains_and_fine_tunes_only_as_structure(tmp_path):
         Image.fromarray(rng.integers(0, 255, (40, 40, 3), dtype=np.uint8)).save(data / f"{i}.png")
     common = ["--data", str(data), "--val", str(data), "--updates", "2", "--warmup", "8", "--envs", "4",
               "--batch", "4", "--val-images", "2", "--val-every", "2"]
-    r = runner.invoke(get_app(), ["train", "--reward", "l1", "--direction", "structure", "-o", str(tmp_path / "a"),
+    r = runner.invoke(get_app(), ["train", "--reward", "l1", "--placement", "structure", "-o", str(tmp_path / "a"),
                                   *common])
     assert r.exit_code == 0, r.output
-    assert load_policy(tmp_path / "a" / "policy.pt").actor.direction == "structure"
+    assert load_policy(tmp_path / "a" / "policy.pt").actor.placement.name == "structure"
     init = ["--init", str(tmp_path / "a" / "checkpoint.pt")]
     code = run_guarded(get_app(), ["train", "--reward", "l2", "-o", str(tmp_path / "b"), *init, *common])
     assert code == 2
-    r = runner.invoke(get_app(), ["train", "--reward", "l2", "--direction", "structure", "-o", str(tmp_path / "c"),
+    r = runner.invoke(get_app(), ["train", "--reward", "l2", "--placement", "structure", "-o", str(tmp_path / "c"),
                                   *init, *common])
     assert r.exit_code == 0, r.output
-    code = run_guarded(get_app(), ["train", "--direction", "diagonal", "-o", str(tmp_path / "d"), *common])
+    code = run_guarded(get_app(), ["train", "--placement", "diagonal", "-o", str(tmp_path / "d"), *common])
     assert code == 2
 
 
@@ -150,7 +150,7 @@ def test_train_command_takes_the_painting_size_and_noise(tmp_path):
     run = tmp_path / "run"
     r = runner.invoke(get_app(), ["train", "--reward", "l2", "--data", str(data), "--val", str(data), "-o", str(run),
                                   "--updates", "2", "--warmup", "8", "--envs", "4", "--batch", "4", "--val-images", "2",
-                                  "--direction", "refined", "--proposal-weight", "0", "--canvas-size", "96",
+                                  "--placement", "refined", "--canvas-size", "96",
                                   "--explore", "0", "--noise", "0"])
     assert r.exit_code == 0, r.output
     import torch

@@ -29,7 +29,7 @@ def faces(n=12, size=64, seed=0):
 
 def tiny_config(**kw):
     base = dict(reward="l2", envs=4, batch=4, warmup=8, buffer=256, max_steps=4, val_every=10**9,
-                val_images=2, checkpoint_every=10**9, critic_warmup=2, width=8)
+                val_images=2, checkpoint_every=10**9, critic_warmup=2, width=8, placement="structure")
     base.update(kw)
     return TrainConfig(**base)
 
@@ -58,9 +58,9 @@ def test_a_tiny_training_run_lowers_the_loss_on_fixed_images():
     torch.manual_seed(0)
     t = make_trainer(tiny_config(lr_actor=1e-3), n=4)
     fixed = t.images.float() / 255  # the training images themselves, at the training size
-    before = mse(rollout(t.actor, fixed, t.spec)[2], fixed).mean().item()
+    before = mse(rollout(t.actor, fixed, t.spec, reward="l2")[2], fixed).mean().item()
     t.train(max_updates=60)
-    after = mse(rollout(t.actor, fixed, t.spec)[2], fixed).mean().item()
+    after = mse(rollout(t.actor, fixed, t.spec, reward="l2")[2], fixed).mean().item()
     print(f"mse before {before:.4f} after {after:.4f}")
     assert after < 0.9 * before
 
@@ -87,7 +87,7 @@ def test_policy_files_round_trip_and_run(tmp_path):
     pol = load_policy(tmp_path / "p.pt")
     assert pol.reward == "cm-l1" and pol.spec.use_mask and pol.meta["note"] == "test"
     y = torch.rand(2, 3, 128, 128)
-    ctrl, rgb, canvas = rollout(pol.actor, y, pol.spec, steps=3, masks=torch.rand(2, 1, 128, 128))
+    ctrl, rgb, canvas = rollout(pol.actor, y, pol.spec, reward=pol.reward, steps=3, masks=torch.rand(2, 1, 128, 128))
     assert ctrl.shape == (2, 15, 3, 2) and rgb.shape == (2, 15, 3) and canvas.shape == y.shape
 
 
@@ -132,66 +132,61 @@ def test_training_can_use_the_finishing_sharpness():
     assert t.updates == 3
 
 
-def test_policy_file_keeps_the_direction_mode(tmp_path):
+def test_policy_file_keeps_the_placement(tmp_path):
     from brushbot.agent.actor import Actor
     from brushbot.agent.observation import EnvSpec
 
     spec = EnvSpec()
-    actor = Actor(5, 8, 64, spec.actor_channels, direction="structure")
+    actor = Actor(5, 8, 64, spec.actor_channels, placement="structure").eval()
     save_policy(tmp_path / "s.pt", actor, spec, 8, "l2")
-    assert load_policy(tmp_path / "s.pt").actor.direction == "structure"
-    proposed = Actor(5, 8, 64, spec.actor_channels, direction="proposed")
-    save_policy(tmp_path / "p.pt", proposed, spec, 8, "l2")
-    loaded = load_policy(tmp_path / "p.pt").actor
-    assert loaded.direction == "proposed"
+    loaded = load_policy(tmp_path / "s.pt").actor
+    assert loaded.placement.name == "structure"
     obs = torch.rand(2, spec.actor_channels, 64, 64)
     with torch.no_grad():
-        assert torch.equal(loaded(obs), proposed.eval()(obs))
-    save_policy(tmp_path / "a.pt", Actor(5, 8, 64, spec.actor_channels), spec, 8, "l2")
-    assert load_policy(tmp_path / "a.pt").actor.direction == "absolute"
+        gen = torch.Generator()
+        assert torch.equal(loaded(obs, generator=gen.manual_seed(1)), actor(obs, generator=gen.manual_seed(1)))
+    save_policy(tmp_path / "r.pt", Actor(5, 8, 64, spec.actor_channels), spec, 8, "l2")
+    assert load_policy(tmp_path / "r.pt").actor.placement.name == "refined"
 
 
-def test_proposed_training_runs_and_logs_the_map_loss():
-    t = make_trainer(tiny_config(reward="cm-l1", direction="proposed", proposal_samples=8))
-    t.train(max_updates=3)
-    stats = t.update()
-    assert stats["proposal_loss"] > 0
+def test_a_bundled_refined_policy_loads_and_a_learned_map_scale_is_refused(tmp_path):
+    """The bundled refined files name their placement "direction" and carry the gain map's
+    per-bin scale, all ones (nothing of the map is learned): they load; a scale that is not
+    all ones would paint otherwise, so it is refused."""
+    from brushbot.agent.actor import Actor
+    from brushbot.agent.observation import EnvSpec
+    from brushbot.core.errors import FormatError
+
+    spec = EnvSpec(use_mask=True)
+    save_policy(tmp_path / "p.pt", Actor(5, 8, 64, spec.actor_channels), spec, 8, "cm-l1")
+    doc = torch.load(tmp_path / "p.pt", weights_only=True)
+    doc["arch"]["direction"] = doc["arch"].pop("placement")
+    doc["actor"]["propose.prior_scale"] = torch.ones(32)
+    torch.save(doc, tmp_path / "p.pt")
+    assert load_policy(tmp_path / "p.pt").actor.placement.name == "refined"
+    doc["actor"]["propose.prior_scale"][3] = 2.0
+    torch.save(doc, tmp_path / "p.pt")
+    with pytest.raises(FormatError, match="scale"):
+        load_policy(tmp_path / "p.pt")
 
 
-def test_a_checkpoint_from_before_the_proposal_map_resumes():
-    """Checkpoints written before the actor's optimiser had per-group base rates still load and
-    follow the learning-rate schedule."""
+def test_the_learning_rate_follows_the_schedule():
     t = make_trainer(tiny_config())
-    t.train(max_updates=2)
-    state = t.state_dict()
-    for g in state["opt_a"]["param_groups"]:
-        del g["base_lr"]
-    fresh = make_trainer(tiny_config())
-    fresh.load_state_dict(state)
-    fresh.progress_fraction = 0.9
-    fresh._schedule()
-    assert fresh.opt_a.param_groups[0]["lr"] == pytest.approx(fresh.cfg.lr_actor * 0.1)
-
-
-def test_a_proposal_map_with_no_weight_stays_at_its_prior_while_the_head_learns():
-    t = make_trainer(tiny_config(reward="cm-l1", direction="proposed", proposal_weight=0.0))
-    before = {k: v.clone() for k, v in t.actor.propose.state_dict().items()}
-    head = t.actor.head[2].weight.clone()
-    t.train(max_updates=4)
-    assert all(torch.equal(v, t.actor.propose.state_dict()[k]) for k, v in before.items())
-    assert not torch.equal(head, t.actor.head[2].weight)
-    assert t.update()["proposal_loss"] == 0.0
+    for frac, scale in ((0.2, 1.0), (0.6, 1 / 3), (0.9, 0.1)):
+        t.progress_fraction = frac
+        t._schedule()
+        assert t.opt_a.param_groups[0]["lr"] == pytest.approx(t.cfg.lr_actor * scale)
+        assert t.opt_c.param_groups[0]["lr"] == pytest.approx(t.cfg.lr_critic * scale)
 
 
 def test_a_refined_actor_starts_neutral_and_its_head_learns():
     """The refined head starts at exactly "as proposed" (a zero output layer) and training moves
-    it; the closed-form map has nothing to learn with no regression weight."""
-    t = make_trainer(tiny_config(reward="cm-l1", direction="refined", proposal_weight=0.0))
+    it; the closed-form gain map has no parameters."""
+    t = make_trainer(tiny_config(reward="cm-l1", placement="refined"))
     assert not t.actor.head[2].weight.any() and not t.actor.head[2].bias.any()
-    before = {k: v.clone() for k, v in t.actor.propose.state_dict().items()}
+    assert not list(t.actor.placement.parameters())
     t.train(max_updates=4)
     assert t.actor.head[2].weight.any()
-    assert all(torch.equal(v, t.actor.propose.state_dict()[k]) for k, v in before.items())
 
 
 def test_model_card_measures_as_trained_and_as_painted(tmp_path):
@@ -228,51 +223,12 @@ def test_a_re_measured_card_keeps_everything_but_its_validation():
                    "| MSE as paint | 3 |", "", "Painting all 2 images took 2 s.", "", "Lineage: kept."]
 
 
-def test_training_as_painted_learns_the_first_strokes_only_and_paints_the_rest_as_planned(tmp_path):
-    """--as-painted: episodes end after the strokes painted in trained-size bundles, the head
-    learns, the policy file keeps how far it refines, and past that its strokes are the
-    planner's, exactly as with a neutral head."""
-    from brushbot.agent.proposals import CanvasFeatures
-    from brushbot.agent.rollout import head_strokes
-
-    cfg = tiny_config(reward="cm-l1", direction="refined", proposal_weight=0.0, as_painted=True, max_steps=14,
-                      noise=0.0, explore=0.0)
-    t = make_trainer(cfg)
-    assert head_strokes(t.spec) == 10 and cfg.episode_steps == 2
-    y0, m0 = t._targets(torch.arange(2))
-    assert isinstance(t._painting(y0, m0, torch.ones_like(y0)), CanvasFeatures)  # proposals as at paint time
-    plain = make_trainer(tiny_config(reward="cm-l1", direction="refined", proposal_weight=0.0))
-    assert plain._painting(y0, m0, torch.ones_like(y0)) is None and plain.cfg.episode_steps == 4
-    t.train(max_updates=4)
-    assert t.actor.head[2].weight.any() and t.actor.head_strokes == 10
-    assert int(t.buffer.step[: len(t.buffer)].max()) < cfg.episode_steps
-    save_policy(tmp_path / "p.pt", t.actor, t.spec, 8, "cm-l1")
-    pol = load_policy(tmp_path / "p.pt")
-    assert pol.actor.head_strokes == 10
-    neutral = load_policy(tmp_path / "p.pt").actor
-    torch.nn.init.zeros_(neutral.head[2].weight)
-    torch.nn.init.zeros_(neutral.head[2].bias)
-    y, m = torch.rand(2, 3, 128, 128), torch.rand(2, 1, 128, 128)
-    canvas = torch.rand(2, 3, 128, 128)
-    obs = observe(canvas, y, torch.tensor([2, 2]), pol.spec, m)
-    acts = {}
-    for done in (0, 10):
-        for name, actor in (("trained", pol.actor), ("neutral", neutral)):
-            painting = CanvasFeatures(y, m, pol.spec.obs_size)
-            painting.update(canvas)
-            painting.done = done
-            with torch.no_grad():
-                acts[name, done] = actor(obs, painting=painting)
-    assert not torch.allclose(acts["trained", 0], acts["neutral", 0])
-    assert torch.equal(acts["trained", 10], acts["neutral", 10])
-
-
 def test_validation_measures_the_policy_as_brushbot_paint_paints_it():
     from brushbot.agent.rollout import paint_settings
 
-    t = make_trainer(tiny_config(reward="l2", direction="refined", proposal_weight=0.0))
+    t = make_trainer(tiny_config(reward="l2", placement="refined"))
     got = t.validate()
-    canvas = rollout(t.actor, t.val, t.spec, **paint_settings(200, t.spec, "refined"))[2]
+    canvas = rollout(t.actor, t.val, t.spec, reward="l2", **paint_settings(200, t.spec, t.actor.placement))[2]
     assert set(got) == {"val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"}
     assert got["val_mse_200"] == pytest.approx(float(mse(canvas, t.val).mean()), rel=1e-6)
     assert got["val_mse_10"] > got["val_mse_30"] > got["val_mse_200"]

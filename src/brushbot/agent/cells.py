@@ -1,11 +1,14 @@
 """The grid of cells the actor places strokes on: cell centres, and picking a bundle's cells so
-that they spread out (shared by the error-map cell choice and the proposal map)."""
+that they spread out (shared by the placements)."""
 
 from __future__ import annotations
 
 import torch
 
 from brushbot.render.cache import cached_tensors
+
+#: The actor places strokes on a grid of this many cells per side (4 px cells at 64²).
+GRID = 16
 
 
 @cached_tensors(maxsize=8)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from brushbot.objectives.losses import pixel_error
 from brushbot.render.straight import capsule_coverage, scan_pixels
 
 #: Picks are scored in groups of similar length, each read over as many pixels as its longest
@@ -82,14 +83,16 @@ class ChosenStrokes:
 
 
 def straight_gains(canvas: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, start: torch.Tensor,
-                   end: torch.Tensor, radius_px: float,
+                   end: torch.Tensor, radius_px: float, loss: str = "l2",
                    keep: bool = False) -> torch.Tensor | tuple[torch.Tensor, Scored]:
-    """Weighted L2 gains ``(B, k, m)`` of painting, alone on ``canvas`` ``(B, 3, H, W)``, each of
+    """Weighted gains ``(B, k, m)`` of painting, alone on ``canvas`` ``(B, 3, H, W)``, each of
     ``m`` straight strokes per pick ``start``–``end`` ``(B, k, m, 2)`` (pixels), in the colour
     :func:`~brushbot.render.fitted.composite_fitted` gives it (the mean target under its
-    coverage): Σ w·((canvas − target)² − (painted − target)²) over pixels and channels, with
-    ``weight`` ``(B, 1, H, W)``. With ``keep``, also what was found to paint them with
-    (:class:`Scored`)."""
+    coverage): Σ w·(err(canvas) − err(painted)) over pixels and channels, with ``weight``
+    ``(B, 1, H, W)`` and err the per-pixel error of ``loss``
+    (:func:`~brushbot.objectives.losses.pixel_error`; the mask, for a cm- loss, is ``weight``).
+    L2 is computed from a few sums per stroke, any other loss pixel by pixel. With ``keep``, also
+    what was found to paint them with (:class:`Scored`)."""
     b, _, h, w = canvas.shape
     k, m = start.shape[1:3]
     # every pick of the batch in one row, reading its own painting's pixels
@@ -99,19 +102,19 @@ def straight_gains(canvas: torch.Tensor, target: torch.Tensor, weight: torch.Ten
     start, end = start.reshape(1, b * k, m, 2), end.reshape(1, b * k, m, 2)
     groups = min(GROUPS, b * k // GROUP_PICKS)
     if groups < 2:
-        gains, found = _gains(planes, start, end, offset, radius_px, h, w)
+        gains, found = _gains(planes, start, end, offset, radius_px, h, w, loss)
         return (gains.view(b, k, m), Scored([(None, *found)])) if keep else gains.view(b, k, m)
     extent = (torch.maximum(start, end).amax(2) - torch.minimum(start, end).amin(2)).amax(-1)[0]  # (B·k,)
     gains = start.new_empty(b * k, m)
     parts = []
     for part in extent.argsort().chunk(groups):
-        gains[part], found = _gains(planes, start[:, part], end[:, part], offset[part], radius_px, h, w)
+        gains[part], found = _gains(planes, start[:, part], end[:, part], offset[part], radius_px, h, w, loss)
         parts.append((part, *found))
     return (gains.view(b, k, m), Scored(parts)) if keep else gains.view(b, k, m)
 
 
 def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset: torch.Tensor, radius_px: float,
-           h: int, w: int) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
+           h: int, w: int, loss: str) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
     """:func:`straight_gains` ``(K, m)`` of picks ``(1, K, m, 2)`` whose paintings' pixels start at
     ``offset`` ``(K,)`` in ``planes`` ``(1, 7, ·)`` (canvas, target, weight), and the pixels
     ``(K, n)``, coverage ``(K, m, n)`` and colours ``(K, m, 3)`` behind them."""
@@ -135,4 +138,10 @@ def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset:
     lin = np.float32(2.0) * ((colour * s1[..., 4:7]).sum(-1) - s1[..., 7])
     quad = (colour * colour).sum(-1) * s2[..., 0] - np.float32(2.0) * (colour * s2[..., 1:4]).sum(-1) + s2[..., 4]
     gains, colour = (torch.from_numpy(x).to(start.device) for x in (-(lin + quad), colour))
+    if loss.removeprefix("cm-") != "l2":  # no closed form: paint every stroke on its pixels
+        alpha = both[:, m:][None]  # (1, k, m, n)
+        old = o[:, :, None]  # (3, k, 1, n)
+        new = old + alpha * (colour.permute(2, 0, 1)[..., None] - old)
+        err = pixel_error(loss, old, y[:, :, None]) - pixel_error(loss, new, y[:, :, None])
+        gains = (err * wt[:, :, None]).sum((0, 3))
     return gains, (flat[0], both[:, m:], colour)

@@ -7,41 +7,27 @@ from typing import Any
 
 import torch
 
-from brushbot.agent.actor import PROPOSING, Actor
+from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec
-from brushbot.agent.proposals import widen_bins
+from brushbot.agent.placement import PLACEMENTS
 from brushbot.core.atomic import atomic_path
 from brushbot.core.brush import Brush
 from brushbot.core.errors import FormatError, InputError
 
 FORMAT = "brushbot.policy"
 VERSION = 1
-
-
-def without_unused_map(actor: Actor) -> Actor:
-    """A proposed actor whose map never learned a correction (trained with no regression weight,
-    so the correction is still exactly zero) as the same actor with a prior-only map: the same
-    actions, without computing at paint time a correction that is zero."""
-    if actor.direction not in PROPOSING or not actor.propose.features or actor.propose.learns():
-        return actor
-    lean = Actor(actor.strokes, actor.local[0].out_channels, actor.obs_size, actor.in_ch, direction=actor.direction,
-                 max_length=actor.max_length, map_features=0)
-    lean.load_state_dict({k: v for k, v in actor.state_dict().items()
-                          if not k.startswith("propose.") or k == "propose.prior_scale"})
-    lean.head_strokes = actor.head_strokes
-    return lean.train(actor.training)
+#: A gain map's per-bin scale, which the bundled refined policies carry (all ones: the map is its
+#: closed-form prior, nothing of it is learned); a file whose scale is not all ones is refused.
+PRIOR_SCALE = "propose.prior_scale"
 
 
 def save_policy(path: str | Path, actor: Actor, spec: EnvSpec, width: int, reward: str,
                 meta: dict[str, Any] | None = None) -> None:
-    actor = without_unused_map(actor)
     doc = {
         "format": FORMAT, "version": VERSION, "reward": reward,
         "actor": {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()},
         "arch": {"strokes": spec.strokes_per_step, "width": width, "obs_size": spec.obs_size,
-                 "use_mask": spec.use_mask, "direction": actor.direction,
-                 **({"map_features": actor.propose.features} if actor.direction in PROPOSING else {}),
-                 **({"head_strokes": actor.head_strokes} if actor.head_strokes is not None else {})},
+                 "use_mask": spec.use_mask, "placement": actor.placement.name},
         "spec": {"max_steps": spec.max_steps, "brush_width": spec.brush.width,
                  "brush_max_length": spec.brush.max_length},
         "meta": dict(meta or {}),
@@ -57,6 +43,15 @@ class LoadedPolicy:
         self.actor, self.spec, self.reward, self.meta = actor, spec, reward, meta
 
 
+def actor_state(state: dict[str, torch.Tensor], p: Path) -> dict[str, torch.Tensor]:
+    """A saved actor's parameters as today's actor holds them: a bundled refined policy's map
+    scale (all ones) is not a parameter any more."""
+    scale = state.get(PRIOR_SCALE)
+    if scale is not None and not bool((scale == 1).all()):
+        raise FormatError(f"{p}: its proposal map learned a scale, which this version does not paint with")
+    return {k: v for k, v in state.items() if k != PRIOR_SCALE}
+
+
 def load_policy(path: str | Path) -> LoadedPolicy:
     p = Path(path)
     if not p.is_file():
@@ -70,12 +65,13 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     if doc.get("version") != VERSION:
         raise FormatError(f"{p}: policy version {doc.get('version')} is not supported (expected {VERSION})")
     arch, sp = doc["arch"], doc["spec"]
+    placement = arch.get("placement", arch.get("direction"))  # the bundled files name it "direction"
+    if placement not in PLACEMENTS:
+        raise FormatError(f"{p}: placement {placement!r} is not supported (choose from {', '.join(PLACEMENTS)})")
     spec = EnvSpec(Brush(sp["brush_width"], sp["brush_max_length"]), arch["strokes"], sp["max_steps"],
                    arch["obs_size"], bool(arch.get("use_mask", False)))
     actor = Actor(arch["strokes"], arch["width"], arch["obs_size"], spec.actor_channels,
-                  direction=arch.get("direction", "absolute"), max_length=spec.brush.max_length,
-                  map_features=arch.get("map_features", 8))
-    actor.load_state_dict(widen_bins(doc["actor"]))
-    actor.head_strokes = arch.get("head_strokes")
+                  placement=placement, max_length=spec.brush.max_length)
+    actor.load_state_dict(actor_state(doc["actor"], p))
     actor.eval()
     return LoadedPolicy(actor, spec, doc["reward"], doc.get("meta", {}))

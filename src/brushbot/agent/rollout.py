@@ -5,22 +5,13 @@ from __future__ import annotations
 import torch
 
 from brushbot.agent.actions import decode
-from brushbot.agent.actor import PROPOSING, Actor, isophote_turns
+from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec, observe, refresh, static_obs
-from brushbot.agent.proposals import CanvasFeatures
-from brushbot.objectives.losses import image_loss, mse
+from brushbot.agent.placement.base import Placement
+from brushbot.objectives.losses import image_loss, mse, scoring_loss, uses_mask
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank
 from brushbot.render.straight import paint_pixels
-
-#: Cell-choice sharpness for the second half of the trained horizon, for policies that observe
-#: the content mask. Their error map is mask-weighted, and with the trained sharpness (2) the
-#: finishing strokes keep crowding the subject; a softer choice there paints the rest too.
-#: Measured on the first 200 faces/val images (docs/TRAINING.md): MSE at 200 strokes cm-l1
-#: 0.0168 → 0.0154, cm-l2 0.0151 → 0.0139, mask-weighted MSE no worse, the first 100 strokes
-#: unchanged; for l1 and l2 it is worse (0.0149 → 0.0154, 0.0112 → 0.0117), so they keep theirs.
-MASKED_FINISH_SHARPNESS = 1.0
-
 
 #: Gumbel noise (fraction of the map's best gain) on a proposed actor's choice when a bundle is
 #: painted several ways (``samples`` > 1): its greedy choice would paint them all alike. The first
@@ -31,16 +22,10 @@ SAMPLE_EXPLORE = 0.1
 #: Strokes per bundle from :data:`LATE_FROM` of the trained horizon on (80 strokes for the
 #: bundled policies; before it, fewer). The finishing strokes are small and spread out, so
 #: painting 20 at a time costs little: on the first 16 faces/val (128², MSE at 200 strokes, from
-#: stroke 100 on, session 7) cm-l1 0.00330 → 0.00332, l2 0.00316 → 0.00324, and l1, cm-l2, gan
+#: stroke 100 on) cm-l1 0.00330 → 0.00332, l2 0.00316 → 0.00324, and l1, cm-l2, gan
 #: 6–11 % better. What ``brushbot paint`` uses; training keeps the trained size.
 LATE_BUNDLE = 20
 LATE_FROM = 0.4
-
-
-def finish_sharpness(spec: EnvSpec, direction: str = "absolute") -> float | None:
-    """The paint-time sharpness of the finishing half for a policy (None: the trained one; a
-    proposed actor's cell choice has no sharpness)."""
-    return MASKED_FINISH_SHARPNESS if spec.use_mask and direction not in PROPOSING else None
 
 
 #: Strokes per bundle from :data:`MIDDLE_FROM` of the trained horizon (30 strokes for the bundled
@@ -50,13 +35,6 @@ def finish_sharpness(spec: EnvSpec, direction: str = "absolute") -> float | None
 #: and 20 from stroke 80 (17 bundles); bundles of 25 from stroke 50 on measured 0.00303.
 MIDDLE_BUNDLE = 10
 MIDDLE_FROM = 0.15
-
-
-def head_strokes(spec: EnvSpec) -> int:
-    """The strokes a painting paints in bundles of the trained size (before :data:`MIDDLE_FROM`):
-    those a head trained as painted (``brushbot train --as-painted``) learns on and refines."""
-    k = spec.strokes_per_step
-    return max(k, round(spec.max_steps * k * MIDDLE_FROM) // k * k)
 
 
 def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None, middle: int | None = None) -> list[int]:
@@ -83,7 +61,7 @@ def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None, middle: i
 #: From this fraction of the trained horizon on (50 strokes for the bundled policies) a painting's
 #: fine round scores its best-rated variants exactly (``agent/exact.py``); before it the strokes
 #: are long and few, and the closed form judges them well enough for the painting at 200 strokes.
-#: Scoring from the first stroke (session 9: about the same time, since the chosen strokes are
+#: Scoring from the first stroke (about the same time, since the chosen strokes are
 #: painted from the coverage the round measured) paints the early strokes closer but ends a
 #: little worse — MSE at 30 / 50 / 100 / 200 strokes, cm-l1, 64 faces/val: 0.0934 / 0.0371 /
 #: 0.00659 / 0.00260 from stroke 50, 0.0891 / 0.0342 / 0.00631 / 0.00262 from stroke 0; 200
@@ -97,12 +75,12 @@ def exact_start(spec: EnvSpec) -> int:
     return round(spec.max_steps * spec.strokes_per_step * EXACT_FROM)
 
 
-def paint_settings(strokes: int, spec: EnvSpec, direction: str, late: int | None = LATE_BUNDLE,
+def paint_settings(strokes: int, spec: EnvSpec, placement: Placement, late: int | None = LATE_BUNDLE,
                    middle: int | None = MIDDLE_BUNDLE, exact: bool = True) -> dict:
-    """What ``brushbot paint`` hands :func:`rollout` for a painting of ``strokes``: the bundle
-    sizes, the finishing half's cell-choice sharpness and where the exact fine round starts (the
-    model card measures a policy this way too)."""
-    return {"sizes": bundle_sizes(strokes, spec, late, middle), "finish": finish_sharpness(spec, direction),
+    """What ``brushbot paint`` hands :func:`rollout` for a painting of ``strokes`` by an actor of
+    this ``placement``: the bundle sizes, the finishing half's cell-choice sharpness and where the
+    exact fine round starts (the model card measures a policy this way too)."""
+    return {"sizes": bundle_sizes(strokes, spec, late, middle), "finish": placement.finish_sharpness(spec.use_mask),
             "exact_from": exact_start(spec) if exact else None}
 
 
@@ -112,7 +90,7 @@ def finishing(step, spec: EnvSpec):
 
 
 @torch.no_grad()
-def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | None = None,
+def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, *, reward: str, steps: int | None = None,
             canvas: torch.Tensor | None = None, on_step=None, seed: int = 0,
             masks: torch.Tensor | None = None, samples: int = 1, select_loss: str = "l2",
             finish: float | None = None, sizes: list[int] | None = None, exact_from: int | None = None
@@ -129,11 +107,11 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     random) and the one that lowers ``select_loss`` most is kept: slower, better paintings.
 
     ``finish`` is the cell-choice sharpness from half the trained horizon on (None: the trained
-    sharpness throughout; :func:`finish_sharpness` gives what ``brushbot paint`` uses).
+    sharpness throughout; :func:`paint_settings` gives what ``brushbot paint`` uses).
 
-    ``exact_from``: from this many strokes on, a fine map's last local round scores its best
-    variants exactly on the canvas (None: never; :func:`exact_start` gives what ``brushbot
-    paint`` uses).
+    ``exact_from``: from this many strokes on, a refined placement's last local round scores its
+    best variants exactly on the canvas, by the per-pixel loss :func:`scoring_loss` gives
+    ``reward`` (None: never; :func:`exact_start` gives what ``brushbot paint`` uses).
     """
     gen = torch.Generator(device=targets.device).manual_seed(seed)
     was_training = actor.training
@@ -148,33 +126,29 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     ms = None if masks is None else (masks.repeat_interleave(samples, 0) if many else masks)
     static = static_obs(ys, spec, ms)
     pick = torch.arange(b, device=targets.device)
-    turns = isophote_turns(static.target) if actor.direction == "structure" else None
     explore: float | torch.Tensor = 0.0
     if many:  # the first way of painting each bundle is the greedy one
         later_ways = torch.arange(len(ys), device=targets.device) % samples != 0
         explore = later_ways.to(targets.dtype)[:, None] * SAMPLE_EXPLORE
-    painting = CanvasFeatures(ys, ms, spec.obs_size) if actor.direction == "refined" else None
+    score = scoring_loss(reward)
+    begun = actor.placement.begin(ys, static.target, ms if uses_mask(score) else None, spec.obs_size, score)
     obs = None
-    reads = actor.reads_observation(painting)
+    reads = None
     done = 0
     for t, size in enumerate(sizes):
         step = min(done // k, spec.max_steps - 1)
         now = canvas.repeat_interleave(samples, 0) if many else canvas
+        view = actor.placement.view(begun, now, exact_from is not None and done >= exact_from)
         if obs is None:  # built once, in the actor's memory layout, then refreshed in place
             step0 = torch.full((len(ys),), step, device=targets.device)
             obs = observe(now, ys, step0, spec, static=static).contiguous(memory_format=torch.channels_last)
+            reads = actor.reads_observation(view)
         elif reads:
             refresh(obs, now, step, spec)
-        if painting is not None:
-            painting.update(now)
-            painting.exact = exact_from is not None and done >= exact_from
-            painting.done = done
         late = finish is not None and finishing(step, spec)
-        action = actor(obs, generator=gen, sharpness=finish if late else None, turns=turns,
-                       explore=explore, strokes=None if size == k else size,
-                       painting=painting)
+        action, _, chosen = actor.act(obs, view, generator=gen, sharpness=finish if late else None,
+                                      explore=explore, strokes=None if size == k else size)
         done += size
-        chosen = actor.chosen_strokes(painting)
         if chosen is not None:  # painted from the coverage the exact round measured
             ctrl = chosen.ctrl()
             canvas, rgb = paint_pixels(now, chosen.pixel, chosen.alpha, chosen.colour), chosen.colour
@@ -195,7 +169,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, steps: int | Non
     return torch.cat(ctrls, 1), torch.cat(cols, 1), canvas
 
 
-def mse_curve(actor: Actor, targets: torch.Tensor, spec: EnvSpec, counts: tuple[int, ...],
+def mse_curve(actor: Actor, targets: torch.Tensor, spec: EnvSpec, counts: tuple[int, ...], *, reward: str,
               masks: torch.Tensor | None = None, **settings) -> dict[int, float]:
     """Plain MSE of one painting of ``targets`` after each of ``counts`` strokes, taken at the
     first bundle that reaches the count; ``settings`` are :func:`rollout`'s (``sizes`` needed:
@@ -208,5 +182,5 @@ def mse_curve(actor: Actor, targets: torch.Tensor, spec: EnvSpec, counts: tuple[
             if n not in out and n <= ends[step - 1]:
                 out[n] = float(mse(canvas, targets).mean())
 
-    rollout(actor, targets, spec, on_step=record, masks=masks, **settings)
+    rollout(actor, targets, spec, reward=reward, on_step=record, masks=masks, **settings)
     return out

@@ -46,29 +46,17 @@ def train(
     finish_sharpness: float = typer.Option(None, "--finish-sharpness", min=0.0,
                                            help="Cell-choice sharpness in the second half of each painting "
                                                 "(default: the trained 2 throughout)."),
-    direction: str = typer.Option("absolute", "--direction",
-                                  help="absolute (the learned point starts the stroke), centred (it is the "
-                                       "stroke's middle), structure (centred, and strokes default to following "
-                                       "the target's isophotes; the actor learns the turn away from them) or "
-                                       "proposed (a map of each cell's best strokes, a closed-form prior plus a "
-                                       "correction trained on exact gains, picks them; the actor refines them) or "
-                                       "refined (proposed, with a finer map whose local round refines each pick "
-                                       "first)."),
-    proposal_weight: float = typer.Option(1.0, "--proposal-weight", min=0.0,
-                                          help="With --direction proposed or refined: weight of the proposal map's "
-                                               "regression on exact gains (0 = keep the map at its prior)."),
+    placement: str = typer.Option("refined", "--placement",
+                                  help="refined (closed-form proposals, refined by local rounds, that the head "
+                                       "refines) or structure (error-drawn cells, strokes turned relative to the "
+                                       "target's isophotes)."),
     canvas_size: int = typer.Option(64, "--canvas-size", min=32, max=256,
                                     help="Resolution the training paintings are painted at (128: as the policy paints "
                                          "at 128²; ~1.4× the time per update)."),
     explore: float = typer.Option(0.1, "--explore", min=0.0,
-                                  help="Gumbel noise on a proposed actor's choice while training (fraction of the "
+                                  help="Gumbel noise on a refined actor's choice while training (fraction of the "
                                        "map's best gain; 0 = the greedy choice it paints with)."),
     noise: float = typer.Option(0.03, "--noise", min=0.0, help="Std of the exploration noise on actions."),
-    as_painted: bool = typer.Option(False, "--as-painted",
-                                    help="With --direction refined: train the head on the paintings `brushbot paint` "
-                                         "makes (proposals from the full-resolution canvas; use --canvas-size 128), "
-                                         "on their first 30 strokes (painted in bundles of the trained size), "
-                                         "the only ones it then refines."),
     improve_samples: int = typer.Option(0, "--improve-samples", min=0, max=256,
                                         help="Also pull each actor stroke towards the best of this many exactly "
                                              "scored variations of it (local search; 0 = off)."),
@@ -83,20 +71,17 @@ def train(
 
     if reward not in ALL_LOSSES:
         raise InputError(f"unknown reward {reward!r}; choose from {', '.join(ALL_LOSSES)}")
-    from brushbot.agent.actor import DIRECTIONS
+    from brushbot.agent.placement import PLACEMENTS
 
-    if direction not in DIRECTIONS:
-        raise InputError(f"unknown --direction {direction!r}; choose from {', '.join(DIRECTIONS)}")
-    if as_painted and direction != "refined":
-        raise InputError("--as-painted trains a refined actor's head: add --direction refined")
+    if placement not in PLACEMENTS:
+        raise InputError(f"unknown --placement {placement!r}; choose from {', '.join(PLACEMENTS)}")
     if device.startswith("cuda") and not torch.cuda.is_available():
         raise InputError("--device cuda: no CUDA device is available here")
     cfg = TrainConfig(reward=reward, seed=seed, device=device, envs=envs, batch=batch, val_every=val_every,
                       val_images=val_images, warmup=warmup, checkpoint_every=max(val_every, 200),
                       critic_warmup=critic_warmup, improve_samples=improve_samples, lr_actor=lr_actor,
-                      finish_sharpness=finish_sharpness, direction=direction,
-                      proposal_weight=proposal_weight, canvas_size=canvas_size, explore=explore, noise=noise,
-                      as_painted=as_painted)
+                      finish_sharpness=finish_sharpness, placement=placement, canvas_size=canvas_size,
+                      explore=explore, noise=noise)
     with progress_bar("preparing") as update:
         def status(what: str, i: int, n: int) -> None:
             update(i, n, description=what)

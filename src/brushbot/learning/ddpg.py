@@ -16,15 +16,14 @@ from dataclasses import asdict, dataclass, field
 import torch
 import torch.nn.functional as F
 
-from brushbot.agent.actor import PROPOSING, Actor
+from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec, observe
-from brushbot.agent.proposals import CanvasFeatures
-from brushbot.agent.rollout import finishing, head_strokes, mse_curve, paint_settings
+from brushbot.agent.placement.structure import TRAINED_SHARPNESS
+from brushbot.agent.rollout import finishing, mse_curve, paint_settings
 from brushbot.core.brush import Brush
 from brushbot.learning.critic import Critic
 from brushbot.learning.env import Objective, critic_input, transition
 from brushbot.learning.improve import improved_actions
-from brushbot.learning.proposal_loss import proposal_loss
 from brushbot.learning.replay import ReplayBuffer
 from brushbot.objectives.discriminator import Discriminator, discriminator_step
 from brushbot.objectives.losses import uses_mask
@@ -79,28 +78,14 @@ class TrainConfig:
     finish_sharpness: float | None = None
     """Cell-choice sharpness from half the horizon on, in training as at paint time (None: the
     trained sharpness throughout; see agent/rollout.py: finish_sharpness)."""
-    proposal_samples: int = 64
-    """Proposals scored exactly per state each update to train a proposed actor's map."""
-    proposal_weight: float = 1.0
-    """Weight of the proposal map's regression in the actor loss (0: the map stays at its
-    closed-form prior and only the head learns)."""
-    lr_proposal: float = 2e-3
-    """Learning rate of a proposed actor's map: a supervised regression takes a larger step than
-    the actor's policy-gradient part (supervised tests at 1e-3 and 3e-3 learned alike)."""
     explore: float = 0.1
-    """Gumbel noise on a proposed actor's cell choice while training, as a fraction of the map's
-    best gain."""
-    as_painted: bool = False
-    """Train a refined actor's head on the paintings ``brushbot paint`` makes: the proposals from
-    the full-resolution training canvases (give ``canvas_size`` 128, the size it paints at), not
-    from the 64² observation, and episodes of the strokes painted in bundles of the trained size
-    (the first 30 of 200); the head then refines only those, and the rest are painted as the
-    closed-form and exact rounds choose them."""
+    """Gumbel noise on a refined actor's choice of proposals while training, as a fraction of the
+    map's best gain."""
     width: int = 16
     """Base channel count of the networks."""
-    direction: str = "absolute"
-    """How the actor places strokes: "absolute", "centred" or "structure" (centred, turning away
-    from the target's isophote; see agent/actor.py)."""
+    placement: str = "refined"
+    """How the actor places strokes: "refined" (closed-form proposals the head refines) or
+    "structure" (error-drawn cells, turns relative to the isophotes); see agent/placement/."""
     val_every: int = 500
     """Updates between validations."""
     val_images: int = 64
@@ -116,11 +101,6 @@ class TrainConfig:
     def spec(self) -> EnvSpec:
         use = uses_mask(self.reward) if self.use_mask is None else self.use_mask
         return EnvSpec(self.brush, self.strokes_per_step, self.max_steps, self.obs_size, use)
-
-    @property
-    def episode_steps(self) -> int:
-        """Bundles per training episode: the whole horizon, or as painted those of the trained size."""
-        return head_strokes(self.spec) // self.strokes_per_step if self.as_painted else self.max_steps
 
 
 def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
@@ -146,15 +126,11 @@ class Trainer:
         self.val_masks: torch.Tensor | None = None  # (V, 1, 128, 128) when the policy sees masks
         self.spec = cfg.spec
         self.actor = Actor(cfg.strokes_per_step, cfg.width, cfg.obs_size, self.spec.actor_channels,
-                           direction=cfg.direction, max_length=cfg.brush.max_length).to(dev)
-        if cfg.as_painted:
-            if cfg.direction != "refined":
-                raise ValueError("as_painted trains a refined actor's head (direction='refined')")
-            self.actor.head_strokes = head_strokes(self.spec)
+                           placement=cfg.placement, max_length=cfg.brush.max_length).to(dev)
         self.critic = Critic(cfg.width, cfg.obs_size, self.spec.critic_channels).to(dev)
         self.actor_t = copy.deepcopy(self.actor)
         self.critic_t = copy.deepcopy(self.critic)
-        self.opt_a = torch.optim.Adam(self._actor_groups(), lr=cfg.lr_actor)
+        self.opt_a = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor)
         self.opt_c = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr_critic)
         self.disc = Discriminator().to(dev) if cfg.reward == "gan" else None
         self.opt_d = (torch.optim.Adam(self.disc.parameters(), lr=3e-4, betas=(0.5, 0.999))
@@ -186,17 +162,6 @@ class Trainer:
             return self.cfg.reward_scale
         return 1.0 if self.cfg.reward == "gan" else 100.0
 
-    def _painting(self, y: torch.Tensor, m: torch.Tensor | None, canvas: torch.Tensor,
-                  same_targets: CanvasFeatures | None = None) -> CanvasFeatures | None:
-        """As painted: the full-resolution features the actor's proposals come from at paint time;
-        ``same_targets``, features of these targets already, is updated to ``canvas`` (their
-        target-only part is not computed again)."""
-        if not self.cfg.as_painted:
-            return None
-        painting = same_targets or CanvasFeatures(y, m, self.cfg.obs_size)
-        painting.update(canvas)
-        return painting
-
     def _scaled_reward(self, c0, c1, y, m) -> torch.Tensor:
         return self.objective.reward(c0, c1, y, m) * self.reward_scale
 
@@ -205,7 +170,7 @@ class Trainer:
         late = self.cfg.finish_sharpness
         if late is None:
             return None
-        s = torch.where(finishing(step, self.spec), late, self.actor.sharpness)
+        s = torch.where(finishing(step, self.spec), late, TRAINED_SHARPNESS)
         return s.float().view(-1, 1, 1)
 
     @torch.no_grad()
@@ -216,8 +181,7 @@ class Trainer:
         step = torch.full((c.envs,), self.env_t)
         self.actor.eval()
         a = self.actor(observe(self.env_canvas, y, step, self.spec, m), generator=self.gen,
-                       sharpness=self._sharpness(step), explore=c.explore,
-                       painting=self._painting(y, m, self.env_canvas))
+                       sharpness=self._sharpness(step), explore=c.explore)
         self.actor.train()
         a = (a + c.noise * torch.randn(a.shape, generator=self.gen)).clamp(0, 1)
         new = transition(self.env_canvas, y, a, self.spec)
@@ -225,7 +189,7 @@ class Trainer:
         self.env_canvas = new
         self.env_t += 1
         self.env_steps += c.envs
-        if self.env_t >= c.episode_steps:
+        if self.env_t >= c.max_steps:
             self._reset_envs()
 
     # --- learning ----------------------------------------------------------------------------
@@ -233,14 +197,13 @@ class Trainer:
         c = self.cfg
         c0, c1, idx, t, a = self.buffer.sample(c.batch, self.gen)
         y, m = self._targets(idx)
-        painting = self._painting(y, m, c1)
         with torch.no_grad():  # critic target: γ · (r' + V'(s', π'(s'))) unless the episode ended
             a1 = self.actor_t(observe(c1, y, t + 1, self.spec, m), generator=self.gen,
-                              sharpness=self._sharpness(t + 1), painting=painting)
+                              sharpness=self._sharpness(t + 1))
             c2 = transition(c1, y, a1, self.spec)
             q_next = (self.critic_t(critic_input(c1, c2, y, t + 2, self.spec, m))
                       + self._scaled_reward(c1, c2, y, m))
-            done = (t + 1 >= c.episode_steps).float()
+            done = (t + 1 >= c.max_steps).float()
             target_v = c.gamma * (1.0 - done) * q_next
         v = self.critic(critic_input(c0, c1, y, t + 1, self.spec, m))
         critic_loss = F.mse_loss(v, target_v)
@@ -251,18 +214,14 @@ class Trainer:
         # actor: maximise r(s, π(s)) + V(s, trans(s, π(s))) through renderer, reward and critic
         obs0 = observe(c0, y, t, self.spec, m)
         a_pi, logits = self.actor(obs0, with_logits=True, generator=self.gen, sharpness=self._sharpness(t),
-                                  explore=c.explore, painting=self._painting(y, m, c0, painting))
+                                  explore=c.explore)
         c1_pi = transition(c0, y, a_pi, self.spec)
         r_pi = self._scaled_reward(c0, c1_pi, y, m)
         q_pi = r_pi
         if self.updates >= c.critic_warmup:
             q_pi = q_pi + self.critic(critic_input(c0, c1_pi, y, t + 1, self.spec, m))
         actor_loss = -q_pi.mean() + c.logit_penalty * logits.pow(2).mean()
-        lift, p_loss = 0.0, 0.0
-        if self.actor.direction in PROPOSING and c.proposal_weight > 0:
-            loss_p = self._proposal_loss(obs0, c0, y, m)
-            actor_loss = actor_loss + c.proposal_weight * loss_p
-            p_loss = float(loss_p.detach())
+        lift = 0.0
         if c.improve_samples and c.reward != "gan":
             imitation, lift = self._imitation(a_pi, c0, y, m)
             actor_loss = actor_loss + c.improve_weight * imitation
@@ -278,15 +237,7 @@ class Trainer:
         self.updates += 1
         self._schedule()
         return {"critic_loss": float(critic_loss.detach()), "actor_q": float(q_pi.detach().mean()),
-                "reward": float(r_pi.detach().mean()) / self.reward_scale, "d_loss": d_loss, "lift": lift,
-                "proposal_loss": p_loss}
-
-    def _proposal_loss(self, obs0: torch.Tensor, c0: torch.Tensor, y: torch.Tensor,
-                       m: torch.Tensor | None) -> torch.Tensor:
-        c = self.cfg
-        loss = c.reward if c.reward != "gan" else "l2"  # the discriminator's gain is not per stroke
-        weight = m if uses_mask(c.reward) else None
-        return proposal_loss(self.actor.proposals(obs0), c0, y, weight, loss, c.brush, c.proposal_samples, self.gen)
+                "reward": float(r_pi.detach().mean()) / self.reward_scale, "d_loss": d_loss, "lift": lift}
 
     def _imitation(self, a_pi: torch.Tensor, c0: torch.Tensor, y: torch.Tensor,
                    m: torch.Tensor | None) -> tuple[torch.Tensor, float]:
@@ -301,21 +252,12 @@ class Trainer:
         better = (lift > 0).float()
         return (sq * better).mean(), float(lift.mean()) / (c0.shape[-1] * c0.shape[-2] * 3)
 
-    def _actor_groups(self) -> list[dict]:
-        """The actor's parameter groups: a proposed actor's map learns at its own rate."""
-        mapped = {id(p) for p in self.actor.propose.parameters()} if hasattr(self.actor, "propose") else set()
-        groups = [{"params": [p for p in self.actor.parameters() if id(p) not in mapped], "base_lr": self.cfg.lr_actor}]
-        if mapped:
-            groups.append({"params": list(self.actor.propose.parameters()), "base_lr": self.cfg.lr_proposal,
-                           "lr": self.cfg.lr_proposal})
-        return groups
-
     def _schedule(self) -> None:
         """LearningToPaint's step schedule, in fractions of the run: ÷3 at 50 %, ÷10 at 80 %."""
         frac = self.progress_fraction
         scale = 1.0 if frac < 0.5 else (1 / 3 if frac < 0.8 else 0.1)
         for g in self.opt_a.param_groups:
-            g["lr"] = g.setdefault("base_lr", self.cfg.lr_actor) * scale  # checkpoints before session 5: one group
+            g["lr"] = self.cfg.lr_actor * scale
         for g in self.opt_c.param_groups:
             g["lr"] = self.cfg.lr_critic * scale
 
@@ -324,8 +266,9 @@ class Trainer:
         """Plain MSE of the greedy policy on validation targets at 128² after N strokes, painted
         as ``brushbot paint`` paints (its bundle sizes, finishing sharpness and exact round), so
         the best policy of a run is the best as shipped."""
-        settings = paint_settings(max(strokes), self.spec, self.actor.direction)
-        curve = mse_curve(self.actor, self.val, self.spec, strokes, self.val_masks, **settings)
+        settings = paint_settings(max(strokes), self.spec, self.actor.placement)
+        curve = mse_curve(self.actor, self.val, self.spec, strokes, reward=self.cfg.reward, masks=self.val_masks,
+                          **settings)
         return {f"val_mse_{n}": v for n, v in curve.items()}
 
     # --- the loop ----------------------------------------------------------------------------
@@ -385,12 +328,6 @@ class Trainer:
 
     def load_state_dict(self, state: dict, weights_only: bool = False) -> None:
         """Restore a run; ``weights_only`` starts a fresh run (new reward) from its networks."""
-        scale = state["actor"].get("propose.prior_scale")
-        if scale is not None and scale.shape != self.actor.propose.prior_scale.shape:
-            from brushbot.core.errors import InputError
-
-            raise InputError("this run was saved with fewer proposal lengths (before session 7's map); its optimiser "
-                             "state does not fit: start a new run with --init from its policy.pt")
         self.actor.load_state_dict(state["actor"])
         self.critic.load_state_dict(state["critic"])
         self.actor_t.load_state_dict(state["actor_t"])

@@ -23,7 +23,6 @@ from brushbot.agent.rollout import (
     MIDDLE_FROM,
     bundle_sizes,
     exact_start,
-    finish_sharpness,
     mse_curve,
     paint_settings,
 )
@@ -53,11 +52,11 @@ def measure(policy_path: Path, val: Path, images: int,
     results = []
     for painted in ways:
         strokes = max(STROKES)
-        settings = (paint_settings(strokes, pol.spec, pol.actor.direction) if painted
+        settings = (paint_settings(strokes, pol.spec, pol.actor.placement) if painted
                     else {"sizes": bundle_sizes(strokes, pol.spec)})
         start = time.perf_counter()
         with torch.inference_mode():
-            out = mse_curve(pol.actor, targets, pol.spec, STROKES, masks, **settings)
+            out = mse_curve(pol.actor, targets, pol.spec, STROKES, reward=pol.reward, masks=masks, **settings)
         results.append((out, time.perf_counter() - start))
     return results
 
@@ -99,7 +98,7 @@ def main() -> None:
     if not args.remeasure and args.run is None:
         ap.error("--run is required (or --remeasure an existing card)")
     pol = load_policy(args.policy)
-    finish = finish_sharpness(pol.spec, pol.actor.direction)
+    finish = pol.actor.placement.finish_sharpness(pol.spec.use_mask)
     runs = measure(args.policy, args.val, args.images, (False, True))
     (scores, seconds), (painted, painted_seconds) = runs
     horizon = pol.spec.max_steps * pol.spec.strokes_per_step
@@ -113,7 +112,7 @@ def main() -> None:
         f"step, trained for {pol.spec.max_steps} steps (= {pol.spec.max_steps * pol.spec.strokes_per_step} strokes), "
         f"64² observations, paper brush (width {pol.spec.brush.width:g}, length ≤ {pol.spec.brush.max_length:g} of the "
         f"canvas), white canvas. Content mask as input: {'yes' if pol.spec.use_mask else 'no'}. "
-        f"Stroke placement: `{pol.actor.direction}` (`agent/actor.py`). "
+        f"Stroke placement: `{pol.actor.placement.name}` (`agent/placement/{pol.actor.placement.name}.py`). "
         f"File: {size_mb:.1f} MB.",
         "",
         "## Training",
@@ -135,7 +134,7 @@ def main() -> None:
         "| MSE | " + " | ".join(f"{scores.get(n, float('nan')):.4f}" for n in STROKES) + " |",
         f"| MSE as `brushbot paint` paints ({MIDDLE_BUNDLE} strokes per bundle from stroke "
         f"{round(horizon * MIDDLE_FROM)} and {LATE_BUNDLE} from stroke {round(horizon * LATE_FROM)} on"
-        + (f", exact fine round from stroke {exact_start(pol.spec)}" if pol.actor.direction == "refined" else "")
+        + (f", exact fine round from stroke {exact_start(pol.spec)}" if pol.actor.placement.exact_round else "")
         + (f", cell-choice sharpness {finish:g} in the finishing half" if finish is not None else "") + ") | "
         + " | ".join(f"{painted.get(n, float('nan')):.4f}" for n in STROKES) + " |",
         "",

@@ -16,8 +16,7 @@ import torch
 
 from brushbot import __version__
 from brushbot.agent.observation import MASK_SHORT_SIDE
-from brushbot.agent.policy_file import save_policy
-from brushbot.agent.proposals import widen_bins
+from brushbot.agent.policy_file import actor_state, save_policy
 from brushbot.core.atomic import atomic_path
 from brushbot.core.errors import InputError
 from brushbot.learning.data import load_folder
@@ -25,7 +24,7 @@ from brushbot.learning.ddpg import TrainConfig, Trainer
 from brushbot.objectives.losses import uses_mask
 
 LOG_FIELDS = ["updates", "env_steps", "seconds", "reward", "critic_loss", "actor_q", "d_loss", "lift",
-              "proposal_loss", "val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"]
+              "val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"]
 
 
 def dataset_masks(images_u8: torch.Tensor, progress: Callable[[int, int], None] | None = None) -> torch.Tensor:
@@ -98,23 +97,21 @@ class Run:
         doc = torch.load(path, map_location="cpu", weights_only=False)
         t = self.trainer
         if doc.get("format") == "brushbot.policy":
-            saved = doc.get("arch", {})
-            pairs = [(t.actor, doc["actor"]), (t.actor_t, doc["actor"])]
+            arch = doc.get("arch", {})
+            theirs = arch.get("placement", arch.get("direction"))  # the bundled files name it "direction"
+            actor = actor_state(doc["actor"], path)
+            pairs = [(t.actor, actor), (t.actor_t, actor)]
         else:
-            saved = doc.get("config", {})
+            theirs = doc.get("config", {}).get("placement")
             pairs = [(t.actor, doc["actor"]), (t.actor_t, doc["actor_t"]), (t.critic, doc["critic"]),
                      (t.critic_t, doc["critic_t"])]
-        theirs = saved.get("direction", "absolute")
-        if theirs != self.cfg.direction:
-            raise InputError(f"--init {path} places strokes with --direction {theirs}; "
-                             f"fine-tune it with the same (this run: {self.cfg.direction})")
+        if theirs != self.cfg.placement:
+            raise InputError(f"--init {path} places strokes with --placement {theirs}; "
+                             f"fine-tune it with the same (this run: {self.cfg.placement})")
         for net, state in pairs:
             own = net.state_dict()
-            # a policy saved with a prior-only proposal map (its correction was exactly zero) fits a
-            # map that can learn one: the fresh correction is zero too, so the actions are the same
-            state = {**{k: v for k, v in own.items() if k.startswith("propose.") and k not in state}, **state}
             try:
-                net.load_state_dict(widen_inputs(widen_bins(state), own))
+                net.load_state_dict(widen_inputs(state, own))
             except RuntimeError:
                 raise InputError(f"--init {path}: its networks do not fit this run's (different sizes or "
                                  "modes)") from None

@@ -36,6 +36,21 @@ def uses_mask(name: str) -> bool:
     return name.startswith("cm-")
 
 
+#: The per-pixel loss the greedy planner's exact round ranks candidate strokes by, per reward
+#: (``agent/exact.py``; a cm- loss weights it by the content mask). Today every reward is
+#: scored by (mask-weighted) L2, which the closed-form proposals optimise too; the exact scorer
+#: takes any pixel loss (L2 from a few sums per stroke, others pixel by pixel), so scoring cm-l1
+#: by its own loss is the one-line change ``"cm-l1": "cm-l1"``.
+SCORING_LOSS = {"l2": "l2", "l1": "l2", "cm-l2": "cm-l2", "cm-l1": "cm-l2", "gan": "l2"}
+
+
+def scoring_loss(reward: str) -> str:
+    """The per-pixel loss :data:`SCORING_LOSS` gives ``reward``."""
+    if reward not in SCORING_LOSS:
+        raise ValueError(f"unknown reward {reward!r}; choose from {', '.join(SCORING_LOSS)}")
+    return SCORING_LOSS[reward]
+
+
 def weighted_mean(err: torch.Tensor, weight: torch.Tensor | None) -> torch.Tensor:
     """Mean over channels and pixels of ``err · weight`` per sample.
 

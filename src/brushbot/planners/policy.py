@@ -88,7 +88,7 @@ class PolicyPlanner:
             start = F.pad(start, pad, value=1.0)
             if masks is not None:
                 masks = F.pad(masks, pad, value=0.0)
-        settings = paint_settings(strokes, spec, self.policy.actor.direction, self.late_bundle, self.middle_bundle,
+        settings = paint_settings(strokes, spec, self.policy.actor.placement, self.late_bundle, self.middle_bundle,
                                   self.exact)
         done = torch.tensor(settings["sizes"]).cumsum(0).tolist()
 
@@ -97,7 +97,8 @@ class PolicyPlanner:
                 progress(done[i - 1], strokes)
 
         with torch.inference_mode():
-            ctrl, rgb, final = rollout(self.policy.actor, targets, spec, canvas=start, on_step=on_step, masks=masks,
+            ctrl, rgb, final = rollout(self.policy.actor, targets, spec, reward=self.reward, canvas=start,
+                                       on_step=on_step, masks=masks,
                                        seed=self.seed, samples=self.samples, select_loss=self._selection_loss(masks),
                                        **settings)
         ctrl, rgb = ctrl[:, :strokes], rgb[:, :strokes]

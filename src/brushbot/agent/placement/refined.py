@@ -1,0 +1,79 @@
+"""Refined placement: the gain map's best strokes, moved to their best neighbours, then the head.
+
+The gain map (``agent/proposals/gain_map.py``) rates a few straight strokes centred on every grid
+cell in closed form; the bundle takes the best-rated ones, never two that overlap
+(``proposals/selection.py``); the local rounds move, turn and resize each pick to its best nearby
+stroke, the last round scored exactly on the canvas at paint time (``proposals/local_rounds.py``).
+The head, told which stroke was proposed and how the rounds changed it, then moves its middle
+(±:data:`REACH_CELLS`), turns, lengthens and bends it, all 0.5 = as proposed; it starts at
+exactly that (a zero output layer), so an untrained refined actor paints the map's strokes: the
+greedy planner.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+
+from brushbot.agent.actions import chord_on_paper
+from brushbot.agent.cells import cell_centres
+from brushbot.agent.placement.base import Picks, Placement
+from brushbot.agent.proposals.bins import ANGLES, HEAD_BINS, bin_turn_length, head_bins
+from brushbot.agent.proposals.gain_map import GainMap
+from brushbot.agent.proposals.painting import CanvasView, TargetFeatures
+from brushbot.agent.proposals.selection import select_proposals
+
+#: How far (in cells) the head can move a proposed stroke's middle.
+REACH_CELLS = 1.5
+
+
+class RefinedPlacement(Placement):
+    """Closed-form proposals and local rounds; the head refines each pick (0.5 = as picked)."""
+
+    name = "refined"
+    #: the proposal's bin one-hot, and its local rounds' shift (cells, 2), turn (bins) and length
+    head_inputs = HEAD_BINS + 4
+    reach_cells = REACH_CELLS
+    neutral_start = True
+    exact_round = True
+
+    def __init__(self, grid: int, max_length: float) -> None:
+        super().__init__()
+        self.max_length = max_length
+        self.propose = GainMap(grid, max_length)
+
+    def begin(self, targets, obs_targets, weight, obs_size, score_loss) -> TargetFeatures:
+        """The painting's target-only features at full resolution."""
+        return TargetFeatures(targets, weight, obs_size, score_loss)
+
+    def view(self, begun: TargetFeatures, canvas: torch.Tensor, exact: bool) -> CanvasView:
+        return begun.at(canvas, exact)
+
+    def reads_observation(self, view: CanvasView | None) -> bool:
+        return view is None
+
+    def pick(self, obs, k, view, *, generator, sharpness, explore, neutral) -> Picks:
+        g = obs.shape[-1] // 4
+        phi = self.propose.pixel_features(obs, view)
+        gains = self.propose.rate(phi, view).detach()
+        cells, bins = select_proposals(gains, k, explore=explore, generator=generator, max_length=self.max_length)
+        base_turn, _ = bin_turn_length(bins)
+        centre, turn, length, chosen = self.propose.refine(phi, cells, bins, view)
+        inputs = []
+        if not neutral:
+            shift = (centre - cell_centres(g, str(obs.device))[cells]) * g
+            twist = torch.remainder(turn - base_turn + 0.5, 1.0) - 0.5  # a turn fraction
+            inputs = [F.one_hot(head_bins(bins), HEAD_BINS).to(obs.dtype),
+                      torch.cat([shift, twist * (2 * ANGLES), length], -1)]
+        return Picks(cells, centre, inputs, base={"turn": turn, "length": length}, chosen=chosen)
+
+    def place(self, raw, picks, obs):
+        g = obs.shape[-1] // 4
+        point = (picks.centre + (raw[..., :2] - 0.5) * (2 * self.reach_cells / g)).clamp(0.0, 1.0)
+        turn = torch.remainder(raw[..., 2:3] - 0.5 + picks.base["turn"], 1.0)
+        length = (picks.base["length"] + raw[..., 3:4] - 0.5).clamp(0.0, 1.0)
+        theta = turn * (2 * torch.pi)
+        half = length * (self.max_length / 2)
+        unit = torch.cat([theta.cos(), theta.sin()], -1)
+        start, chord = chord_on_paper(point, unit, half)  # paint the part on the paper, as the map rated it
+        return torch.cat([start, turn, chord / self.max_length, raw[..., 4:]], -1)
