@@ -1,10 +1,11 @@
-"""Policy planner speed, against the issue-3 targets:
+"""Greedy and policy planner speed, against the speed targets:
 
 - 200 strokes at 128² (one painting, no tiling) in ≤ 0.1 s;
 - the default `brushbot paint` of a 512-px photo (≥ 1000 strokes with tiling) in ≤ 5 s end to
   end, start-up included (measured as a subprocess).
 
-Run: `python benchmarks/bench_policy.py [--policy cm-l1] [--late-bundle 20 5 --rounds 3]`
+Run: `python benchmarks/bench_policy.py [--planner greedy | --planner policy --policy l2]
+[--late-bundle 20 5 --rounds 3]`
 (``--late-bundle 5``: the trained bundle size from stroke 80 on; the middle bundles of 10 from
 stroke 30 stay as `brushbot paint` has them).
 """
@@ -21,9 +22,11 @@ from pathlib import Path
 
 import torch
 
+from brushbot.agent.rollout import LATE_BUNDLE
 from brushbot.core.brush import Brush
 from brushbot.core.image_io import load_image, resize_to_width
-from brushbot.planners.policy import LATE_BUNDLE, PolicyPlanner
+from brushbot.planners.bundles import BundleSettings
+from brushbot.planners.registry import make_planner
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "astronaut.png"
@@ -31,7 +34,8 @@ EXAMPLE = ROOT / "examples" / "astronaut.png"
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--policy", default="cm-l1")
+    ap.add_argument("--planner", default="greedy", choices=("greedy", "policy"))
+    ap.add_argument("--policy", default="cm-l1", help="with --planner policy")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--late-bundle", type=int, nargs="+", default=[LATE_BUNDLE],
                     help="strokes per bundle late in the horizon (from stroke 80 of 200); several values are "
@@ -39,11 +43,12 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=1, help="end-to-end paints per value, alternated")
     args = ap.parse_args()
     target = torch.from_numpy(resize_to_width(load_image(EXAMPLE), 128)).permute(2, 0, 1)[None]
-    planners = {n: PolicyPlanner.from_name(args.policy) for n in args.late_bundle}
-    masks = torch.rand(1, 1, 128, 128) if planners[args.late_bundle[0]].policy.spec.use_mask else None
+    policy = args.policy if args.planner == "policy" else None
+    planners = {n: make_planner(args.planner, policy=policy, bundles=BundleSettings(late_bundle=n))
+                for n in args.late_bundle}
+    masks = torch.rand(1, 1, 128, 128) if planners[args.late_bundle[0]].uses_mask else None
     best = dict.fromkeys(planners, float("inf"))
-    for n, planner in planners.items():
-        planner.late_bundle = n
+    for planner in planners.values():  # warm-up
         planner.plan(target, 200, Brush(), masks=masks)
     for _ in range(args.repeats):
         for n, planner in planners.items():
@@ -61,12 +66,12 @@ def main() -> None:
         for _ in range(args.rounds):
             for n in planners:
                 cmd = [sys.executable, "-m", "brushbot", "paint", str(src), "-o", str(Path(tmp) / "out"),
-                       "--policy", args.policy, "--late-bundle", str(n)]
+                       "--planner", args.planner, *(["--policy", policy] if policy else []), "--late-bundle", str(n)]
                 t = time.perf_counter()
                 subprocess.run(cmd, check=True, capture_output=True)
                 ends[n].append(time.perf_counter() - t)
                 counts[n] = len(json.loads((Path(tmp) / "out" / "strokes.json").read_text())["strokes"])
-    print(f"torch threads: {torch.get_num_threads()}   policy: {args.policy}")
+    print(f"torch threads: {torch.get_num_threads()}   planner: {args.planner} {policy or ''}")
     print(f"{'case':60s} {'seconds':>16s} {'target':>7s}")
     for n in planners:
         print(f"{f'late bundle {n}: 200 strokes, 128², one painting (best of {args.repeats})':60s} "

@@ -19,6 +19,7 @@ import torch
 from brushbot.core.brush import Brush
 from brushbot.learning.data import load_folder
 from brushbot.objectives.losses import mse
+from brushbot.planners.bundles import BundleSettings
 from brushbot.planners.policy import BUNDLED, PolicyPlanner
 from brushbot.planners.search import SearchPlanner
 
@@ -42,7 +43,7 @@ def main() -> None:
     rows = []
     for name in args.policies:
         for k in args.samples:
-            planner = PolicyPlanner.from_name(name, samples=k)
+            planner = PolicyPlanner.from_name(name, BundleSettings(samples=k))
             use = planner.policy.spec.use_mask
             planner.plan(targets[:1], 10, Brush(), masks=masks[:1] if use else None)  # warm-up, not timed
             t = time.perf_counter()

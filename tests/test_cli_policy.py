@@ -17,7 +17,8 @@ HAVE_L1 = (ROOT / "weights" / "policies" / "l1.pt").exists()
 @pytest.mark.skipif(not HAVE_L1, reason="bundled l1 policy missing")
 def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
     out = tmp_path / "out"
-    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out), "--policy", "l1",
+    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out), "--planner", "policy",
+                                  "--policy", "l1",
                                   "-n", "50", "--tiles", "2", "--tile-strokes", "20", "--size", "256",
                                   "--png-width", "256", "--samples", "2"])
     assert r.exit_code == 0, r.output
@@ -68,8 +69,28 @@ def test_middle_bundle_sets_the_middle_of_the_schedule(tmp_path):
 def test_unknown_policy_is_a_clear_error(tmp_path):
     from brushbot.cli.errors import run_guarded
 
-    code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "--policy", "nope", "-o", str(tmp_path)])
+    code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "--planner", "policy", "--policy", "nope",
+                                   "-o", str(tmp_path)])
     assert code == 2
+
+
+def test_default_paint_is_the_greedy_planner_and_gan_search_is_refused(tmp_path, capsys):
+    """`brushbot paint` paints with the greedy planner for cm-l1 (no network); a planner that
+    scores strokes by a pixel loss says in one line that it cannot paint for gan."""
+    from brushbot.cli.errors import run_guarded
+
+    out = tmp_path / "out"
+    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "-n", "10",
+                                  "--tiles", "1", "--size", "64", "--png-width", "64"])
+    assert r.exit_code == 0, r.output
+    meta = json.loads((out / "strokes.json").read_text())["meta"]
+    assert (meta["planner"], meta["reward"], meta["policy"]) == ("greedy", "cm-l1", None)
+    for planner in ("search", "greedy"):
+        code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "--planner", planner,
+                                       "--reward", "gan", "-o", str(tmp_path / planner)])
+        err = capsys.readouterr().err.strip()
+        assert code == 2 and "gan" in err and len(err.splitlines()) == 1
+        assert not (tmp_path / planner).exists()
 
 
 def test_train_command_end_to_end_then_resume(tmp_path):

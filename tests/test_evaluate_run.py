@@ -162,8 +162,11 @@ def test_evaluate_command_end_to_end_with_the_search_planner(tmp_path: Path) -> 
 
 def test_unknown_policy_is_a_clear_error() -> None:
     from brushbot.core.errors import BrushbotError
-    from brushbot.evaluate.planners import make_planner
+    from brushbot.planners.registry import planner_from_name
 
     with pytest.raises(BrushbotError):
-        make_planner("no-such-policy")
-    assert make_planner("search:cm-l1", candidates=8).name == "search:cm-l1"
+        planner_from_name("no-such-policy")
+    assert planner_from_name("search:cm-l1", candidates=8).name == "search:cm-l1"
+    assert planner_from_name("greedy").reward == "cm-l1" and planner_from_name("greedy:l2").name == "greedy:l2"
+    with pytest.raises(BrushbotError, match="gan"):
+        planner_from_name("search:gan")

@@ -6,6 +6,7 @@ import torch
 from brushbot.core.brush import Brush
 from brushbot.core.image_io import load_image, resize_to_width
 from brushbot.objectives.losses import mse
+from brushbot.planners.bundles import BundleSettings
 from brushbot.planners.policy import PolicyPlanner
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,10 +26,10 @@ def test_more_samples_per_bundle_are_never_worse_for_the_first_bundle():
     example not always.)"""
     target = example()
     one = PolicyPlanner.from_name("l2").plan(target, 5, Brush())
-    four = PolicyPlanner.from_name("l2", samples=4).plan(target, 5, Brush())
+    four = PolicyPlanner.from_name("l2", BundleSettings(samples=4)).plan(target, 5, Brush())
     assert four.ctrl.shape == one.ctrl.shape == (1, 5, 3, 2)
     assert float(mse(four.canvas, target)) <= float(mse(one.canvas, target)) + 1e-7
-    longer = PolicyPlanner.from_name("l2", samples=4).plan(target, 60, Brush())
+    longer = PolicyPlanner.from_name("l2", BundleSettings(samples=4)).plan(target, 60, Brush())
     assert not torch.equal(longer.ctrl, PolicyPlanner.from_name("l2").plan(target, 60, Brush()).ctrl)
 
 
@@ -36,15 +37,15 @@ def test_the_seed_decides_the_painting():
     """A policy whose cell choice is random (structure placement: l1) paints by its seed; a refined
     one (l2) chooses greedily, so only when it paints each bundle several ways."""
     target = example()
-    a = PolicyPlanner.from_name("l1", seed=1).plan(target, 20, Brush()).ctrl
-    b = PolicyPlanner.from_name("l1", seed=1).plan(target, 20, Brush()).ctrl
-    c = PolicyPlanner.from_name("l1", seed=2).plan(target, 20, Brush()).ctrl
+    a = PolicyPlanner.from_name("l1", BundleSettings(seed=1)).plan(target, 20, Brush()).ctrl
+    b = PolicyPlanner.from_name("l1", BundleSettings(seed=1)).plan(target, 20, Brush()).ctrl
+    c = PolicyPlanner.from_name("l1", BundleSettings(seed=2)).plan(target, 20, Brush()).ctrl
     assert torch.equal(a, b) and not torch.equal(a, c)
-    g1 = PolicyPlanner.from_name("l2", seed=1).plan(target, 20, Brush()).ctrl
-    g2 = PolicyPlanner.from_name("l2", seed=2).plan(target, 20, Brush()).ctrl
+    g1 = PolicyPlanner.from_name("l2", BundleSettings(seed=1)).plan(target, 20, Brush()).ctrl
+    g2 = PolicyPlanner.from_name("l2", BundleSettings(seed=2)).plan(target, 20, Brush()).ctrl
     assert torch.equal(g1, g2)
-    s1 = PolicyPlanner.from_name("l2", seed=1, samples=4).plan(target, 20, Brush()).ctrl
-    s2 = PolicyPlanner.from_name("l2", seed=2, samples=4).plan(target, 20, Brush()).ctrl
+    s1 = PolicyPlanner.from_name("l2", BundleSettings(seed=1, samples=4)).plan(target, 20, Brush()).ctrl
+    s2 = PolicyPlanner.from_name("l2", BundleSettings(seed=2, samples=4)).plan(target, 20, Brush()).ctrl
     assert not torch.equal(s1, s2)
 
 

@@ -56,20 +56,20 @@ def sha256_of(path: str | Path) -> str:
     return h.hexdigest()
 
 
-def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *, reward: str | None = None,
+def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
                 mask: np.ndarray | None = None, progress: Progress | None = None,
                 meta: dict[str, Any] | None = None) -> PaintResult:
     """Plan a painting of an RGB float image.
 
     ``mask`` is the user's own content mask (any size, white = important); otherwise the VGG
-    content mask is computed when the planner or the ``reward`` needs one.
+    content mask is computed when the planner needs one.
     """
-    from brushbot.planners.masking import needs_mask, photo_mask
+    from brushbot.planners.masking import photo_mask
 
     start = time.perf_counter()
     target = resize_to_width(image, opts.size)
     h, w = target.shape[:2]
-    if mask is None and needs_mask(planner, reward):
+    if mask is None and planner.uses_mask:
         mask = photo_mask(target)
     canvas = Canvas(width_mm=opts.width_mm, aspect=h / w)
     strokes = plan_tiled(planner, target, opts.brush, opts.strokes, opts.tile_strokes, opts.tiles,

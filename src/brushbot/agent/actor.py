@@ -21,6 +21,7 @@ from torch import nn
 from brushbot.agent.cells import GRID
 from brushbot.agent.exact import ChosenStrokes
 from brushbot.agent.placement import make_placement
+from brushbot.agent.placement.base import as_placed
 from brushbot.render.cache import cached_tensors
 
 
@@ -147,19 +148,15 @@ class Actor(nn.Module):
         g = obs.shape[-1] // 4
         if g != GRID:
             raise ValueError(f"observation size {self.obs_size} gives a {g}² feature grid, expected {GRID}²")
-        neutral = self.neutral_now()
+        if self.neutral_now():  # the placement's strokes as they are
+            return as_placed(self.placement, obs, k, view, generator=generator, sharpness=sharpness, explore=explore)
         picks = self.placement.pick(obs, k, view, generator=generator, sharpness=sharpness, explore=explore,
-                                    neutral=neutral)
-        if neutral and picks.chosen is not None:  # what the rest would compute from them, to float rounding
-            return picks.chosen.action(self.max_length), obs.new_zeros(b, k, 6), picks.chosen
+                                    neutral=False)
         h1, _, h2 = self.head
-        if neutral:
-            logits = obs.new_zeros(b, k, 6)
-        else:
-            feat, ctx = self._features(obs.contiguous(memory_format=torch.channels_last))  # channels-last: faster
-            local = neighbourhoods(feat, picks.cells)  # (B, k, 2w·9)
-            slot = _slots(self.strokes, k, str(obs.device)).expand(b, k, self.strokes)
-            hidden = F.leaky_relu_(F.linear(torch.cat([local, ctx[:, None].expand(b, k, -1), slot,
-                                                       *picks.head_inputs], -1), h1.weight, h1.bias), 0.2)
-            logits = F.linear(hidden, h2.weight, h2.bias)
+        feat, ctx = self._features(obs.contiguous(memory_format=torch.channels_last))  # channels-last: faster
+        local = neighbourhoods(feat, picks.cells)  # (B, k, 2w·9)
+        slot = _slots(self.strokes, k, str(obs.device)).expand(b, k, self.strokes)
+        hidden = F.leaky_relu_(F.linear(torch.cat([local, ctx[:, None].expand(b, k, -1), slot, *picks.head_inputs], -1),
+                                        h1.weight, h1.bias), 0.2)
+        logits = F.linear(hidden, h2.weight, h2.bias)
         return self.placement.place(torch.sigmoid(logits), picks, obs), logits, None

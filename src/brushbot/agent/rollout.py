@@ -6,12 +6,16 @@ import torch
 
 from brushbot.agent.actions import decode
 from brushbot.agent.actor import Actor
+from brushbot.agent.greedy import GreedyPainter
 from brushbot.agent.observation import EnvSpec, observe, refresh, static_obs
 from brushbot.agent.placement.base import Placement
 from brushbot.objectives.losses import image_loss, mse, scoring_loss, uses_mask
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank
 from brushbot.render.straight import paint_pixels
+
+#: What paints a bundle at a time: a trained actor, or the greedy painter (no network).
+Painter = Actor | GreedyPainter
 
 #: Gumbel noise (fraction of the map's best gain) on a proposed actor's choice when a bundle is
 #: painted several ways (``samples`` > 1): its greedy choice would paint them all alike. The first
@@ -90,7 +94,7 @@ def finishing(step, spec: EnvSpec):
 
 
 @torch.no_grad()
-def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, *, reward: str, steps: int | None = None,
+def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str, steps: int | None = None,
             canvas: torch.Tensor | None = None, on_step=None, seed: int = 0,
             masks: torch.Tensor | None = None, samples: int = 1, select_loss: str = "l2",
             finish: float | None = None, sizes: list[int] | None = None, exact_from: int | None = None
@@ -169,7 +173,7 @@ def rollout(actor: Actor, targets: torch.Tensor, spec: EnvSpec, *, reward: str, 
     return torch.cat(ctrls, 1), torch.cat(cols, 1), canvas
 
 
-def mse_curve(actor: Actor, targets: torch.Tensor, spec: EnvSpec, counts: tuple[int, ...], *, reward: str,
+def mse_curve(actor: Painter, targets: torch.Tensor, spec: EnvSpec, counts: tuple[int, ...], *, reward: str,
               masks: torch.Tensor | None = None, **settings) -> dict[int, float]:
     """Plain MSE of one painting of ``targets`` after each of ``counts`` strokes, taken at the
     first bundle that reaches the count; ``settings`` are :func:`rollout`'s (``sizes`` needed:

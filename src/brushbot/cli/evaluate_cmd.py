@@ -20,7 +20,7 @@ def evaluate_command(
     images: Path = typer.Option(..., "--images", help="Folder of target photos (centre-cropped to squares)."),
     output: Path = typer.Option(..., "-o", "--output", help="Folder for the CSV, plots, grids and summary."),
     policies: str = typer.Option(DEFAULT_POLICIES, "--policies",
-                                 help="Comma-separated planners: policy names, search, search:<loss>."),
+                                 help="Comma-separated planners: greedy[:<loss>], search[:<loss>], policy names."),
     limit: int | None = typer.Option(None, "--limit", min=1, help="Only the first N images (name order)."),
     strokes: int = typer.Option(750, "--strokes", min=1, help="Strokes per painting."),
     every: int | None = typer.Option(
@@ -42,15 +42,15 @@ def evaluate_command(
     from brushbot.evaluate.feature_distance import LABEL
     from brushbot.evaluate.images import list_images, load_targets
     from brushbot.evaluate.outputs import write_csv, write_grids, write_summary
-    from brushbot.evaluate.planners import make_planner
     from brushbot.evaluate.plots import plot_errors, plot_face_detection
     from brushbot.evaluate.runner import EvalConfig, evaluate
     from brushbot.evaluate.summary import summarise
+    from brushbot.planners.registry import planner_from_name
 
     names = [n.strip() for n in policies.split(",") if n.strip()]
     if not names:
         raise typer.BadParameter("--policies needs at least one name")
-    planners = {n: make_planner(n, seed=seed, candidates=search_candidates, rounds=search_rounds)
+    planners = {n: planner_from_name(n, seed=seed, candidates=search_candidates, rounds=search_rounds)
                 for n in names}
     paths = list_images(images, limit)
     targets = load_targets(paths, size)

@@ -17,12 +17,15 @@ def paint(
     strokes: int = typer.Option(200, "--strokes", "-n", min=0, help="Strokes on the whole canvas."),
     tiles: int = typer.Option(None, "--tiles", "-t", min=1,
                               help="Tiles across the width for a finer pass (1 = none) "
-                                   "[default: 5 for policy (the paper's 125 + 25 × 125), 1 for search]."),
+                                   "[default: 5 for greedy and policy (the paper's 125 + 25 × 125), 1 for search]."),
     tile_strokes: int = typer.Option(125, "--tile-strokes", min=0, help="Strokes per tile."),
     colors: int = typer.Option(10, "--colors", "-k", min=0, max=64, help="Palette size (0 = continuous colour)."),
-    planner: str = typer.Option("policy", "--planner", help="policy (trained painter) or search (no training)."),
-    policy: str = typer.Option("cm-l1", "--policy", help="Bundled policy name or a policy .pt file."),
-    reward: str = typer.Option("l2", "--reward", help="Loss for the search planner: l2, l1, cm-l2, cm-l1."),
+    planner: str = typer.Option("greedy", "--planner",
+                                help="greedy (closed-form strokes refined by exact scores; no training), policy "
+                                     "(a trained network) or search (many random candidates per stroke; slow)."),
+    policy: str = typer.Option("cm-l1", "--policy", help="Policy planner: bundled policy name or a policy .pt file."),
+    reward: str = typer.Option(None, "--reward", help="Greedy and search planners' loss: l2, l1, cm-l2, cm-l1 "
+                                                      "[default: cm-l1 for greedy, l2 for search]."),
     mask: Path = typer.Option(None, "--mask", help="Your own content mask image (white = important)."),
     size: int = typer.Option(512, "--size", min=32, max=4096, help="Working width of the photo in pixels."),
     width_mm: float = typer.Option(200.0, "--width-mm", min=1.0, help="Physical canvas width."),
@@ -30,18 +33,18 @@ def paint(
     svg: bool = typer.Option(False, "--svg", help="Also write painting.svg (one layer per colour)."),
     png_width: int = typer.Option(1024, "--png-width", min=16, max=8192, help="Width of painting.png."),
     samples: int = typer.Option(1, "--samples", min=1, max=64,
-                                help="Policy planner: paint each bundle of strokes this many ways and keep "
-                                     "the best (slower, closer to the photo)."),
+                                help="Greedy and policy planners: paint each bundle of strokes this many ways "
+                                     "and keep the best (slower, closer to the photo)."),
     late_bundle: int = typer.Option(None, "--late-bundle", min=1, max=40,
-                                    help="Policy planner: strokes placed together per step from stroke 80 of "
-                                         "its 200 on [default: 20; the policies were trained with 5]."),
+                                    help="Greedy and policy planners: strokes placed together per step from "
+                                         "stroke 80 of 200 on [default: 20; the policies were trained with 5]."),
     middle_bundle: int = typer.Option(None, "--middle-bundle", min=1, max=40,
-                                      help="Policy planner: strokes placed together per step from stroke 30 "
-                                           "until the late bundles [default: 10; 5 paints the middle of a "
-                                           "painting closer, in more steps]."),
+                                      help="Greedy and policy planners: strokes placed together per step from "
+                                           "stroke 30 until the late bundles [default: 10; 5 paints the middle "
+                                           "of a painting closer, in more steps]."),
     exact: bool = typer.Option(True, "--exact/--no-exact",
-                               help="Policy planner: from stroke 50 on, score each stroke's nearby variants "
-                                    "exactly on the canvas and keep the best (closer; --no-exact is faster)."),
+                               help="Greedy and refined policies: from stroke 50 on, score each stroke's nearby "
+                                    "variants exactly on the canvas and keep the best (closer; --no-exact is faster)."),
     seed: int = typer.Option(0, "--seed", help="Random seed (planner choices, palette)."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
@@ -52,23 +55,25 @@ def paint(
     from brushbot.core.errors import InputError
     from brushbot.core.image_io import save_png
     from brushbot.painter import PaintOptions, paint_image, source_meta
+    from brushbot.planners.bundles import BundleSettings
     from brushbot.planners.masking import user_mask
     from brushbot.planners.registry import make_planner
     from brushbot.render.export import render_painting
     from brushbot.render.gif import write_gif
     from brushbot.render.svg import to_svg
 
-    if samples > 1 and planner != "policy":
-        raise InputError("--samples applies to the policy planner (the search planner already picks the best of "
-                         "many candidates per stroke)")
-    if (late_bundle is not None or middle_bundle is not None) and planner != "policy":
-        raise InputError("--late-bundle and --middle-bundle apply to the policy planner")
-    plan = make_planner(planner, reward=reward, policy=policy, seed=seed, samples=samples, late_bundle=late_bundle,
-                        middle_bundle=middle_bundle, exact=exact)
-    tiles = tiles if tiles is not None else (5 if planner == "policy" else 1)
+    if samples > 1 and planner == "search":
+        raise InputError("--samples applies to the greedy and policy planners (the search planner already picks the "
+                         "best of many candidates per stroke)")
+    if (late_bundle is not None or middle_bundle is not None) and planner == "search":
+        raise InputError("--late-bundle and --middle-bundle apply to the greedy and policy planners")
+    given = {"late_bundle": late_bundle, "middle_bundle": middle_bundle}
+    bundles = BundleSettings(samples=samples, exact=exact, **{k: v for k, v in given.items() if v is not None})
+    plan = make_planner(planner, reward=reward, policy=policy, seed=seed, bundles=bundles)
+    tiles = tiles if tiles is not None else (1 if planner == "search" else 5)
     opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
                         width_mm=width_mm, seed=seed)
-    reward_name = getattr(plan, "reward", reward)
+    reward_name = plan.reward
     # A user mask is read at the working size; its aspect is that of the photo.
     from brushbot.core.image_io import load_image
 
@@ -77,9 +82,9 @@ def paint(
     own_mask = user_mask(mask, (max(1, round(size * h0 / w0)), size)) if mask is not None else None
     folder = output or photo.with_name(f"{photo.stem}-painting")
     with progress_bar(f"painting {photo.name}") as update:
-        result = paint_image(image, plan, opts, reward=reward_name, mask=own_mask, progress=update,
+        result = paint_image(image, plan, opts, mask=own_mask, progress=update,
                              meta={**source_meta(photo), "reward": reward_name,
-                                   "policy": getattr(plan, "policy_name", None),
+                                   "policy": policy if planner == "policy" else None,
                                    **({"samples": samples} if samples > 1 else {}), "command": "brushbot paint"})
     p = result.painting
     folder.mkdir(parents=True, exist_ok=True)

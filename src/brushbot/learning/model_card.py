@@ -15,7 +15,7 @@ from pathlib import Path
 
 import torch
 
-from brushbot.agent.policy_file import load_policy
+from brushbot.agent.policy_file import LoadedPolicy, load_policy
 from brushbot.agent.rollout import (
     LATE_BUNDLE,
     LATE_FROM,
@@ -59,6 +59,17 @@ def measure(policy_path: Path, val: Path, images: int,
             out = mse_curve(pol.actor, targets, pol.spec, STROKES, reward=pol.reward, masks=masks, **settings)
         results.append((out, time.perf_counter() - start))
     return results
+
+
+def network_decides(pol: LoadedPolicy) -> str:
+    """One honest sentence on what the policy's network chooses at paint time."""
+    placement = pol.actor.placement.name
+    if not pol.actor.head_acts():
+        return (f"nothing: its head's output layer is zero, so every stroke is the `{placement}` placement's own "
+                "(`brushbot paint --planner greedy` paints the same strokes with no network).")
+    trained = sum(p.numel() for p in pol.actor.parameters())
+    return (f"for every stroke the `{placement}` placement picks, its network ({trained:,} parameters) gives the "
+            "offset of its middle, its turn, length, bend and shift.")
 
 
 def run_summary(run: Path) -> dict[str, str]:
@@ -114,6 +125,8 @@ def main() -> None:
         f"canvas), white canvas. Content mask as input: {'yes' if pol.spec.use_mask else 'no'}. "
         f"Stroke placement: `{pol.actor.placement.name}` (`agent/placement/{pol.actor.placement.name}.py`). "
         f"File: {size_mb:.1f} MB.",
+        "",
+        f"What the trained network decides: {network_decides(pol)}",
         "",
         "## Training",
         "",

@@ -25,6 +25,13 @@ class Plan:
 
 class Planner(Protocol):
     name: str
+    #: The paper's loss it paints for (the policy planner: the one its network was trained with).
+    reward: str
+
+    @property
+    def uses_mask(self) -> bool:
+        """Whether painting needs the photo's content mask."""
+        ...
 
     def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
              masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,

@@ -6,14 +6,6 @@ from pathlib import Path
 
 import numpy as np
 
-from brushbot.objectives.losses import uses_mask
-
-
-def needs_mask(planner: object, reward: str | None) -> bool:
-    """Whether painting with this planner needs a content mask of the photo."""
-    spec = getattr(getattr(planner, "policy", None), "spec", None)
-    return bool(getattr(spec, "use_mask", False)) or (reward is not None and uses_mask(reward))
-
 
 def photo_mask(image: np.ndarray) -> np.ndarray:
     """The VGG content mask of the whole working photo, as the policies saw it in training; tiles

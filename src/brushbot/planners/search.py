@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import torch
 
 from brushbot.core.brush import Brush
-from brushbot.objectives.losses import pixel_error
+from brushbot.core.errors import InputError
+from brushbot.objectives.losses import PIXEL_LOSSES, pixel_error, uses_mask
 from brushbot.perception.structure import isophote_angles
 from brushbot.planners.base import Plan, Progress
 from brushbot.planners.scoring import stroke_gains
@@ -32,14 +33,25 @@ class SearchPlanner:
     """Candidates kept for refinement."""
     children: int = 16
     """Mutations per kept candidate per round."""
-    screen_scale: int = 1
-    """Screen random candidates on a canvas this many times coarser (faster, but measured worse:
-    0.0119 vs 0.0107 MSE at 200 strokes with 2)."""
     seed: int = 0
     follow_structure: bool = True
     """Aim half the candidates along the target's isophotes (structure tensor)."""
     segments: int = SEGMENTS
     name: str = "search"
+
+    def __post_init__(self) -> None:
+        if self.loss not in PIXEL_LOSSES:
+            raise InputError(f"the search planner scores strokes by a pixel loss ({', '.join(PIXEL_LOSSES)}); "
+                             f"{self.loss!r} is not one (gan needs its discriminator: use --planner policy "
+                             "--policy gan)")
+
+    @property
+    def reward(self) -> str:
+        return self.loss
+
+    @property
+    def uses_mask(self) -> bool:
+        return uses_mask(self.loss)
 
     def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
              masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
@@ -119,13 +131,7 @@ class SearchPlanner:
         if weight is not None:
             err = err * weight[:, 0]
         cand = self._random(err.reshape(b, h * w), self.candidates, brush, gen, aspect, flow)
-        f = self.screen_scale if min(h, w) >= 32 * self.screen_scale else 1
-        if f > 1:
-            pool = torch.nn.functional.avg_pool2d
-            gain, _ = self._score(cand, pool(canvas, f), pool(target, f),
-                                  None if weight is None else pool(weight, f), brush)
-        else:
-            gain, _ = self._score(cand, canvas, target, weight, brush)
+        gain, _ = self._score(cand, canvas, target, weight, brush)
         top = gain.topk(min(self.keep, gain.shape[1]), dim=1)
         best = cand.gather(1, top.indices[..., None, None].expand(-1, -1, 3, 2))
         best_gain = top.values

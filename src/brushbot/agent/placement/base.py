@@ -34,9 +34,11 @@ class Picks:
 
 
 class Placement(nn.Module):
-    """One strategy of placing a bundle's strokes (``agent/placement/<name>.py``)."""
+    """One strategy of placing a bundle's strokes (``agent/placement/<name>.py``); ``max_length``
+    (canvas units) is the brush's longest stroke."""
 
     name: str = ""
+    max_length: float
     #: Numbers per stroke the head gets from the placement besides the features.
     head_inputs: int = 0
     #: How far (in cells) the head's offset can move a stroke's point from :attr:`Picks.centre`.
@@ -73,3 +75,15 @@ class Placement(nn.Module):
     def place(self, raw: torch.Tensor, picks: Picks, obs: torch.Tensor) -> torch.Tensor:
         """The head's sigmoid outputs ``(B, k, 6)`` → actions ``(B, k, 6)``."""
         raise NotImplementedError
+
+
+def as_placed(placement: Placement, obs: torch.Tensor, k: int, view: Any, *, generator: torch.Generator | None,
+              sharpness: float | torch.Tensor | None, explore: float | torch.Tensor
+              ) -> tuple[torch.Tensor, torch.Tensor, ChosenStrokes | None]:
+    """A bundle's actions ``(B, k, 6)`` as the placement chooses them with a neutral head (its
+    numbers all 0.5), the head's (zero) logits, and the exact round's chosen strokes if any."""
+    picks = placement.pick(obs, k, view, generator=generator, sharpness=sharpness, explore=explore, neutral=True)
+    zeros = obs.new_zeros(obs.shape[0], k, 6)
+    if picks.chosen is not None:  # what place() would compute from them, to float rounding
+        return picks.chosen.action(placement.max_length), zeros, picks.chosen
+    return placement.place(torch.sigmoid(zeros), picks, obs), zeros, None

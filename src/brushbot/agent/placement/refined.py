@@ -37,10 +37,10 @@ class RefinedPlacement(Placement):
     neutral_start = True
     exact_round = True
 
-    def __init__(self, grid: int, max_length: float) -> None:
+    def __init__(self, grid: int, max_length: float, brush_width: float = 0.05) -> None:
         super().__init__()
         self.max_length = max_length
-        self.propose = GainMap(grid, max_length)
+        self.propose = GainMap(grid, max_length, brush_width)
 
     def begin(self, targets, obs_targets, weight, obs_size, score_loss) -> TargetFeatures:
         """The painting's target-only features at full resolution."""

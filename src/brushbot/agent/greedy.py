@@ -1,0 +1,45 @@
+"""The greedy painter: the refined placement's strokes as they are, with no network at all.
+
+Every stroke is the closed-form gain map's best proposal, moved to its best neighbour by the
+local rounds and, at paint time, chosen among its best-rated variants by their exact gains on
+the canvas (``agent/placement/refined.py``). Nothing in it is learned: it is what a refined
+policy paints with a neutral head, and what ``brushbot paint`` paints by default.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from brushbot.agent.cells import GRID
+from brushbot.agent.exact import ChosenStrokes
+from brushbot.agent.observation import EnvSpec
+from brushbot.agent.placement.base import as_placed
+from brushbot.agent.placement.refined import RefinedPlacement
+from brushbot.core.brush import Brush
+
+
+class GreedyPainter(nn.Module):
+    """Paints bundles of ``strokes`` (the size the horizon's schedule is counted in) with ``brush``."""
+
+    def __init__(self, strokes: int = 5, brush: Brush | None = None) -> None:
+        super().__init__()
+        brush = brush or Brush()
+        self.strokes, self.max_length = strokes, brush.max_length
+        self.placement = RefinedPlacement(GRID, brush.max_length, brush.width)
+
+    def reads_observation(self, view) -> bool:
+        return self.placement.reads_observation(view)
+
+    def act(self, obs: torch.Tensor, view=None, *, generator: torch.Generator | None = None,
+            sharpness: float | torch.Tensor | None = None, explore: float | torch.Tensor = 0.0,
+            strokes: int | None = None) -> tuple[torch.Tensor, torch.Tensor, ChosenStrokes | None]:
+        """As :meth:`~brushbot.agent.actor.Actor.act` with a neutral head."""
+        k = self.strokes if strokes is None else strokes
+        return as_placed(self.placement, obs, k, view, generator=generator, sharpness=sharpness, explore=explore)
+
+
+def greedy_spec(brush: Brush, use_mask: bool) -> EnvSpec:
+    """The greedy painter's schedule: bundles of 5 over a horizon of 40 (200 strokes), 64²
+    observations, as the refined policies it paints like."""
+    return EnvSpec(brush, 5, 40, 64, use_mask)

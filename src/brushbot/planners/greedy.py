@@ -1,0 +1,42 @@
+"""Greedy planner: each bundle is the closed-form gain map's best strokes, refined by local
+rounds and an exact score on the canvas, with no network and no training
+(``agent/greedy.py``). What ``brushbot paint`` paints with by default (reward cm-l1)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import torch
+
+from brushbot.agent.greedy import GreedyPainter, greedy_spec
+from brushbot.core.brush import Brush
+from brushbot.core.errors import InputError
+from brushbot.objectives.losses import PIXEL_LOSSES, scoring_loss, uses_mask
+from brushbot.planners.base import Plan, Progress
+from brushbot.planners.bundles import BundleSettings, plan_bundles
+
+
+@dataclass
+class GreedyPlanner:
+    reward: str = "cm-l1"
+    """The paper's pixel loss it paints for: a cm- loss weights every score by the content mask;
+    the exact round ranks strokes by ``objectives/losses.SCORING_LOSS`` of it."""
+    settings: BundleSettings = field(default_factory=BundleSettings)
+    name: str = "greedy"
+
+    def __post_init__(self) -> None:
+        if self.reward not in PIXEL_LOSSES:
+            raise InputError(f"the greedy planner scores strokes by a pixel loss ({', '.join(PIXEL_LOSSES)}); "
+                             f"{self.reward!r} is not one (gan needs its discriminator: use --planner policy "
+                             "--policy gan)")
+
+    @property
+    def uses_mask(self) -> bool:
+        return uses_mask(scoring_loss(self.reward))
+
+    def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
+             masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
+             progress: Progress | None = None) -> Plan:
+        spec = greedy_spec(brush, self.uses_mask)
+        return plan_bundles(GreedyPainter(spec.strokes_per_step, brush), spec, self.reward, self.settings, targets,
+                            strokes, masks=masks, canvas=canvas, progress=progress)

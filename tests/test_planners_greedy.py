@@ -1,0 +1,62 @@
+"""The greedy planner (no network) and the one planner factory."""
+
+from pathlib import Path
+
+import pytest
+import torch
+
+from brushbot.core.brush import Brush
+from brushbot.core.errors import InputError
+from brushbot.core.image_io import load_image, resize_to_width
+from brushbot.objectives.losses import mse
+from brushbot.planners.bundles import BundleSettings
+from brushbot.planners.greedy import GreedyPlanner
+from brushbot.planners.registry import make_planner
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def example(size: int = 64) -> torch.Tensor:
+    img = resize_to_width(load_image(ROOT / "examples" / "astronaut.png"), size)
+    return torch.from_numpy(img).permute(2, 0, 1)[None].float()
+
+
+def test_greedy_paints_closer_with_every_bundle_and_with_the_exact_round():
+    target = example()
+    mask = torch.rand(1, 1, 64, 64, generator=torch.Generator().manual_seed(0))
+    planner = GreedyPlanner("cm-l1")
+    assert planner.uses_mask and planner.name == "greedy"
+    few = planner.plan(target, 20, Brush(), masks=mask)
+    many = planner.plan(target, 120, Brush(), masks=mask)
+    assert many.ctrl.shape == (1, 120, 3, 2)
+    assert float(mse(many.canvas, target)) < 0.5 * float(mse(few.canvas, target))
+    rough = GreedyPlanner("cm-l1", BundleSettings(exact=False)).plan(target, 120, Brush(), masks=mask)
+    assert not torch.equal(rough.ctrl, many.ctrl)
+
+
+@pytest.mark.skipif(not (ROOT / "weights" / "policies" / "cm-l1.pt").exists(), reason="bundled cm-l1 missing")
+def test_greedy_cm_l1_paints_what_the_bundled_cm_l1_file_paints():
+    """The bundled cm-l1 file's network is neutral (its head's output layer is zero): it paints
+    exactly the greedy planner's strokes, which need no network."""
+    target = example()
+    mask = torch.rand(1, 1, 64, 64, generator=torch.Generator().manual_seed(1))
+    policy = make_planner("policy", policy="cm-l1")
+    assert not policy.policy.actor.head_acts()
+    a = policy.plan(target, 80, Brush(), masks=mask)
+    b = make_planner("greedy").plan(target, 80, Brush(), masks=mask)
+    assert torch.equal(a.ctrl, b.ctrl) and torch.equal(a.rgb, b.rgb)
+
+
+@pytest.mark.parametrize("name", ["greedy", "search"])
+def test_a_pixel_planner_asked_for_gan_says_it_cannot(name):
+    with pytest.raises(InputError, match="gan"):
+        make_planner(name, reward="gan")
+
+
+def test_the_factory_refuses_unknown_planners_and_a_reward_for_a_policy():
+    with pytest.raises(InputError, match="unknown planner"):
+        make_planner("dream")
+    with pytest.raises(InputError, match="reward"):
+        make_planner("policy", reward="l2")
+    assert make_planner("search", search={"candidates": 8}, seed=3).candidates == 8
+    assert make_planner("greedy", seed=4, bundles=BundleSettings(samples=2)).settings == BundleSettings(2, 4)
