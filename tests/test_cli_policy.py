@@ -104,7 +104,7 @@ def test_train_command_end_to_end_then_resume(tmp_path):
         Image.fromarray(img).save(data / f"{i}.png")
     run = tmp_path / "run"
     args = ["train", "--reward", "l2", "--data", str(data), "--val", str(data), "-o", str(run), "--updates", "3",
-            "--warmup", "8", "--envs", "4", "--batch", "4", "--val-images", "2", "--improve-samples", "2",
+            "--warmup", "8", "--envs", "4", "--batch", "4", "--val-images", "2",
             "--lr-actor", "1e-4", "--val-every", "2"]
     r = runner.invoke(get_app(), args)
     assert r.exit_code == 0, r.output
@@ -118,7 +118,7 @@ def test_train_command_end_to_end_then_resume(tmp_path):
 
     best = load_policy(run / "best-policy.pt").meta
     assert float(best["val_mse_200"]) == min(float(r["val_mse_200"]) for r in rows)
-    r = runner.invoke(get_app(), [*args[:-6], "--updates", "5", "--resume", "--warmup", "8", "--envs", "4",
+    r = runner.invoke(get_app(), [*args[:-4], "--updates", "5", "--resume", "--warmup", "8", "--envs", "4",
                                   "--batch", "4", "--val-images", "2"])
     assert r.exit_code == 0, r.output
     import torch
@@ -178,3 +178,22 @@ def test_train_command_takes_the_painting_size_and_noise(tmp_path):
 
     cfg = torch.load(run / "checkpoint.pt", weights_only=False)["config"]
     assert (cfg["canvas_size"], cfg["explore"], cfg["noise"]) == (96, 0.0, 0.0)
+
+
+def test_every_train_option_is_a_config_field_with_its_default():
+    """`brushbot train` has exactly one option per field of RunConfig and TrainConfig (the brush
+    aside), and each option's default is the field's: no default is written twice."""
+    import dataclasses
+
+    import typer
+
+    from brushbot.learning.config import RunConfig, TrainConfig
+
+    command = typer.main.get_command(get_app("train")).commands["train"]
+    params = {p.name: p for p in command.params if p.name != "help"}
+    fields = [f for c in (RunConfig, TrainConfig) for f in dataclasses.fields(c) if f.name != "brush"]
+    assert sorted(params) == sorted(f.name for f in fields)
+    for f in fields:
+        want = None if f.default is dataclasses.MISSING else f.default
+        assert params[f.name].default == want, f.name
+    assert params["placement"].default == "refined" and TrainConfig().placement == "refined"

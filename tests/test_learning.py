@@ -1,14 +1,13 @@
 import pytest
 import torch
 
-from brushbot.agent.actions import decode
 from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec, observe
 from brushbot.agent.policy_file import load_policy, save_policy
 from brushbot.agent.rollout import rollout
-from brushbot.core.brush import Brush
+from brushbot.learning.config import TrainConfig
 from brushbot.learning.critic import Critic
-from brushbot.learning.ddpg import TrainConfig, Trainer
+from brushbot.learning.ddpg import Trainer
 from brushbot.objectives.losses import mse
 
 
@@ -96,31 +95,6 @@ def test_gan_training_step_runs_and_updates_the_discriminator():
     before = [p.clone() for p in t.disc.parameters()]
     t.train(max_updates=2)
     assert any(not torch.equal(a, b) for a, b in zip(before, t.disc.parameters(), strict=True))
-
-
-def test_local_search_targets_are_never_worse_and_usually_better():
-    from brushbot.learning.improve import improved_actions
-    from brushbot.planners.scoring import stroke_gains
-
-    target = faces(3)
-    canvas = torch.ones_like(target)
-    gen = torch.Generator().manual_seed(0)
-    own = torch.rand(3, 5, 6, generator=gen)
-    goal, lift = improved_actions(own, canvas, target, None, "l2", Brush(), 16, gen)
-    assert goal.shape == own.shape and lift.shape == (3, 5)
-    assert goal.min() >= 0 and goal.max() <= 1
-    before, _ = stroke_gains(decode(own, Brush()), canvas, target, None, "l2", Brush())
-    after, _ = stroke_gains(decode(goal, Brush()), canvas, target, None, "l2", Brush())
-    assert torch.allclose(after - before, lift, atol=1e-3)
-    assert (lift >= 0).all() and (lift > 0).float().mean() > 0.5
-
-
-def test_training_with_the_local_search_target_runs_and_logs_the_lift():
-    torch.manual_seed(0)
-    t = make_trainer(tiny_config(improve_samples=4), n=4)
-    t.train(max_updates=5)
-    stats = t.update()
-    assert stats["lift"] > 0
 
 
 def test_training_can_use_the_finishing_sharpness():

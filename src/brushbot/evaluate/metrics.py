@@ -6,8 +6,6 @@ batch of paintings is scored in one call at every stroke checkpoint.
 
 from __future__ import annotations
 
-import math
-
 import torch
 
 #: SSIM constants of Wang et al. 2004 for data in [0, 1].
@@ -63,6 +61,3 @@ def ssim(canvas: torch.Tensor, target: torch.Tensor, window: int = 11, sigma: fl
     s = ((2 * mu_x * mu_y + _C1) * (2 * sxy + _C2)) / ((mu_x**2 + mu_y**2 + _C1) * (sxx + syy + _C2))
     return s.flatten(1).mean(1)
 
-
-def psnr_from_mse(value: float) -> float:
-    return -10.0 * math.log10(max(value, 1e-10))

@@ -11,96 +11,21 @@ from __future__ import annotations
 import copy
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 
 import torch
 import torch.nn.functional as F
 
 from brushbot.agent.actor import Actor
-from brushbot.agent.observation import EnvSpec, observe
+from brushbot.agent.observation import observe
 from brushbot.agent.placement.structure import TRAINED_SHARPNESS
 from brushbot.agent.rollout import finishing, mse_curve, paint_settings
-from brushbot.core.brush import Brush
+from brushbot.learning.config import TrainConfig
 from brushbot.learning.critic import Critic
 from brushbot.learning.env import Objective, critic_input, transition
-from brushbot.learning.improve import improved_actions
 from brushbot.learning.replay import ReplayBuffer
 from brushbot.objectives.discriminator import Discriminator, discriminator_step
-from brushbot.objectives.losses import uses_mask
 from brushbot.render.raster import blank
-
-
-@dataclass
-class TrainConfig:
-    reward: str = "cm-l1"
-    """Loss the reward is built on: gan, l2, l1, cm-l2, cm-l1."""
-    seed: int = 0
-    """Seeds every random choice (images, noise, minibatches)."""
-    canvas_size: int = 64
-    """Resolution the environment paints at during training."""
-    obs_size: int = 64
-    """Resolution of the actor's and critic's observations."""
-    strokes_per_step: int = 5
-    """Strokes in one action bundle (LearningToPaint: 5)."""
-    max_steps: int = 40
-    """Bundles per episode: 40 × 5 = 200 strokes."""
-    envs: int = 32
-    """Paintings advanced in parallel."""
-    batch: int = 32
-    """Minibatch size of an update."""
-    updates_per_step: int = 1
-    """Gradient updates per environment step."""
-    buffer: int = 20_000
-    """Replay capacity (transitions)."""
-    warmup: int = 2_000
-    """Transitions collected before learning starts."""
-    gamma: float = 0.95 ** 5
-    """Discount per bundle (LearningToPaint: 0.95⁵)."""
-    tau: float = 0.001
-    """Soft update rate of the target networks."""
-    lr_actor: float = 2e-4
-    lr_critic: float = 1e-3
-    reward_scale: float | None = None
-    """Reward multiplier (default 100 for pixel losses, which change by ~1e-2 per step; 1 for gan,
-    whose discriminator scores are already of order 1)."""
-    noise: float = 0.03
-    """Std of exploration noise on actions."""
-    logit_penalty: float = 0.01
-    """Weight of mean(logit²) in the actor loss: keeps the action sigmoids out of saturation."""
-    critic_warmup: int = 2_000
-    """Updates during which the actor follows the exact reward gradient alone while the critic
-    learns; a random critic's gradient otherwise undoes what the reward teaches."""
-    improve_samples: int = 0
-    """Perturbed copies scored exactly per actor stroke; the best becomes a regression target
-    for the actor (local-search policy improvement, see learning/improve.py). 0 = off."""
-    improve_weight: float = 10.0
-    """Weight of that regression in the actor loss."""
-    finish_sharpness: float | None = None
-    """Cell-choice sharpness from half the horizon on, in training as at paint time (None: the
-    trained sharpness throughout; see agent/rollout.py: finish_sharpness)."""
-    explore: float = 0.1
-    """Gumbel noise on a refined actor's choice of proposals while training, as a fraction of the
-    map's best gain."""
-    width: int = 16
-    """Base channel count of the networks."""
-    placement: str = "refined"
-    """How the actor places strokes: "refined" (closed-form proposals the head refines) or
-    "structure" (error-drawn cells, turns relative to the isophotes); see agent/placement/."""
-    val_every: int = 500
-    """Updates between validations."""
-    val_images: int = 64
-    """Validation images (rendered at 128²)."""
-    checkpoint_every: int = 1_000
-    """Updates between checkpoints."""
-    device: str = "cpu"
-    use_mask: bool | None = None
-    """Give actor and critic the content mask (default: for cm rewards)."""
-    brush: Brush = field(default_factory=Brush)
-
-    @property
-    def spec(self) -> EnvSpec:
-        use = uses_mask(self.reward) if self.use_mask is None else self.use_mask
-        return EnvSpec(self.brush, self.strokes_per_step, self.max_steps, self.obs_size, use)
 
 
 def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
@@ -221,10 +146,6 @@ class Trainer:
         if self.updates >= c.critic_warmup:
             q_pi = q_pi + self.critic(critic_input(c0, c1_pi, y, t + 1, self.spec, m))
         actor_loss = -q_pi.mean() + c.logit_penalty * logits.pow(2).mean()
-        lift = 0.0
-        if c.improve_samples and c.reward != "gan":
-            imitation, lift = self._imitation(a_pi, c0, y, m)
-            actor_loss = actor_loss + c.improve_weight * imitation
         self.opt_a.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.opt_a.step()
@@ -237,20 +158,7 @@ class Trainer:
         self.updates += 1
         self._schedule()
         return {"critic_loss": float(critic_loss.detach()), "actor_q": float(q_pi.detach().mean()),
-                "reward": float(r_pi.detach().mean()) / self.reward_scale, "d_loss": d_loss, "lift": lift}
-
-    def _imitation(self, a_pi: torch.Tensor, c0: torch.Tensor, y: torch.Tensor,
-                   m: torch.Tensor | None) -> tuple[torch.Tensor, float]:
-        """Squared distance of the actor's strokes to the best found by local search around them
-        (direction compared around the turn), counted only where the search found better."""
-        c = self.cfg
-        weight = m if uses_mask(c.reward) else None
-        goal, lift = improved_actions(a_pi.detach(), c0, y, weight, c.reward, c.brush, c.improve_samples, self.gen)
-        d = a_pi - goal
-        turn = (d[..., 2:3] + 0.5).remainder(1.0) - 0.5
-        sq = torch.cat([d[..., :2], turn, d[..., 3:]], -1).pow(2).sum(-1)
-        better = (lift > 0).float()
-        return (sq * better).mean(), float(lift.mean()) / (c0.shape[-1] * c0.shape[-2] * 3)
+                "reward": float(r_pi.detach().mean()) / self.reward_scale, "d_loss": d_loss}
 
     def _schedule(self) -> None:
         """LearningToPaint's step schedule, in fractions of the run: ÷3 at 50 %, ÷10 at 80 %."""

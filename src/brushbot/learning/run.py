@@ -10,6 +10,7 @@ import csv
 import platform
 import time
 from collections.abc import Callable
+from dataclasses import fields
 from pathlib import Path
 
 import torch
@@ -19,12 +20,13 @@ from brushbot.agent.observation import MASK_SHORT_SIDE
 from brushbot.agent.policy_file import actor_state, save_policy
 from brushbot.core.atomic import atomic_path
 from brushbot.core.errors import InputError
+from brushbot.learning.config import TrainConfig
 from brushbot.learning.data import load_folder
-from brushbot.learning.ddpg import TrainConfig, Trainer
+from brushbot.learning.ddpg import Trainer
 from brushbot.objectives.losses import uses_mask
 
-LOG_FIELDS = ["updates", "env_steps", "seconds", "reward", "critic_loss", "actor_q", "d_loss", "lift",
-              "val_mse_10", "val_mse_30", "val_mse_100", "val_mse_200"]
+LOG_FIELDS = ["updates", "env_steps", "seconds", "reward", "critic_loss", "actor_q", "d_loss", "val_mse_10",
+              "val_mse_30", "val_mse_100", "val_mse_200"]
 
 
 def dataset_masks(images_u8: torch.Tensor, progress: Callable[[int, int], None] | None = None) -> torch.Tensor:
@@ -62,9 +64,9 @@ class Run:
             raise InputError(f"nothing to resume: {self.ckpt} does not exist")
         state = torch.load(self.ckpt, map_location="cpu", weights_only=False) if resume else None
         if state is not None:
-            saved = state["config"]
-            for k, v in saved.items():
-                setattr(cfg, k, v)
+            saved = state["config"]  # the run's own settings, not this command's
+            cfg = TrainConfig(**{k: v for k, v in saved.items() if k in {f.name for f in fields(TrainConfig)}},
+                              brush=cfg.brush)
         self.cfg = cfg
         torch.manual_seed(cfg.seed)
         say = status or (lambda *_: None)
