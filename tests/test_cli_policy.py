@@ -17,7 +17,8 @@ HAVE_L1 = (ROOT / "weights" / "policies" / "l1.pt").exists()
 @pytest.mark.skipif(not HAVE_L1, reason="bundled l1 policy missing")
 def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
     out = tmp_path / "out"
-    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out), "--policy", "l1",
+    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out), "--planner", "policy",
+                                  "--policy", "l1",
                                   "-n", "50", "--tiles", "2", "--tile-strokes", "20", "--size", "256",
                                   "--png-width", "256", "--samples", "2"])
     assert r.exit_code == 0, r.output
@@ -68,8 +69,28 @@ def test_middle_bundle_sets_the_middle_of_the_schedule(tmp_path):
 def test_unknown_policy_is_a_clear_error(tmp_path):
     from brushbot.cli.errors import run_guarded
 
-    code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "--policy", "nope", "-o", str(tmp_path)])
+    code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "--planner", "policy", "--policy", "nope",
+                                   "-o", str(tmp_path)])
     assert code == 2
+
+
+def test_default_paint_is_the_greedy_planner_and_gan_search_is_refused(tmp_path, capsys):
+    """`brushbot paint` paints with the greedy planner for cm-l1 (no network); a planner that
+    scores strokes by a pixel loss says in one line that it cannot paint for gan."""
+    from brushbot.cli.errors import run_guarded
+
+    out = tmp_path / "out"
+    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "-n", "10",
+                                  "--tiles", "1", "--size", "64", "--png-width", "64"])
+    assert r.exit_code == 0, r.output
+    meta = json.loads((out / "strokes.json").read_text())["meta"]
+    assert (meta["planner"], meta["reward"], meta["policy"]) == ("greedy", "cm-l1", None)
+    for planner in ("search", "greedy"):
+        code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "--planner", planner,
+                                       "--reward", "gan", "-o", str(tmp_path / planner)])
+        err = capsys.readouterr().err.strip()
+        assert code == 2 and "gan" in err and len(err.splitlines()) == 1
+        assert not (tmp_path / planner).exists()
 
 
 def test_train_command_end_to_end_then_resume(tmp_path):
@@ -83,7 +104,7 @@ def test_train_command_end_to_end_then_resume(tmp_path):
         Image.fromarray(img).save(data / f"{i}.png")
     run = tmp_path / "run"
     args = ["train", "--reward", "l2", "--data", str(data), "--val", str(data), "-o", str(run), "--updates", "3",
-            "--warmup", "8", "--envs", "4", "--batch", "4", "--val-images", "2", "--improve-samples", "2",
+            "--warmup", "8", "--envs", "4", "--batch", "4", "--val-images", "2",
             "--lr-actor", "1e-4", "--val-every", "2"]
     r = runner.invoke(get_app(), args)
     assert r.exit_code == 0, r.output
@@ -97,7 +118,7 @@ def test_train_command_end_to_end_then_resume(tmp_path):
 
     best = load_policy(run / "best-policy.pt").meta
     assert float(best["val_mse_200"]) == min(float(r["val_mse_200"]) for r in rows)
-    r = runner.invoke(get_app(), [*args[:-6], "--updates", "5", "--resume", "--warmup", "8", "--envs", "4",
+    r = runner.invoke(get_app(), [*args[:-4], "--updates", "5", "--resume", "--warmup", "8", "--envs", "4",
                                   "--batch", "4", "--val-images", "2"])
     assert r.exit_code == 0, r.output
     import torch
@@ -106,7 +127,7 @@ def test_train_command_end_to_end_then_resume(tmp_path):
 
 
 def test_structure_policy_trains_and_fine_tunes_only_as_structure(tmp_path):
-    """`--direction structure` is kept by the policy file, and fine-tuning it as another stroke
+    """`--placement structure` is kept by the policy file, and fine-tuning it as another stroke
     placement is refused with one clear line (the weights would mean something else)."""
     from brushbot.agent.policy_file import load_policy
     from brushbot.cli.errors import run_guarded
@@ -118,17 +139,17 @@ def test_structure_policy_trains_and_fine_tunes_only_as_structure(tmp_path):
         Image.fromarray(rng.integers(0, 255, (40, 40, 3), dtype=np.uint8)).save(data / f"{i}.png")
     common = ["--data", str(data), "--val", str(data), "--updates", "2", "--warmup", "8", "--envs", "4",
               "--batch", "4", "--val-images", "2", "--val-every", "2"]
-    r = runner.invoke(get_app(), ["train", "--reward", "l1", "--direction", "structure", "-o", str(tmp_path / "a"),
+    r = runner.invoke(get_app(), ["train", "--reward", "l1", "--placement", "structure", "-o", str(tmp_path / "a"),
                                   *common])
     assert r.exit_code == 0, r.output
-    assert load_policy(tmp_path / "a" / "policy.pt").actor.direction == "structure"
+    assert load_policy(tmp_path / "a" / "policy.pt").actor.placement.name == "structure"
     init = ["--init", str(tmp_path / "a" / "checkpoint.pt")]
     code = run_guarded(get_app(), ["train", "--reward", "l2", "-o", str(tmp_path / "b"), *init, *common])
     assert code == 2
-    r = runner.invoke(get_app(), ["train", "--reward", "l2", "--direction", "structure", "-o", str(tmp_path / "c"),
+    r = runner.invoke(get_app(), ["train", "--reward", "l2", "--placement", "structure", "-o", str(tmp_path / "c"),
                                   *init, *common])
     assert r.exit_code == 0, r.output
-    code = run_guarded(get_app(), ["train", "--direction", "diagonal", "-o", str(tmp_path / "d"), *common])
+    code = run_guarded(get_app(), ["train", "--placement", "diagonal", "-o", str(tmp_path / "d"), *common])
     assert code == 2
 
 
@@ -150,10 +171,29 @@ def test_train_command_takes_the_painting_size_and_noise(tmp_path):
     run = tmp_path / "run"
     r = runner.invoke(get_app(), ["train", "--reward", "l2", "--data", str(data), "--val", str(data), "-o", str(run),
                                   "--updates", "2", "--warmup", "8", "--envs", "4", "--batch", "4", "--val-images", "2",
-                                  "--direction", "refined", "--proposal-weight", "0", "--canvas-size", "96",
+                                  "--placement", "refined", "--canvas-size", "96",
                                   "--explore", "0", "--noise", "0"])
     assert r.exit_code == 0, r.output
     import torch
 
     cfg = torch.load(run / "checkpoint.pt", weights_only=False)["config"]
     assert (cfg["canvas_size"], cfg["explore"], cfg["noise"]) == (96, 0.0, 0.0)
+
+
+def test_every_train_option_is_a_config_field_with_its_default():
+    """`brushbot train` has exactly one option per field of RunConfig and TrainConfig (the brush
+    aside), and each option's default is the field's: no default is written twice."""
+    import dataclasses
+
+    import typer
+
+    from brushbot.learning.config import RunConfig, TrainConfig
+
+    command = typer.main.get_command(get_app("train")).commands["train"]
+    params = {p.name: p for p in command.params if p.name != "help"}
+    fields = [f for c in (RunConfig, TrainConfig) for f in dataclasses.fields(c) if f.name != "brush"]
+    assert sorted(params) == sorted(f.name for f in fields)
+    for f in fields:
+        want = None if f.default is dataclasses.MISSING else f.default
+        assert params[f.name].default == want, f.name
+    assert params["placement"].default == "refined" and TrainConfig().placement == "refined"

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import torch
 
-from brushbot.agent.policy_file import load_policy
+from brushbot.agent.policy_file import LoadedPolicy, load_policy
 from brushbot.agent.rollout import (
     LATE_BUNDLE,
     LATE_FROM,
@@ -23,7 +23,6 @@ from brushbot.agent.rollout import (
     MIDDLE_FROM,
     bundle_sizes,
     exact_start,
-    finish_sharpness,
     mse_curve,
     paint_settings,
 )
@@ -52,13 +51,24 @@ def measure(policy_path: Path, val: Path, images: int,
     results = []
     for painted in ways:
         strokes = max(STROKES)
-        settings = (paint_settings(strokes, pol.spec, pol.actor.direction) if painted
+        settings = (paint_settings(strokes, pol.spec, pol.actor.placement) if painted
                     else {"sizes": bundle_sizes(strokes, pol.spec)})
         start = time.perf_counter()
         with torch.inference_mode():
-            out = mse_curve(pol.actor, targets, pol.spec, STROKES, masks, **settings)
+            out = mse_curve(pol.actor, targets, pol.spec, STROKES, reward=pol.reward, masks=masks, **settings)
         results.append((out, time.perf_counter() - start))
     return results
+
+
+def network_decides(pol: LoadedPolicy) -> str:
+    """One honest sentence on what the policy's network chooses at paint time."""
+    placement = pol.actor.placement.name
+    if not pol.actor.head_acts():
+        return (f"nothing: its head's output layer is zero, so every stroke is the `{placement}` placement's own "
+                "(`brushbot paint --planner greedy` paints the same strokes with no network).")
+    trained = sum(p.numel() for p in pol.actor.parameters())
+    return (f"for every stroke the `{placement}` placement picks, its network ({trained:,} parameters) gives the "
+            "offset of its middle, its turn, length, bend and shift.")
 
 
 def run_summary(run: Path) -> dict[str, str]:
@@ -98,7 +108,7 @@ def main() -> None:
     if not args.remeasure and args.run is None:
         ap.error("--run is required (or --remeasure an existing card)")
     pol = load_policy(args.policy)
-    finish = finish_sharpness(pol.spec, pol.actor.direction)
+    finish = pol.actor.placement.finish_sharpness(pol.spec.use_mask)
     runs = measure(args.policy, args.val, args.images, (False, True))
     (scores, seconds), (painted, painted_seconds) = runs
     horizon = pol.spec.max_steps * pol.spec.strokes_per_step
@@ -112,8 +122,10 @@ def main() -> None:
         f"step, trained for {pol.spec.max_steps} steps (= {pol.spec.max_steps * pol.spec.strokes_per_step} strokes), "
         f"64² observations, paper brush (width {pol.spec.brush.width:g}, length ≤ {pol.spec.brush.max_length:g} of the "
         f"canvas), white canvas. Content mask as input: {'yes' if pol.spec.use_mask else 'no'}. "
-        f"Stroke placement: `{pol.actor.direction}` (`agent/actor.py`). "
+        f"Stroke placement: `{pol.actor.placement.name}` (`agent/placement/{pol.actor.placement.name}.py`). "
         f"File: {size_mb:.1f} MB.",
+        "",
+        f"What the trained network decides: {network_decides(pol)}",
         "",
         "## Training",
         "",
@@ -134,7 +146,7 @@ def main() -> None:
         "| MSE | " + " | ".join(f"{scores.get(n, float('nan')):.4f}" for n in STROKES) + " |",
         f"| MSE as `brushbot paint` paints ({MIDDLE_BUNDLE} strokes per bundle from stroke "
         f"{round(horizon * MIDDLE_FROM)} and {LATE_BUNDLE} from stroke {round(horizon * LATE_FROM)} on"
-        + (f", exact fine round from stroke {exact_start(pol.spec)}" if pol.actor.direction == "refined" else "")
+        + (f", exact fine round from stroke {exact_start(pol.spec)}" if pol.actor.placement.exact_round else "")
         + (f", cell-choice sharpness {finish:g} in the finishing half" if finish is not None else "") + ") | "
         + " | ".join(f"{painted.get(n, float('nan')):.4f}" for n in STROKES) + " |",
         "",
