@@ -9,7 +9,7 @@ from brushbot.agent.actor import Actor
 from brushbot.agent.greedy import GreedyPainter
 from brushbot.agent.observation import EnvSpec, observe, refresh, static_obs
 from brushbot.agent.placement.base import Placement
-from brushbot.objectives.losses import image_loss, mse, scoring_loss, uses_mask
+from brushbot.objectives.losses import image_loss, mse, paint_weight, scoring_loss, uses_mask
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank
 from brushbot.render.straight import paint_pixels
@@ -129,13 +129,14 @@ def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str
     ys = targets.repeat_interleave(samples, 0) if many else targets
     ms = None if masks is None else (masks.repeat_interleave(samples, 0) if many else masks)
     static = static_obs(ys, spec, ms)
+    weights = None if ms is None else paint_weight(ms)
     pick = torch.arange(b, device=targets.device)
     explore: float | torch.Tensor = 0.0
     if many:  # the first way of painting each bundle is the greedy one
         later_ways = torch.arange(len(ys), device=targets.device) % samples != 0
         explore = later_ways.to(targets.dtype)[:, None] * SAMPLE_EXPLORE
     score = scoring_loss(reward)
-    begun = actor.placement.begin(ys, static.target, ms if uses_mask(score) else None, spec.obs_size, score)
+    begun = actor.placement.begin(ys, static.target, weights if uses_mask(score) else None, spec.obs_size, score)
     obs = None
     reads = None
     done = 0
@@ -160,7 +161,7 @@ def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str
             ctrl = decode(action, spec.brush)
             canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)
         if many:
-            best = image_loss(select_loss, canvas, ys, ms).view(b, samples).argmin(1)
+            best = image_loss(select_loss, canvas, ys, weights).view(b, samples).argmin(1)
             keep = pick * samples + best
             canvas, ctrl, rgb = canvas[keep], ctrl[keep], rgb[keep]
         ctrls.append(ctrl)

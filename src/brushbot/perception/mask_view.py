@@ -30,6 +30,30 @@ def overlay(photo: np.ndarray, mask: np.ndarray, strength: float = 0.6) -> np.nd
     return (np.clip(out, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
 
+def colour_bar(height: int, width: int = 64) -> np.ndarray:
+    """A vertical legend of the heat map: weight 1 at the top, 0 at the bottom, labelled (uint8 RGB)."""
+    bar_w, pad = max(8, width // 4), max(4, height // 32)
+    ramp = np.linspace(255, 0, height - 2 * pad).astype(np.uint8)[:, None]
+    heat = cv2.applyColorMap(np.repeat(ramp, bar_w, axis=1), cv2.COLORMAP_INFERNO)[..., ::-1]
+    out = np.full((height, width, 3), 255, np.uint8)
+    out[pad : height - pad, pad : pad + bar_w] = heat
+    scale = max(0.3, height / 700)
+    for text, y in (("1", pad + int(14 * scale * 2)), ("0.5", height // 2), ("0", height - pad)):
+        cv2.putText(out, text, (pad + bar_w + 3, y), cv2.FONT_HERSHEY_SIMPLEX, scale, (0, 0, 0), 1, cv2.LINE_AA)
+    return out
+
+
+def mask_sheet(photo: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """What ``brushbot mask`` writes: the photo, the mask over it as a heat map, and the legend,
+    side by side (uint8 RGB)."""
+    view = overlay(photo, mask)
+    h, w = view.shape[:2]
+    left = cv2.resize(photo.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+    left = (np.clip(left, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+    gap = np.full((h, max(4, w // 64), 3), 255, np.uint8)
+    return np.concatenate([left, gap, view, gap, colour_bar(h, max(48, w // 8))], axis=1)
+
+
 def mask_to_uint8(mask: np.ndarray) -> np.ndarray:
     """The mask as an 8-bit grey image (white = important), readable back by ``load_mask_image``."""
     return (np.clip(mask, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)

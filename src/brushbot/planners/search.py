@@ -15,7 +15,7 @@ import torch
 
 from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
-from brushbot.objectives.losses import PIXEL_LOSSES, pixel_error, uses_mask
+from brushbot.objectives.losses import PIXEL_LOSSES, paint_weight, pixel_error, uses_mask
 from brushbot.perception.structure import isophote_angles
 from brushbot.planners.base import Plan, Progress
 from brushbot.planners.scoring import stroke_gains
@@ -59,7 +59,7 @@ class SearchPlanner:
         gen = torch.Generator().manual_seed(self.seed)
         b, _, h, w = targets.shape
         canvas = blank(b, h, w) if canvas is None else canvas.clone()
-        weight = masks if masks is not None and self.loss.startswith("cm-") else None
+        weight = paint_weight(masks) if masks is not None and uses_mask(self.loss) else None
         ctrls, cols = [], []
         with torch.no_grad():
             flow = isophote_angles(targets).flatten(1) if self.follow_structure else None
