@@ -74,15 +74,26 @@ def test_unknown_policy_is_a_clear_error(tmp_path):
     assert code == 2
 
 
-def test_default_paint_is_the_greedy_planner_and_gan_search_is_refused(tmp_path, capsys):
-    """`brushbot paint` paints with the greedy planner for cm-l1 (no network); a planner that
-    scores strokes by a pixel loss says in one line that it cannot paint for gan."""
+def test_default_paint_is_the_greedy_planner_and_gan_search_is_refused(tmp_path, capsys, monkeypatch):
+    """`brushbot paint` paints with the greedy planner for cm-l1 (no network), reading the photo's
+    file once (its hash from the same bytes); a planner that scores strokes by a pixel loss says
+    in one line that it cannot paint for gan."""
+    import builtins
+
     from brushbot.cli.errors import run_guarded
 
+    photo = tmp_path / "photo.png"
+    photo.write_bytes((EXAMPLES / "astronaut.png").read_bytes())
+    reads = []
+    real_open, real_read = builtins.open, Path.read_bytes
+    monkeypatch.setattr(builtins, "open", lambda f, *a, **k: reads.append(str(f)) or real_open(f, *a, **k))
+    monkeypatch.setattr(Path, "read_bytes", lambda self: reads.append(str(self)) or real_read(self))
     out = tmp_path / "out"
-    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "-n", "10",
+    r = runner.invoke(get_app(), ["paint", str(photo), "-o", str(out), "-n", "10",
                                   "--tiles", "1", "--size", "64", "--png-width", "64"])
+    monkeypatch.undo()
     assert r.exit_code == 0, r.output
+    assert reads.count(str(photo)) == 1
     meta = json.loads((out / "strokes.json").read_text())["meta"]
     assert (meta["planner"], meta["reward"], meta["policy"]) == ("greedy", "cm-l1", None)
     for planner in ("search", "greedy"):

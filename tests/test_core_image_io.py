@@ -70,3 +70,20 @@ def test_decompression_bombs_are_refused(tmp_path):
     p = save(tmp_path, "big.png", Image.new("L", (400, 400)))
     with pytest.raises(InputError, match="limit|too large"):
         load_image(p, max_pixels=10_000)
+
+
+def test_a_photo_is_read_once_and_hashed_from_the_same_bytes(tmp_path, monkeypatch):
+    import hashlib
+    from pathlib import Path
+
+    from brushbot.core.image_io import read_photo
+
+    arr = (np.random.default_rng(3).random((12, 9, 3)) * 255).astype(np.uint8)
+    p = save(tmp_path, "p.png", Image.fromarray(arr))
+    reads = []
+    real = Path.read_bytes
+    monkeypatch.setattr(Path, "read_bytes", lambda self: reads.append(self) or real(self))
+    photo = read_photo(p)
+    assert reads == [p] and photo.name == "p.png"
+    assert photo.sha256 == hashlib.sha256(p.read_bytes()).hexdigest()
+    assert np.array_equal(photo.image, load_image(p))

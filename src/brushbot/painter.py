@@ -7,17 +7,15 @@ provenance the strokes.json format records.
 
 from __future__ import annotations
 
-import hashlib
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from brushbot import __version__
 from brushbot.core.brush import Brush, Canvas
-from brushbot.core.image_io import resize_to_width
+from brushbot.core.image_io import Photo, resize_to_width
 from brushbot.core.painting import Painting
 from brushbot.core.palette import nearest, palette_for_strokes
 from brushbot.planners.base import Planner, Progress
@@ -46,14 +44,6 @@ class PaintResult:
     painting: Painting
     target: np.ndarray  # the working image (RGB float)
     seconds: float
-
-
-def sha256_of(path: str | Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
@@ -86,5 +76,22 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
     return PaintResult(painting, target, time.perf_counter() - start)
 
 
-def source_meta(path: str | Path) -> dict[str, str]:
-    return {"source": Path(path).name, "source_sha256": sha256_of(path)}
+def source_meta(photo: Photo) -> dict[str, str]:
+    """What strokes.json records of the photo a painting was planned from."""
+    return {"source": photo.name, "source_sha256": photo.sha256}
+
+
+def rendered_mse(painting: Painting, target: np.ndarray, picture: np.ndarray) -> float:
+    """Plain MSE of the painting as rendered against the working image ``target``: ``picture``
+    (the saved render) area-averaged to the working size when it is at least that wide, else
+    the painting rendered afresh at that size."""
+    import cv2
+
+    from brushbot.render.export import render_painting
+
+    h, w = target.shape[:2]
+    if picture.shape[1] >= w:
+        final = cv2.resize(picture, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
+    else:
+        final = render_painting(painting, w).astype(np.float32) / 255.0
+    return float(np.mean((final - target) ** 2))

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import typer
 from rich.table import Table
 
@@ -48,13 +47,11 @@ def paint(
     seed: int = typer.Option(0, "--seed", help="Random seed (planner choices, palette)."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
-    import cv2
-
     from brushbot.core import strokes_file
     from brushbot.core.atomic import write_text
     from brushbot.core.errors import InputError
-    from brushbot.core.image_io import save_png
-    from brushbot.painter import PaintOptions, paint_image, source_meta
+    from brushbot.core.image_io import read_photo, save_png
+    from brushbot.painter import PaintOptions, paint_image, rendered_mse, source_meta
     from brushbot.planners.bundles import BundleSettings
     from brushbot.planners.masking import user_mask
     from brushbot.planners.registry import make_planner
@@ -75,15 +72,14 @@ def paint(
                         width_mm=width_mm, seed=seed)
     reward_name = plan.reward
     # A user mask is read at the working size; its aspect is that of the photo.
-    from brushbot.core.image_io import load_image
-
-    image = load_image(photo)
+    source = read_photo(photo)  # read and decoded once, hashed from the same bytes
+    image = source.image
     h0, w0 = image.shape[:2]
     own_mask = user_mask(mask, (max(1, round(size * h0 / w0)), size)) if mask is not None else None
     folder = output or photo.with_name(f"{photo.stem}-painting")
     with progress_bar(f"painting {photo.name}") as update:
         result = paint_image(image, plan, opts, mask=own_mask, progress=update,
-                             meta={**source_meta(photo), "reward": reward_name,
+                             meta={**source_meta(source), "reward": reward_name,
                                    "policy": policy if planner == "policy" else None,
                                    **({"samples": samples} if samples > 1 else {}), "command": "brushbot paint"})
     p = result.painting
@@ -98,12 +94,7 @@ def paint(
     if svg:
         write_text(folder / "painting.svg", to_svg(p))
         written.append("painting.svg")
-    h, w = result.target.shape[:2]
-    if png_width >= w:  # the saved picture, area-averaged to the working size, is the painting there
-        final = cv2.resize(picture, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
-    else:
-        final = render_painting(p, w).astype(np.float32) / 255.0
-    mse = float(np.mean((final - result.target) ** 2))
+    mse = rendered_mse(p, result.target, picture)
     table = Table(title=f"brushbot paint → {folder}", show_header=False)
     table.add_row("planner", f"{plan.name}" + (f" ({reward_name})" if reward_name else "")
                   + (f", best of {samples} per bundle" if samples > 1 else ""))

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import hashlib
+import io
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -37,21 +40,42 @@ def _to_rgb(img: Image.Image) -> np.ndarray:
     return np.asarray(img, dtype=np.float32) / 255.0
 
 
-def load_image(path: str | Path, max_pixels: int = MAX_PIXELS) -> np.ndarray:
-    """Read a photo as float32 RGB ``(H, W, 3)`` in [0, 1], EXIF orientation applied."""
+@dataclass(frozen=True)
+class Photo:
+    """A photo read once: its pixels (float32 RGB ``(H, W, 3)`` in [0, 1], EXIF orientation
+    applied), its file name and the SHA-256 of its bytes (the provenance strokes.json records)."""
+
+    image: np.ndarray
+    name: str
+    sha256: str
+
+
+def read_photo(path: str | Path, max_pixels: int = MAX_PIXELS) -> Photo:
+    """Read a photo's file once, hash its bytes and decode them."""
     p = Path(path)
     if not p.exists():
         raise InputError(f"no such file: {p}")
     if p.is_dir():
         raise InputError(f"{p} is a directory, expected an image file")
-    if p.stat().st_size == 0:
+    data = p.read_bytes()
+    if not data:
         raise InputError(f"{p} is empty (0 bytes)")
+    return Photo(_decode(data, p, max_pixels), p.name, hashlib.sha256(data).hexdigest())
+
+
+def load_image(path: str | Path, max_pixels: int = MAX_PIXELS) -> np.ndarray:
+    """Read a photo as float32 RGB ``(H, W, 3)`` in [0, 1], EXIF orientation applied."""
+    return read_photo(path, max_pixels).image
+
+
+def _decode(data: bytes, p: Path, max_pixels: int) -> np.ndarray:
+    """The pixels of an image file's bytes ``data`` (``p`` names it in errors)."""
     old_limit = Image.MAX_IMAGE_PIXELS
     Image.MAX_IMAGE_PIXELS = max_pixels
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", Image.DecompressionBombWarning)
-            with Image.open(p) as img:
+            with Image.open(io.BytesIO(data)) as img:
                 w, h = img.size
                 if w * h > max_pixels:
                     raise InputError(f"{p} is {w}×{h} pixels, over the limit of {max_pixels:,}")
