@@ -1,4 +1,4 @@
-"""The learned painter against the search planner, side by side in one run (issue 3 target 5):
+"""The learned painter against the search planner, side by side in one run:
 MSE at 200 strokes on 128² validation faces (no tiling) and painting time per image.
 
 Targets: policy MSE ≤ 1.25 × search MSE, and the policy ≥ 100× faster.

@@ -1,6 +1,6 @@
 """Renderer speed: differentiable raster (forward, forward+backward) and export raster.
 
-Prints a table; run with `python benchmarks/bench_render.py`. Target (issue 2): forward+backward
+Prints a table; run with `python benchmarks/bench_render.py`. Target: forward+backward
 ≤ 1 ms per stroke at 128², batched, on 2 CPU cores.
 """
 

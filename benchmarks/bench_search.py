@@ -1,6 +1,6 @@
 """Search planner quality and speed on the example portrait (astronaut, 128², paper brush).
 
-Target (issue 2): MSE ≤ 0.011 at 200 strokes in ≤ 10 s wall on 2 CPU cores.
+Target: MSE ≤ 0.011 at 200 strokes in ≤ 10 s wall on 2 CPU cores.
 Run with `python benchmarks/bench_search.py`.
 """
 

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-#: Stroke counts of the quality table (issue 3's content-masking benchmark and the paper's grid).
+#: Stroke counts of the quality table (the content-masking benchmark's and the paper's grid).
 QUALITY_AT = (10, 30, 50, 100, 200, 750)
 
 
