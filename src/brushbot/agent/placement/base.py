@@ -22,12 +22,18 @@ from brushbot.agent.exact import ChosenStrokes
 class Picks:
     """A bundle's strokes as a placement chose them, before the head: their grid cells ``(B, k)``,
     the point the head's offset moves ``(B, k, 2)`` (canvas units), what else the head is told
-    per stroke (``head_inputs`` numbers), and what :meth:`Placement.place` needs besides."""
+    per stroke (``head_inputs`` numbers), and what :meth:`Placement.place` builds on."""
 
     cells: torch.Tensor
     centre: torch.Tensor
     head_inputs: list[torch.Tensor] = field(default_factory=list)
-    base: dict[str, torch.Tensor] = field(default_factory=dict)
+    turn: torch.Tensor | None = None
+    """The picked stroke's direction ``(B, k, 1)`` (a fraction of a full turn) that the head turns."""
+    length: torch.Tensor | None = None
+    """The picked stroke's length ``(B, k, 1)`` (a fraction of the limit) that the head changes."""
+    isophotes: torch.Tensor | None = None
+    """The target's isophote directions ``(B, s²)`` (fractions of a turn), for a placement that
+    turns strokes relative to the isophote at their middle."""
     chosen: ChosenStrokes | None = None
     """The strokes an exact round chose, with the coverage it measured them by (painted as they
     are when the head is neutral)."""

@@ -65,13 +65,13 @@ class RefinedPlacement(Placement):
             twist = torch.remainder(turn - base_turn + 0.5, 1.0) - 0.5  # a turn fraction
             inputs = [F.one_hot(head_bins(bins), HEAD_BINS).to(obs.dtype),
                       torch.cat([shift, twist * (2 * ANGLES), length], -1)]
-        return Picks(cells, centre, inputs, base={"turn": turn, "length": length}, chosen=chosen)
+        return Picks(cells, centre, inputs, turn=turn, length=length, chosen=chosen)
 
     def place(self, raw, picks, obs):
         g = obs.shape[-1] // 4
         point = (picks.centre + (raw[..., :2] - 0.5) * (2 * self.reach_cells / g)).clamp(0.0, 1.0)
-        turn = torch.remainder(raw[..., 2:3] - 0.5 + picks.base["turn"], 1.0)
-        length = (picks.base["length"] + raw[..., 3:4] - 0.5).clamp(0.0, 1.0)
+        turn = torch.remainder(raw[..., 2:3] - 0.5 + picks.turn, 1.0)
+        length = (picks.length + raw[..., 3:4] - 0.5).clamp(0.0, 1.0)
         theta = turn * (2 * torch.pi)
         half = length * (self.max_length / 2)
         unit = torch.cat([theta.cos(), theta.sin()], -1)

@@ -96,13 +96,13 @@ class StructurePlacement(Placement):
         s = TRAINED_SHARPNESS if sharpness is None else sharpness
         cells = select_cells(error_map(obs), k, generator=generator, sharpness=s)
         turns = isophote_turns(obs[:, 3:6]) if view is None else view
-        return Picks(cells, cell_centres(obs.shape[-1] // 4, str(obs.device))[cells], base={"turns": turns})
+        return Picks(cells, cell_centres(obs.shape[-1] // 4, str(obs.device))[cells], isophotes=turns)
 
     def place(self, raw, picks, obs):
         g = obs.shape[-1] // 4
         point = (picks.centre + (raw[..., :2] - 0.5) * (2 * self.reach_cells / g)).clamp(0.0, 1.0)
         length = raw[..., 3:4]
-        turn = torch.remainder(raw[..., 2:3] - 0.5 + _turn_at(picks.base["turns"], point.detach(), obs.shape[-1]), 1.0)
+        turn = torch.remainder(raw[..., 2:3] - 0.5 + _turn_at(picks.isophotes, point.detach(), obs.shape[-1]), 1.0)
         # the point is the middle of the chord: step back half the stroke's length
         theta = turn * (2 * math.pi)
         half = length * (self.max_length / 2)
