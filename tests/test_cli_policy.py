@@ -17,8 +17,7 @@ HAVE_L1 = (ROOT / "weights" / "policies" / "l1.pt").exists()
 @pytest.mark.skipif(not HAVE_L1, reason="bundled l1 policy missing")
 def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
     out = tmp_path / "out"
-    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out), "--planner", "policy",
-                                  "--policy", "l1",
+    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out), "--policy", "l1",
                                   "-n", "50", "--tiles", "2", "--tile-strokes", "20", "--size", "256",
                                   "--png-width", "256", "--samples", "2"])
     assert r.exit_code == 0, r.output
@@ -102,6 +101,9 @@ def test_default_paint_is_the_greedy_planner_and_gan_search_is_refused(tmp_path,
         err = capsys.readouterr().err.strip()
         assert code == 2 and "gan" in err and len(err.splitlines()) == 1
         assert not (tmp_path / planner).exists()
+    code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "--planner", "greedy", "--policy", "l2",
+                                   "-o", str(tmp_path / "both")])
+    assert code == 2 and "--policy applies to the policy planner" in capsys.readouterr().err
 
 
 def test_train_command_end_to_end_then_resume(tmp_path):

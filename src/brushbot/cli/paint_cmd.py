@@ -19,10 +19,12 @@ def paint(
                                    "[default: 5 for greedy and policy (the paper's 125 + 25 × 125), 1 for search]."),
     tile_strokes: int = typer.Option(125, "--tile-strokes", min=0, help="Strokes per tile."),
     colors: int = typer.Option(10, "--colors", "-k", min=0, max=64, help="Palette size (0 = continuous colour)."),
-    planner: str = typer.Option("greedy", "--planner",
+    planner: str = typer.Option(None, "--planner",
                                 help="greedy (closed-form strokes refined by exact scores; no training), policy "
-                                     "(a trained network) or search (many random candidates per stroke; slow)."),
-    policy: str = typer.Option("cm-l1", "--policy", help="Policy planner: bundled policy name or a policy .pt file."),
+                                     "(a trained network) or search (many random candidates per stroke; slow) "
+                                     "[default: policy when --policy is given, else greedy]."),
+    policy: str = typer.Option(None, "--policy", help="Policy planner: bundled policy name or a policy .pt file "
+                                                      "[default: cm-l1]."),
     reward: str = typer.Option(None, "--reward", help="Greedy and search planners' loss: l2, l1, cm-l2, cm-l1 "
                                                       "[default: cm-l1 for greedy, l2 for search]."),
     mask: Path = typer.Option(None, "--mask", help="Your own content mask image (white = important)."),
@@ -59,6 +61,9 @@ def paint(
     from brushbot.render.gif import write_gif
     from brushbot.render.svg import to_svg
 
+    planner = planner or ("policy" if policy is not None else "greedy")
+    if policy is not None and planner != "policy":
+        raise InputError(f"--policy applies to the policy planner, not --planner {planner}")
     if samples > 1 and planner == "search":
         raise InputError("--samples applies to the greedy and policy planners (the search planner already picks the "
                          "best of many candidates per stroke)")
@@ -80,7 +85,7 @@ def paint(
     with progress_bar(f"painting {photo.name}") as update:
         result = paint_image(image, plan, opts, mask=own_mask, progress=update,
                              meta={**source_meta(source), "reward": reward_name,
-                                   "policy": policy if planner == "policy" else None,
+                                   "policy": plan.policy_name if planner == "policy" else None,
                                    **({"samples": samples} if samples > 1 else {}), "command": "brushbot paint"})
     p = result.painting
     folder.mkdir(parents=True, exist_ok=True)
