@@ -1,6 +1,6 @@
 """Exact gains of straight strokes around each pick of a bundle, at the canvas's resolution.
 
-The fine map rates strokes from blurred line means at the observation's resolution: good enough
+The gain map rates strokes from blurred line means at the observation's resolution: good enough
 to find a stroke, not to tell apart the nearby variants of one (a pixel's shift, a few degrees,
 a few pixels of length). Scoring those exactly — the renderer's own coverage on the full-size
 canvas, with the colour the stroke will be painted in — is cheap enough because all variants of

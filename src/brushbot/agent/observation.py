@@ -1,7 +1,8 @@
 """What the actor sees: the environment's spec and the observation built from a canvas.
 
 State = (canvas, target, step); the actor observes it at ``obs_size``² with CoordConv channels and,
-for cm policies, the content mask. Shared by the greedy and policy planners (painting) and the trainer.
+for cm policies, the content mask. Shared by the greedy and policy planners (painting) and the
+trainer.
 """
 
 from __future__ import annotations

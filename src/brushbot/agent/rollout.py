@@ -1,4 +1,5 @@
-"""Running a trained actor: paint a batch of targets stroke bundle by stroke bundle."""
+"""Running a painter (a trained actor, or the greedy painter with no network): paint a batch of
+targets stroke bundle by stroke bundle, with the paint-time schedule of bundle sizes."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from brushbot.render.straight import paint_pixels
 #: What paints a bundle at a time: a trained actor, or the greedy painter (no network).
 Painter = Actor | GreedyPainter
 
-#: Gumbel noise (fraction of the map's best gain) on a proposed actor's choice when a bundle is
+#: Gumbel noise (fraction of the map's best gain) on a refined placement's choice when a bundle is
 #: painted several ways (``samples`` > 1): its greedy choice would paint them all alike. The first
 #: way of each is the greedy one, so the best of them is never worse than it.
 SAMPLE_EXPLORE = 0.1
