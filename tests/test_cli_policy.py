@@ -17,8 +17,7 @@ HAVE_L1 = (ROOT / "weights" / "policies" / "l1.pt").exists()
 @pytest.mark.skipif(not HAVE_L1, reason="bundled l1 policy missing")
 def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
     out = tmp_path / "out"
-    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out), "--planner", "policy",
-                                  "--policy", "l1",
+    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "grace_hopper.jpg"), "-o", str(out), "--policy", "l1",
                                   "-n", "50", "--tiles", "2", "--tile-strokes", "20", "--size", "256",
                                   "--png-width", "256", "--samples", "2"])
     assert r.exit_code == 0, r.output
@@ -74,15 +73,26 @@ def test_unknown_policy_is_a_clear_error(tmp_path):
     assert code == 2
 
 
-def test_default_paint_is_the_greedy_planner_and_gan_search_is_refused(tmp_path, capsys):
-    """`brushbot paint` paints with the greedy planner for cm-l1 (no network); a planner that
-    scores strokes by a pixel loss says in one line that it cannot paint for gan."""
+def test_default_paint_is_the_greedy_planner_and_gan_search_is_refused(tmp_path, capsys, monkeypatch):
+    """`brushbot paint` paints with the greedy planner for cm-l1 (no network), reading the photo's
+    file once (its hash from the same bytes); a planner that scores strokes by a pixel loss says
+    in one line that it cannot paint for gan."""
+    import builtins
+
     from brushbot.cli.errors import run_guarded
 
+    photo = tmp_path / "photo.png"
+    photo.write_bytes((EXAMPLES / "astronaut.png").read_bytes())
+    reads = []
+    real_open, real_read = builtins.open, Path.read_bytes
+    monkeypatch.setattr(builtins, "open", lambda f, *a, **k: reads.append(str(f)) or real_open(f, *a, **k))
+    monkeypatch.setattr(Path, "read_bytes", lambda self: reads.append(str(self)) or real_read(self))
     out = tmp_path / "out"
-    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "-n", "10",
+    r = runner.invoke(get_app(), ["paint", str(photo), "-o", str(out), "-n", "10",
                                   "--tiles", "1", "--size", "64", "--png-width", "64"])
+    monkeypatch.undo()
     assert r.exit_code == 0, r.output
+    assert reads.count(str(photo)) == 1
     meta = json.loads((out / "strokes.json").read_text())["meta"]
     assert (meta["planner"], meta["reward"], meta["policy"]) == ("greedy", "cm-l1", None)
     for planner in ("search", "greedy"):
@@ -91,6 +101,9 @@ def test_default_paint_is_the_greedy_planner_and_gan_search_is_refused(tmp_path,
         err = capsys.readouterr().err.strip()
         assert code == 2 and "gan" in err and len(err.splitlines()) == 1
         assert not (tmp_path / planner).exists()
+    code = run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "--planner", "greedy", "--policy", "l2",
+                                   "-o", str(tmp_path / "both")])
+    assert code == 2 and "--policy applies to the policy planner" in capsys.readouterr().err
 
 
 def test_train_command_end_to_end_then_resume(tmp_path):

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import typer
 from rich.table import Table
 
@@ -20,10 +19,12 @@ def paint(
                                    "[default: 5 for greedy and policy (the paper's 125 + 25 × 125), 1 for search]."),
     tile_strokes: int = typer.Option(125, "--tile-strokes", min=0, help="Strokes per tile."),
     colors: int = typer.Option(10, "--colors", "-k", min=0, max=64, help="Palette size (0 = continuous colour)."),
-    planner: str = typer.Option("greedy", "--planner",
+    planner: str = typer.Option(None, "--planner",
                                 help="greedy (closed-form strokes refined by exact scores; no training), policy "
-                                     "(a trained network) or search (many random candidates per stroke; slow)."),
-    policy: str = typer.Option("cm-l1", "--policy", help="Policy planner: bundled policy name or a policy .pt file."),
+                                     "(a trained network) or search (many random candidates per stroke; slow) "
+                                     "[default: policy when --policy is given, else greedy]."),
+    policy: str = typer.Option(None, "--policy", help="Policy planner: bundled policy name or a policy .pt file "
+                                                      "[default: cm-l1]."),
     reward: str = typer.Option(None, "--reward", help="Greedy and search planners' loss: l2, l1, cm-l2, cm-l1 "
                                                       "[default: cm-l1 for greedy, l2 for search]."),
     mask: Path = typer.Option(None, "--mask", help="Your own content mask image (white = important)."),
@@ -48,13 +49,11 @@ def paint(
     seed: int = typer.Option(0, "--seed", help="Random seed (planner choices, palette)."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
-    import cv2
-
     from brushbot.core import strokes_file
     from brushbot.core.atomic import write_text
     from brushbot.core.errors import InputError
-    from brushbot.core.image_io import save_png
-    from brushbot.painter import PaintOptions, paint_image, source_meta
+    from brushbot.core.image_io import read_photo, save_png
+    from brushbot.painter import PaintOptions, paint_image, rendered_mse, source_meta
     from brushbot.planners.bundles import BundleSettings
     from brushbot.planners.masking import user_mask
     from brushbot.planners.registry import make_planner
@@ -62,6 +61,9 @@ def paint(
     from brushbot.render.gif import write_gif
     from brushbot.render.svg import to_svg
 
+    planner = planner or ("policy" if policy is not None else "greedy")
+    if policy is not None and planner != "policy":
+        raise InputError(f"--policy applies to the policy planner, not --planner {planner}")
     if samples > 1 and planner == "search":
         raise InputError("--samples applies to the greedy and policy planners (the search planner already picks the "
                          "best of many candidates per stroke)")
@@ -75,16 +77,15 @@ def paint(
                         width_mm=width_mm, seed=seed)
     reward_name = plan.reward
     # A user mask is read at the working size; its aspect is that of the photo.
-    from brushbot.core.image_io import load_image
-
-    image = load_image(photo)
+    source = read_photo(photo)  # read and decoded once, hashed from the same bytes
+    image = source.image
     h0, w0 = image.shape[:2]
     own_mask = user_mask(mask, (max(1, round(size * h0 / w0)), size)) if mask is not None else None
     folder = output or photo.with_name(f"{photo.stem}-painting")
     with progress_bar(f"painting {photo.name}") as update:
         result = paint_image(image, plan, opts, mask=own_mask, progress=update,
-                             meta={**source_meta(photo), "reward": reward_name,
-                                   "policy": policy if planner == "policy" else None,
+                             meta={**source_meta(source), "reward": reward_name,
+                                   "policy": plan.policy_name if planner == "policy" else None,
                                    **({"samples": samples} if samples > 1 else {}), "command": "brushbot paint"})
     p = result.painting
     folder.mkdir(parents=True, exist_ok=True)
@@ -98,12 +99,7 @@ def paint(
     if svg:
         write_text(folder / "painting.svg", to_svg(p))
         written.append("painting.svg")
-    h, w = result.target.shape[:2]
-    if png_width >= w:  # the saved picture, area-averaged to the working size, is the painting there
-        final = cv2.resize(picture, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
-    else:
-        final = render_painting(p, w).astype(np.float32) / 255.0
-    mse = float(np.mean((final - result.target) ** 2))
+    mse = rendered_mse(p, result.target, picture)
     table = Table(title=f"brushbot paint → {folder}", show_header=False)
     table.add_row("planner", f"{plan.name}" + (f" ({reward_name})" if reward_name else "")
                   + (f", best of {samples} per bundle" if samples > 1 else ""))
