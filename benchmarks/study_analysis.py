@@ -18,9 +18,8 @@ NEVER = 205
 AT = (20, 30, 50)
 
 
-def first_detection(prob: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    hit = prob > THRESHOLD
-    return np.where(hit.any(1), steps[hit.argmax(1)], NEVER)
+def first_detection(found: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    return np.where(found.any(1), steps[found.argmax(1)], NEVER)
 
 
 def boot_ci(x: np.ndarray, fn=np.median, reps: int = 2000, seed: int = 0) -> tuple[float, float]:
@@ -37,9 +36,9 @@ def mcnemar(a: np.ndarray, b: np.ndarray) -> float:
 
 def analyse(path: Path, plot: Path | None = None) -> str:
     r = dict(np.load(path))
-    maps = [k.removesuffix(".prob") for k in r if k.endswith(".prob")]
+    maps = [k.removesuffix(".found") for k in r if k.endswith(".found")]
     steps = r[f"{maps[0]}.steps"]
-    first = {m: first_detection(r[f"{m}.prob"], steps) for m in maps}
+    first = {m: first_detection(r[f"{m}.found"], steps) for m in maps}
     n = len(first[maps[0]])
     lines = [f"n = {n} paintings ({int(r['target_face'].sum())} targets with an MTCNN face)", "",
              "| map | median strokes to 1st detection [95 % CI] | vs none | Wilcoxon p | "
@@ -79,9 +78,9 @@ def analyse(path: Path, plot: Path | None = None) -> str:
 
         fig, ax = plt.subplots(figsize=(6, 3.6), dpi=120)
         for m in maps:
-            ax.plot(steps, (r[f"{m}.prob"] > THRESHOLD).mean(0), label=m)
+            ax.plot(steps, r[f"{m}.found"].mean(0), label=m)
         ax.set_xlabel("strokes")
-        ax.set_ylabel("paintings with a face (MTCNN p > 0.5)")
+        ax.set_ylabel("face found within N strokes")
         ax.set_title(f"{path.stem}: n = {n}")
         ax.grid(alpha=0.3)
         ax.legend()

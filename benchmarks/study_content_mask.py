@@ -29,6 +29,7 @@ from brushbot.perception.mtcnn import MTCNN, FaceResult
 from brushbot.render.raster import blank
 
 STROKES, EVERY = 200, 5
+THRESHOLD = 0.5  #: MTCNN probability above which a face counts
 HAAR_AT = (30, 50, 200)
 #: Strokes to first detection for a painting with no detection within STROKES (censored; ranks last).
 NEVER = STROKES + EVERY
@@ -77,7 +78,7 @@ def make_planner(name: str, weights: str):  # noqa: ANN201 - any Planner
     from brushbot.planners.registry import make_planner as build
 
     if name == "default":
-        return build("policy", policy="cm-l1"), "cm-l1"
+        return build("greedy", reward="cm-l1"), "cm-l1"
     if name == "search":
         reward = "l2" if weights == "l2" else "cm-l1"
         return build("search", reward=reward), reward
@@ -86,31 +87,37 @@ def make_planner(name: str, weights: str):  # noqa: ANN201 - any Planner
 
 def score(planner, targets: torch.Tensor, masks: torch.Tensor, boxes: np.ndarray, batch: int
           ) -> dict[str, np.ndarray]:
+    """Replay every 5 strokes. MTCNN runs only on canvases with no face found yet: ``found`` is
+    cumulative ("a face within N strokes"), which is all the registered measures use."""
     detector, haar = MTCNN(), HaarFaceDetector()
     steps = list(range(EVERY, STROKES + 1, EVERY))
     n = len(targets)
-    out = {"prob": np.zeros((n, len(steps))), "mse": np.zeros((n, len(steps))),
+    out = {"found": np.zeros((n, len(steps)), bool), "mse": np.zeros((n, len(steps))),
            "box_mse": np.zeros((n, len(steps))), "haar": np.zeros((n, len(HAAR_AT)))}
     brush = Brush()
     from rich.progress import track
 
     for lo in track(range(0, n, batch), description="painting"):
         tgt, m = targets[lo : lo + batch], masks[lo : lo + batch]
+        rows = slice(lo, lo + len(tgt))
         with torch.no_grad():
             plan = planner.plan(tgt, STROKES, brush, masks=m)
         canvas, done = blank(len(tgt), *tgt.shape[-2:]).contiguous(), 0
+        found = np.zeros(len(tgt), bool)
+        box = torch.from_numpy(boxes[rows].reshape(len(tgt), -1).astype(np.float32))
         for k, c in enumerate(steps):
             c_eff = min(c, plan.ctrl.shape[1])
             paint_in_place(canvas, plan.ctrl[:, done:c_eff].float(), plan.rgb[:, done:c_eff].float(), brush)
             done = c_eff
-            out["prob"][lo : lo + len(tgt), k] = detector.face_probs(canvas)
-            err = (canvas - tgt).pow(2).mean(1)
-            out["mse"][lo : lo + len(tgt), k] = err.flatten(1).mean(1).numpy()
-            bx = boxes[lo : lo + len(tgt)]
-            out["box_mse"][lo : lo + len(tgt), k] = (err.flatten(1) * bx.reshape(len(tgt), -1)).sum(1).numpy() \
-                / np.maximum(bx.reshape(len(tgt), -1).sum(1), 1)
+            todo = np.flatnonzero(~found)
+            if len(todo):
+                found[todo] = detector.face_probs(canvas[todo]) > THRESHOLD
+            out["found"][rows, k] = found
+            err = (canvas - tgt).pow(2).mean(1).flatten(1)
+            out["mse"][rows, k] = err.mean(1).numpy()
+            out["box_mse"][rows, k] = ((err * box).sum(1) / box.sum(1).clamp_min(1)).numpy()
             if c in HAAR_AT:
-                out["haar"][lo : lo + len(tgt), HAAR_AT.index(c)] = haar.face_probs(canvas)
+                out["haar"][rows, HAAR_AT.index(c)] = haar.face_probs(canvas)
     out["steps"] = np.array(steps)
     return out
 
@@ -130,7 +137,7 @@ def paint(args: argparse.Namespace) -> None:
     if args.out.exists():
         results.update(dict(np.load(args.out)))
     for name in args.maps.split(","):
-        if f"{name}.prob" in results:
+        if f"{name}.found" in results:
             continue
         masks = weight_maps(name, targets, faces, args.hed)
         planner, reward = make_planner(args.planner, name)

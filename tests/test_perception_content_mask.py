@@ -117,3 +117,24 @@ def test_mask_does_not_depend_on_output_resolution(faces: torch.Tensor) -> None:
     small = content_mask(image, (32, 32))
     pooled = torch.nn.functional.avg_pool2d(torch.from_numpy(big)[None, None], 4)[0, 0].numpy()
     assert np.corrcoef(pooled.ravel(), small.ravel())[0, 1] > 0.98
+
+
+def test_reflect_padding_keeps_the_border_dark() -> None:
+    """A flat grey photo with one dark disc: zero padding lights the frame (the network reads the
+    padding as an edge); reflect padding leaves it dark."""
+    yy, xx = np.mgrid[:128, :128]
+    image = np.full((128, 128, 3), 0.6, np.float32)
+    image[(yy - 64) ** 2 + (xx - 64) ** 2 < 15**2] = 0.1
+    x = torch.from_numpy(image).permute(2, 0, 1)[None]
+    from brushbot.perception.content_mask import feature_mean, masks_from_features
+
+    def frame_vs_disc(pad: int) -> float:
+        m = masks_from_features(feature_mean(x, "float32", pad=pad), (128, 128))[0, 0].numpy()
+        frame = np.ones((128, 128), bool)
+        frame[8:-8, 8:-8] = False
+        return float(m[frame].mean() / m[(yy - 64) ** 2 + (xx - 64) ** 2 < 18**2].mean())
+
+    assert frame_vs_disc(0) > 0.1  # the artefact the padding removes (measured 0.18)
+    assert frame_vs_disc(32) < 0.01  # measured ~1e-7
+    shipped = content_mask(image, (128, 128))
+    assert shipped[:8].mean() < 0.01 * shipped[48:80, 48:80].mean()

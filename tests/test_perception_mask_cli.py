@@ -51,3 +51,18 @@ def test_overlay_shows_the_mask() -> None:
     mask[:, 5:] = 1.0
     view = overlay(photo, mask).astype(int)
     assert view[:, 30:].sum() > view[:, :10].sum() + 40 * 10 * 100  # hot half is brighter
+
+
+def test_mask_sheet_puts_photo_heat_map_and_legend_side_by_side() -> None:
+    from brushbot.perception.mask_view import colour_bar, mask_sheet
+
+    photo = np.zeros((40, 60, 3), np.float32)
+    photo[:, :30] = 1.0
+    mask = np.zeros((40, 60), np.float32)
+    mask[:, 30:] = 1.0
+    sheet = mask_sheet(photo, mask)
+    assert sheet.shape[0] == 40 and sheet.shape[1] > 2 * 60
+    assert sheet[:, :30].min() > 250 and sheet[:, 30:60].max() < 5  # the photo itself, unchanged
+    bar = colour_bar(100)
+    top, bottom = bar[10, 8].astype(int), bar[90, 8].astype(int)
+    assert top.sum() > bottom.sum() + 200  # inferno: bright (weight 1) at the top, dark (0) below

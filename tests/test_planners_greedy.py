@@ -60,3 +60,17 @@ def test_the_factory_refuses_unknown_planners_and_a_reward_for_a_policy():
         make_planner("policy", reward="l2")
     assert make_planner("search", search={"candidates": 8}, seed=3).candidates == 8
     assert make_planner("greedy", seed=4, bundles=BundleSettings(samples=2)).settings == BundleSettings(2, 4)
+
+
+@pytest.mark.parametrize("planner", ["greedy", "search"])
+def test_a_zero_mask_region_still_gets_painted(planner):
+    """The mask orders the work, it does not cut the canvas: where the content mask is 0 the
+    paint-time weight is MASK_FLOOR, so a dark background there is painted over, not left white."""
+    target = example().clone()
+    target[..., :32] = 0.1
+    mask = torch.zeros(1, 1, 64, 64)
+    mask[..., :, 32:] = 1.0
+    search = {"candidates": 48, "rounds": 1} if planner == "search" else None
+    plan = make_planner(planner, reward="cm-l1", search=search).plan(target, 200, Brush(), masks=mask)
+    left = (plan.canvas - target)[..., :32].pow(2).mean()
+    assert float(left) < 0.5 * (1.0 - 0.1) ** 2  # white paper there would be 0.81

@@ -61,7 +61,7 @@ class Run:
         self.ckpt = self.out / "checkpoint.pt"
         if resume and not self.ckpt.exists():
             raise InputError(f"nothing to resume: {self.ckpt} does not exist")
-        state = torch.load(self.ckpt, map_location="cpu", weights_only=False) if resume else None
+        state = torch.load(self.ckpt, map_location="cpu", weights_only=True) if resume else None
         if state is not None:
             saved = state["config"]  # the run's own settings, not this command's
             cfg = TrainConfig(**{k: v for k, v in saved.items() if k in {f.name for f in fields(TrainConfig)}},
@@ -95,7 +95,7 @@ class Run:
         A base trained without the mask channel still fits a mask-observing policy: its first
         convolutions get an extra input channel initialised to zero.
         """
-        doc = torch.load(path, map_location="cpu", weights_only=False)
+        doc = torch.load(path, map_location="cpu", weights_only=True)
         t = self.trainer
         if doc.get("format") == "brushbot.policy":
             arch = doc.get("arch", {})
