@@ -6,7 +6,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup paint test lint bench clean firmware-tools
+.PHONY: setup paint test lint bench clean firmware-tools svg-tools
 
 # The robot firmware builds with avr-gcc and its tests run it in simavr. Installed with apt-get
 # when we are root (CI, containers); elsewhere those tests skip with a note.
@@ -19,6 +19,16 @@ firmware-tools:
 	  else echo "note: gcc-avr/simavr missing (not root): firmware tests will skip"; fi; \
 	fi
 	@if command -v avr-gcc >/dev/null; then $(MAKE) -s -C src/brushbot/robot/firmware >/dev/null; fi
+
+# The SVG tests render painting.svg with librsvg (a real client, as a user's viewer would), installed
+# like the firmware tools; without it they skip with a note.
+svg-tools:
+	@if ! command -v rsvg-convert >/dev/null; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive \
+	      apt-get install -y -qq librsvg2-bin >/dev/null; \
+	  else echo "note: rsvg-convert missing (not root): the SVG rendering test will skip"; fi; \
+	fi
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -33,7 +43,7 @@ setup: $(STAMP)
 paint: $(STAMP)
 	$(BIN)/brushbot paint examples/astronaut.png -o out/astronaut --gif --svg
 
-test: $(STAMP) firmware-tools
+test: $(STAMP) firmware-tools svg-tools
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/python -m pytest
 
