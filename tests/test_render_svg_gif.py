@@ -104,10 +104,29 @@ def test_vpype_reads_one_layer_per_run_with_its_strokes_paint_and_width(tmp_path
 
 def test_gif_frames_cover_the_sequence_and_hold_the_last(tmp_path):
     assert frame_counts(0) == [0]
-    counts = frame_counts(1000, 100)
-    assert counts[0] == 0 and counts[-1] == 1000 and len(counts) == 101
+    counts = frame_counts(300, 100)  # short plans: even spacing
+    assert counts[0] == 0 and counts[-1] == 300 and len(counts) == 101
     n = write_gif(painting(), tmp_path / "p.gif", width_px=64, frames=3)
     im = Image.open(tmp_path / "p.gif")
     assert im.n_frames == n == 4
     im.seek(n - 1)
     assert im.info["duration"] >= 1000
+
+
+def test_the_first_strokes_get_about_half_the_frames():
+    counts = frame_counts(3325, 100)  # a default tiled plan: 200 whole + 25 x 125
+    assert counts[0] == 0 and counts[-1] == 3325 and len(counts) == 101
+    early = sum(1 for c in counts[1:] if c <= 200)
+    assert 45 <= early <= 55
+
+
+def test_gif_paper_is_the_paper_colour_not_a_tint(tmp_path):
+    p = busy_painting(300)
+    write_gif(p, tmp_path / "p.gif", width_px=96, frames=10)
+    im = Image.open(tmp_path / "p.gif")
+    first = np.asarray(im.convert("RGB"))
+    assert (first == 255).all()  # frame 0: bare white paper
+    im.seek(im.n_frames - 1)
+    last = np.asarray(im.convert("RGB")).astype(int)
+    want = render_painting(p, 96).astype(int)
+    assert np.abs(last - want).mean() < 3
