@@ -42,20 +42,80 @@ def test_paint_with_the_search_planner_writes_every_output(tmp_path):
     for name in ("strokes.json", "painting.png", "painting.gif", "painting.svg"):
         assert (out / name).stat().st_size > 0
     doc = json.loads((out / "strokes.json").read_text())
-    assert len(doc["strokes"]) == 8 + 2 * 4 and len(doc["palette"]) == 4
+    assert len(doc["strokes"]) == 8 + 2 * 4 and 1 <= len(doc["palette"]) <= 4
+    assert {s["color"] for s in doc["strokes"]} == set(range(len(doc["palette"])))  # every paint is used
     assert doc["meta"]["planner"] == "search" and len(doc["meta"]["source_sha256"]) == 64
     r = runner.invoke(get_app(), ["render", str(out / "strokes.json"), "--png", "--width", "64",
                                   "-o", str(tmp_path / "r")])
     assert r.exit_code == 0, r.output
-    assert (tmp_path / "r" / "painting.png").exists()
+    assert (tmp_path / "r" / "painting-64px.png").exists()
 
 
-def test_palette_command(tmp_path):
-    r = runner.invoke(get_app(), ["palette", str(EXAMPLES / "grace_hopper.jpg"), "-k", "5", "-o", str(tmp_path)])
+def test_palette_of_a_painting_is_exactly_its_paints_with_amounts_and_recipes(tmp_path):
+    out = tmp_path / "p"
+    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "--planner", "search",
+                                  "-n", "12", "--size", "64", "-k", "5", "--png-width", "64"])
     assert r.exit_code == 0, r.output
-    doc = json.loads((tmp_path / "palette.json").read_text())
-    assert len(doc["colors"]) == 5 and abs(sum(c["share"] for c in doc["colors"]) - 1) < 1e-3
-    assert (tmp_path / "palette.png").exists()
+    r = runner.invoke(get_app(), ["palette", str(out / "strokes.json")])
+    assert r.exit_code == 0, r.output
+    painted = json.loads((out / "strokes.json").read_text())["palette"]
+    doc = json.loads((out / "palette.json").read_text())
+    assert [c["hex"] for c in doc["colors"]] == [c["hex"] for c in painted]
+    assert all(c["hex"] in r.output for c in painted)
+    assert abs(sum(c["share"] for c in doc["colors"]) - 1) < 1e-3 and all(c["ml"] > 0 for c in doc["colors"])
+    assert all(c["mix"] and c["mix_delta_e"] >= 0 for c in doc["colors"])
+    assert (out / "palette.png").exists()
+    assert run_guarded(get_app(), ["palette", str(out / "strokes.json")]) == 2  # no silent overwrite
+    assert runner.invoke(get_app(), ["palette", str(out / "strokes.json"), "--force"]).exit_code == 0
+
+
+def test_palette_of_a_photo_is_what_paint_starts_from(tmp_path, monkeypatch):
+    from brushbot.core.image_io import load_image, resize_to_width
+    from brushbot.core.palette import photo_paints
+
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(get_app(), ["palette", str(EXAMPLES / "grace_hopper.jpg"), "-k", "5", "--size", "128"])
+    assert r.exit_code == 0, r.output
+    doc = json.loads((tmp_path / "grace_hopper" / "palette.json").read_text())
+    want = photo_paints(resize_to_width(load_image(EXAMPLES / "grace_hopper.jpg"), 128), 5)
+    assert [c["hex"] for c in doc["colors"]] == [p.hex for p in want]
+
+
+def test_outputs_go_to_a_folder_named_after_the_photo_in_the_current_directory(tmp_path, monkeypatch):
+    photos = tmp_path / "photos"
+    photos.mkdir()
+    shutil.copy(EXAMPLES / "astronaut.png", photos / "me.png")
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    r = runner.invoke(get_app(), ["paint", str(photos / "me.png"), "--planner", "search", "-n", "3", "--size", "48",
+                                  "-k", "2", "--png-width", "48", "--quiet"])
+    assert r.exit_code == 0, r.output
+    assert sorted(p.name for p in (work / "me").iterdir()) == ["painting.png", "strokes.json"]
+    assert sorted(p.name for p in photos.iterdir()) == ["me.png"]  # nothing beside the photo
+    assert r.output == ""  # --quiet: no bar, no table
+    r = runner.invoke(get_app(), ["render", str(work / "me" / "strokes.json"), "--width", "40"])
+    assert r.exit_code == 0, r.output
+    assert (work / "me" / "painting-40px.png").exists()
+    before = (work / "me" / "painting-40px.png").read_bytes()
+    assert run_guarded(get_app(), ["render", str(work / "me" / "strokes.json"), "--width", "40"]) == 2
+    assert (work / "me" / "painting-40px.png").read_bytes() == before
+    r = runner.invoke(get_app(), ["render", str(work / "me" / "strokes.json"), "--width", "40", "--force",
+                                  "--upto", "1"])
+    assert r.exit_code == 0 and (work / "me" / "painting-40px-upto-1.png").exists()
+
+
+def test_json_summary_counts_agree_with_the_strokes_file(tmp_path):
+    out = tmp_path / "j"
+    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "--planner", "search",
+                                  "-n", "5", "--tiles", "2", "--tile-strokes", "2", "--size", "64", "-k", "3",
+                                  "--png-width", "64", "--json", "--quiet"])
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.stdout)
+    doc = json.loads((out / "strokes.json").read_text())
+    assert summary["strokes"] == len(doc["strokes"]) == 5 + 4 * 2
+    assert summary["strokes_whole"] + summary["tiles"] * summary["strokes_per_tile"] == summary["strokes"]
+    assert summary["paints"] == len(doc["palette"]) <= 3 and 0 < summary["mse"] < 1
 
 
 @pytest.mark.parametrize("kind", ["missing", "dir", "text", "empty"])
@@ -84,8 +144,90 @@ def test_malformed_strokes_json_exit_3(tmp_path, capsys):
     assert not (tmp_path / "painting.png").exists()
 
 
-def test_unknown_planner_is_an_input_error(tmp_path, capsys):
+def test_unknown_planner_is_a_usage_error_naming_the_choices(tmp_path, capsys):
     photo = tmp_path / "a.png"
     shutil.copy(EXAMPLES / "astronaut.png", photo)
-    assert run_guarded(get_app(), ["paint", str(photo), "--planner", "magic"]) == 2
-    assert "unknown planner" in capsys.readouterr().err
+    assert run_guarded(get_app(), ["paint", str(photo), "--planner", "magic", "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("brushbot: error: ") and err.count("\n") == 1 and "policy" in err and "search" in err
+
+
+def _bad_inputs(tmp: Path) -> list[list[str]]:
+    """Command lines a user gets wrong, each to fail in one line with exit 2 (3: a malformed file)."""
+    photo = str(EXAMPLES / "astronaut.png")
+    a_file = tmp / "file.txt"
+    a_file.write_text("x")
+    bad_json = tmp / "bad.json"
+    bad_json.write_text("{not json")
+    quick = ["--planner", "search", "-n", "1", "--size", "32"]
+    return [
+        ["paint", photo, "--planner", "search", "--reward", "xx"],
+        ["paint", photo, "-o", str(a_file), *quick],
+        ["paint", photo, "-o", str(a_file / "sub"), *quick],
+        ["paint", photo, "--policy", "nope"],
+        ["paint", photo, "--policy", str(tmp / "missing.pt")],
+        ["paint", photo, "--mask", str(tmp / "missing.png"), *quick],
+        ["paint", photo, "--mask", str(a_file), *quick],
+        ["paint", photo, "--strokes", "-1"],
+        ["paint", photo, "--strokes", "many"],
+        ["paint", photo, "--colors", "999"],
+        ["paint", photo, "--size", "4"],
+        ["paint", photo, "--bogus"],
+        ["paint"],
+        ["paint", photo, *quick, "--samples", "3"],
+        ["paint", str(tmp / "missing.jpg")],
+        ["paint", str(a_file)],
+        ["render", str(tmp / "missing.json")],
+        ["render", str(bad_json)],
+        ["render", str(a_file)],
+        ["render", photo],
+        ["palette", str(tmp / "missing.png")],
+        ["palette", str(bad_json)],
+        ["palette", str(a_file)],
+        ["palette", photo, "-k", "0"],
+        ["mask", photo],
+        ["mask", str(a_file), "-o", str(tmp / "m.png")],
+        ["nosuchcommand"],
+    ]
+
+
+def test_bad_input_corpus_gives_one_line_and_never_a_traceback(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for args in _bad_inputs(tmp_path):
+        code = run_guarded(get_app(), args)
+        cap = capsys.readouterr()
+        assert code in (2, 3), (args, code, cap.err)
+        assert cap.err.startswith("brushbot: error: ") and cap.err.count("\n") == 1, (args, cap.err)
+        assert "Traceback" not in cap.err + cap.out, args
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.json", "file.txt"]  # nothing written
+
+
+def test_an_existing_file_at_o_fails_before_any_work(tmp_path, capsys, monkeypatch):
+    import brushbot.painter as painter
+
+    def boom(*a, **k):
+        raise AssertionError("planned although the output cannot be written")
+
+    monkeypatch.setattr(painter, "paint_image", boom)
+    target = tmp_path / "exists.png"
+    target.write_bytes(b"keep me")
+    assert run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(target)]) == 2
+    assert "is a file" in capsys.readouterr().err and target.read_bytes() == b"keep me"
+
+
+def test_help_names_choices_defaults_and_puts_expert_options_apart():
+    import re
+
+    from brushbot.planners.policy import BUNDLED
+
+    r = runner.invoke(get_app(), ["paint", "--help"], env={"COLUMNS": "200", "TERM": "dumb"})
+    assert r.exit_code == 0
+    text = "\n".join(line for line in r.output.splitlines() if "--help" not in line)  # typer's own
+    assert "policy|search" in text and "l2|l1|cm-l2|cm-l1" in text
+    assert all(name in text for name in BUNDLED)
+    assert "<bool>" not in text and "<int" not in text and "<str>" not in text.split("Options")[1]
+    assert "5 for policy" in text and "./<photo name>/" in text and "[default: 200]" in text
+    panels = re.findall(r"╭─ ([^─]+) ─", text)
+    assert [p.strip() for p in panels] == ["Arguments", "Options", "Sizes and tiles", "Expert: policy planner"]
+    expert = text.split("Expert: policy planner")[1]
+    assert all(opt in expert for opt in ("--samples", "--late-bundle", "--middle-bundle", "--exact"))

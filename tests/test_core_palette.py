@@ -1,7 +1,8 @@
 import numpy as np
 from skimage.color import deltaE_ciede2000
 
-from brushbot.core.palette import extract_palette, kmeans, nearest, palette_for_strokes, to_lab
+from brushbot.core.mixing import BASE_PAINTS, mix, mixing_hints
+from brushbot.core.palette import kmeans, nearest, photo_paints, to_lab
 
 
 def two_tone(h=40, w=60):
@@ -11,25 +12,24 @@ def two_tone(h=40, w=60):
     return img
 
 
-def test_palette_finds_the_colours_and_their_shares():
-    pal = extract_palette(two_tone(), k=2, seed=0)
+def test_photo_paints_finds_the_colours_and_their_shares():
+    pal = photo_paints(two_tone(), k=2, seed=0)
     assert len(pal) == 2
-    assert abs(pal[0].share - 0.75) < 0.02 and abs(pal[1].share - 0.25) < 0.02
-    assert np.allclose(pal[0].rgb, (0.1, 0.2, 0.8), atol=0.02)
-    assert sum(p.share for p in pal) == 1.0 or abs(sum(p.share for p in pal) - 1) < 1e-9
+    assert np.allclose(pal[0].rgb, (0.1, 0.2, 0.8), atol=0.02) and np.allclose(pal[1].rgb, (0.9, 0.1, 0.1), atol=0.02)
+    assert pal[0].share > pal[1].share and abs(sum(p.share for p in pal) - 1) < 1e-9
 
 
-def test_palette_is_deterministic_given_the_seed():
+def test_photo_paints_are_deterministic_given_the_seed_and_sample_big_photos():
     rng = np.random.default_rng(1)
-    img = rng.random((50, 50, 3)).astype(np.float32)
-    a = [p.hex for p in extract_palette(img, k=6, seed=4)]
-    b = [p.hex for p in extract_palette(img, k=6, seed=4)]
-    assert a == b
+    img = rng.random((300, 300, 3)).astype(np.float32)
+    a = [p.hex for p in photo_paints(img, k=6, seed=4)]
+    b = [p.hex for p in photo_paints(img, k=6, seed=4)]
+    assert a == b and len(a) == 6
 
 
 def test_nearest_matches_a_plain_loop_over_ciede2000():
     rng = np.random.default_rng(2)
-    pal = extract_palette(rng.random((30, 30, 3)), k=5, seed=0)
+    pal = photo_paints(rng.random((30, 30, 3)), k=5, seed=0)
     cols = rng.random((40, 3))
     fast = nearest(cols, pal)
     pal_lab = [np.array(p.lab) for p in pal]
@@ -44,16 +44,22 @@ def test_weighted_kmeans_counts_heavy_points_more():
     assert list(labels) == [0, 0]
 
 
-def test_stroke_palette_shares_follow_painted_area():
-    rgb = np.array([(0.9, 0.1, 0.1)] * 5 + [(0.1, 0.2, 0.8)] * 5)
-    area = np.array([1.0] * 5 + [3.0] * 5)
-    pal = palette_for_strokes(rgb, area, k=2, seed=0)
-    assert np.allclose(pal[0].rgb, (0.1, 0.2, 0.8), atol=0.01)
-    assert abs(pal[0].share - 0.75) < 1e-9 and abs(pal[1].share - 0.25) < 1e-9
+def test_a_tube_is_its_own_recipe_and_mixing_is_subtractive_as_coloraide_mixes():
+    from coloraide.everything import ColorAll
 
-
-def test_light_strokes_still_get_their_own_paint_when_there_is_room():
-    rgb = np.array([(0.9, 0.1, 0.1), (0.1, 0.8, 0.2), (0.1, 0.2, 0.8)])
-    pal = palette_for_strokes(rgb, np.array([1e-9, 5.0, 1e-9]), k=3, seed=0)
-    assert len(pal) == 3 and pal[0].share > 0.999
-    assert np.allclose(pal[0].rgb, (0.1, 0.8, 0.2), atol=0.01)
+    names = list(BASE_PAINTS)
+    hint = mixing_hints(np.array([BASE_PAINTS["ultramarine blue"]]))[0]
+    assert hint.parts == (("ultramarine blue", 1),) and hint.delta_e < 1e-6
+    base = np.array([BASE_PAINTS[n] for n in names])
+    yellow, blue = names.index("cadmium yellow"), names.index("ultramarine blue")
+    for p_yellow, p_blue in ((1, 1), (3, 1), (1, 4)):
+        parts = np.zeros((1, len(names)))
+        parts[0, yellow], parts[0, blue] = p_yellow, p_blue
+        ours = mix(parts, base)[0]
+        ref = ColorAll("srgb", list(base[yellow])).mix(ColorAll("srgb", list(base[blue])), p_blue / (p_yellow + p_blue),
+                                                       method="spectral", space="srgb").convert("srgb")
+        assert np.allclose(ours, ref.coords(), atol=1e-3)
+    green = mix(np.eye(len(names))[[yellow]] + np.eye(len(names))[[blue]], base)[0]
+    assert green[1] > green[0] and green[1] > green[2]  # blue + yellow make green, not grey
+    light = mixing_hints(np.array([[0.85, 0.75, 0.65]]))[0]  # a light skin tone needs white
+    assert "titanium white" in str(light) and light.delta_e < 5

@@ -67,3 +67,31 @@ def test_candidate_scores_are_the_exact_loss_decrease(loss: str):
 def test_patch_buckets_end_with_the_full_patch():
     assert patch_buckets(74)[-1] == 74
     assert patch_buckets(74) == sorted(set(patch_buckets(74)))
+
+
+@pytest.mark.parametrize("loss", ["l2", "cm-l2", "l1"])
+def test_best_paint_is_the_paint_that_lowers_the_loss_most(loss):
+    from brushbot.planners.scoring import best_paint
+
+    g = torch.Generator().manual_seed(3)
+    n, p = 7, 50
+    alpha = torch.rand(n, 1, p, generator=g) * (torch.rand(n, 1, p, generator=g) > 0.3)
+    old, goal = torch.rand(n, 3, p, generator=g), torch.rand(n, 3, p, generator=g)
+    weight = torch.rand(n, p, generator=g) if loss.startswith("cm-") else None
+    palette = torch.rand(6, 3, generator=g)
+    gain, colour = best_paint(alpha, old, goal, weight, loss, palette)
+    w = torch.ones(n, p) if weight is None else weight
+    base = pixel_error(loss, old, goal)
+    brute = torch.stack([((base - pixel_error(loss, old + (c[None, :, None] - old) * alpha, goal)).sum(1) * w).sum(-1)
+                         for c in palette], 1)  # (n, K)
+    assert torch.allclose(gain, brute.max(1).values, atol=1e-4)
+    assert torch.equal(colour, palette[brute.argmax(1)])
+
+
+def test_with_a_palette_every_stroke_is_planned_and_painted_in_one_of_its_paints():
+    palette = torch.tensor([[0.8, 0.2, 0.1], [0.1, 0.1, 0.9], [0.5, 0.5, 0.5]])
+    plan = SearchPlanner(loss="l2", candidates=32, rounds=1, seed=2).plan(blob_target(), 5, Brush(), palette=palette)
+    assert all(any(torch.equal(c, p) for p in palette) for c in plan.rgb[0])
+    assert (plan.rgb[0] == palette[0]).all(-1).any()  # the blob's red is used
+    free = SearchPlanner(loss="l2", candidates=32, rounds=1, seed=2).plan(blob_target(), 5, Brush())
+    assert not all(any(torch.equal(c, p) for p in palette) for c in free.rgb[0])

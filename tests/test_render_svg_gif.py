@@ -9,7 +9,7 @@ from PIL import Image
 
 from brushbot.core.brush import Brush, Canvas
 from brushbot.core.painting import Painting, PaletteColor
-from brushbot.core.palette import nearest, palette_for_strokes
+from brushbot.core.palette import nearest, photo_paints
 from brushbot.render.export import render_painting
 from brushbot.render.gif import frame_counts, write_gif
 from brushbot.render.svg import colour_runs, to_svg
@@ -70,7 +70,7 @@ def busy_painting(n: int = 600, seed: int = 0) -> Painting:
     rgb = photo[(mid[:, 1] * (h - 1)).astype(int), (mid[:, 0] * (w - 1)).astype(int)]
     widths = np.where(np.arange(n) < n // 3, 0.05, 0.0125)
     p = Painting.from_arrays(Canvas(width_mm=200, aspect=aspect), Brush(), ctrl, rgb, widths=widths)
-    pal = palette_for_strokes(rgb, np.ones(n), 8)
+    pal = photo_paints(rgb[None], 8)
     return p.with_palette(pal, nearest(rgb, pal))
 
 

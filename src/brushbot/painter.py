@@ -1,8 +1,8 @@
 """The paint job: photo → strokes plan, independent of any user interface.
 
-Loads and sizes the photo, runs a planner over the whole canvas and its tiles, snaps every stroke
-to a k-colour palette (what a person can actually mix), and returns a :class:`Painting` with the
-provenance the strokes.json format records.
+Sizes the photo, chooses the k paints from it (what a person can actually mix), runs a planner
+over the whole canvas and its tiles with those paints, refits each paint's mix to the finished
+plan, and returns a :class:`Painting` with the provenance the strokes.json format records.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from brushbot import __version__
 from brushbot.core.brush import Brush, Canvas
 from brushbot.core.image_io import resize_to_width
 from brushbot.core.painting import Painting
-from brushbot.core.palette import nearest, palette_for_strokes
+from brushbot.core.palette import nearest, photo_paints
 from brushbot.planners.base import Planner, Progress
 from brushbot.planners.tiling import plan_tiled
 
@@ -72,17 +72,21 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *, rewa
     if mask is None and needs_mask(planner, reward):
         mask = photo_mask(target)
     canvas = Canvas(width_mm=opts.width_mm, aspect=h / w)
+    # The paints come first: a planner that can use them plans every stroke in one of them
+    # (snapping a continuous plan afterwards measured 1.40x its MSE, planning in them 1.16x).
+    palette = photo_paints(target, opts.colors, seed=opts.seed) if opts.colors > 0 else []
+    paints = np.array([p.rgb for p in palette]) if palette else None
     strokes = plan_tiled(planner, target, opts.brush, opts.strokes, opts.tile_strokes, opts.tiles,
-                         mask=mask, progress=progress)
+                         mask=mask, progress=progress, palette=paints)
     info = {"planner": planner.name, "seed": opts.seed, "brushbot": __version__, "px": [w, h],
-            "strokes_whole": opts.strokes, "tiles": opts.tiles, "strokes_per_tile": opts.tile_strokes,
-            **(meta or {})}
+            "strokes_whole": strokes.whole, "tiles": strokes.tiles,
+            "strokes_per_tile": opts.tile_strokes if strokes.tiles else 0, **(meta or {})}
     painting = Painting.from_arrays(canvas, opts.brush, strokes.ctrl, strokes.rgb, widths=strokes.widths,
                                     meta=info)
-    if opts.colors > 0 and len(painting):
-        area = painting.widths * (painting.lengths() + painting.widths)  # a stroke's painted area
-        palette = palette_for_strokes(painting.rgb, area, opts.colors, seed=opts.seed)
-        painting = painting.with_palette(palette, nearest(painting.rgb, palette))
+    if palette and len(painting):
+        from brushbot.render.palette_fit import fit_paints
+
+        painting = fit_paints(painting.with_palette(palette, nearest(painting.rgb, palette)), target)
     return PaintResult(painting, target, time.perf_counter() - start)
 
 

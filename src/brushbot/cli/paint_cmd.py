@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+from enum import Enum
 from pathlib import Path
 
 import numpy as np
@@ -10,46 +12,85 @@ from rich.table import Table
 
 from brushbot.cli.ui import console, out, progress_bar
 
+#: Rich help panels: what everyone uses, then sizes, then the policy planner's expert knobs.
+SIZES = "Sizes and tiles"
+EXPERT = "Expert: policy planner"
+
+
+class PlannerName(str, Enum):
+    policy = "policy"
+    search = "search"
+
+
+class Reward(str, Enum):
+    l2 = "l2"
+    l1 = "l1"
+    cm_l2 = "cm-l2"
+    cm_l1 = "cm-l1"
+
 
 def paint(
-    photo: Path = typer.Argument(..., help="The photo to paint."),
-    output: Path = typer.Option(None, "-o", "--output", help="Output folder [default: <photo>-painting]."),
-    strokes: int = typer.Option(200, "--strokes", "-n", min=0, help="Strokes on the whole canvas."),
-    tiles: int = typer.Option(None, "--tiles", "-t", min=1,
-                              help="Tiles across the width for a finer pass (1 = none) "
-                                   "[default: 5 for policy (the paper's 125 + 25 × 125), 1 for search]."),
-    tile_strokes: int = typer.Option(125, "--tile-strokes", min=0, help="Strokes per tile."),
-    colors: int = typer.Option(10, "--colors", "-k", min=0, max=64, help="Palette size (0 = continuous colour)."),
-    planner: str = typer.Option("policy", "--planner", help="policy (trained painter) or search (no training)."),
-    policy: str = typer.Option("cm-l1", "--policy", help="Bundled policy name or a policy .pt file."),
-    reward: str = typer.Option("l2", "--reward", help="Loss for the search planner: l2, l1, cm-l2, cm-l1."),
-    mask: Path = typer.Option(None, "--mask", help="Your own content mask image (white = important)."),
-    size: int = typer.Option(512, "--size", min=32, max=4096, help="Working width of the photo in pixels."),
-    width_mm: float = typer.Option(200.0, "--width-mm", min=1.0, help="Physical canvas width."),
-    gif: bool = typer.Option(False, "--gif", help="Also write painting.gif (the stroke sequence)."),
-    svg: bool = typer.Option(False, "--svg", help="Also write painting.svg (one layer per colour)."),
-    png_width: int = typer.Option(1024, "--png-width", min=16, max=8192, help="Width of painting.png."),
-    samples: int = typer.Option(1, "--samples", min=1, max=64,
-                                help="Policy planner: paint each bundle of strokes this many ways and keep "
-                                     "the best (slower, closer to the photo)."),
-    late_bundle: int = typer.Option(None, "--late-bundle", min=1, max=40,
-                                    help="Policy planner: strokes placed together per step from stroke 80 of "
-                                         "its 200 on [default: 20; the policies were trained with 5]."),
-    middle_bundle: int = typer.Option(None, "--middle-bundle", min=1, max=40,
-                                      help="Policy planner: strokes placed together per step from stroke 30 "
-                                           "until the late bundles [default: 10; 5 paints the middle of a "
-                                           "painting closer, in more steps]."),
-    exact: bool = typer.Option(True, "--exact/--no-exact",
-                               help="Policy planner: from stroke 50 on, score each stroke's nearby variants "
-                                    "exactly on the canvas and keep the best (closer; --no-exact is faster)."),
-    seed: int = typer.Option(0, "--seed", help="Random seed (planner choices, palette)."),
+    photo: Path = typer.Argument(..., metavar="PHOTO", help="The photo to paint (PNG, JPEG, ...)."),
+    output: Path = typer.Option(None, "-o", "--output", metavar="FOLDER", show_default="./<photo name>/",
+                                help="Output folder (created; an existing file there is an error)."),
+    strokes: int = typer.Option(200, "--strokes", "-n", min=0, metavar="N", help="Strokes on the whole canvas."),
+    colors: int = typer.Option(10, "--colors", "-k", min=0, max=64, metavar="K",
+                               help="Paints, chosen from the photo before planning; every stroke is planned "
+                                    "in one of them (0 = continuous colour)."),
+    planner: PlannerName = typer.Option(PlannerName.policy, "--planner",
+                                        help="policy: a trained painter (fast); search: greedy search, no training."),
+    policy: str = typer.Option("cm-l1", "--policy", metavar="NAME|FILE.pt",
+                               help="Policy planner: a bundled policy (cm-l1, l1, l2, cm-l2, gan) or a .pt file."),
+    reward: Reward = typer.Option(Reward.l2, "--reward", help="Search planner: the loss each stroke lowers most."),
+    mask: Path = typer.Option(None, "--mask", metavar="IMAGE",
+                              help="Your own content mask (white = important): more effort there, the rest "
+                                   "painted coarsely."),
+    gif: bool = typer.Option(False, "--gif", metavar="", help="Also write painting.gif (the stroke sequence)."),
+    svg: bool = typer.Option(False, "--svg", metavar="", help="Also write painting.svg (layers in paint order)."),
+    seed: int = typer.Option(0, "--seed", metavar="N", help="Random seed (planner choices, palette)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", metavar="", help="No progress bar and no summary."),
+    as_json: bool = typer.Option(False, "--json", metavar="",
+                                 help="Print the summary as one JSON object on stdout (instead of the table)."),
+    tiles: int = typer.Option(None, "--tiles", "-t", min=1, metavar="N", rich_help_panel=SIZES,
+                              show_default="5 for policy (the paper's 125 + 25 x 125), 1 for search",
+                              help="Tiles across the width for a finer second pass (1 = none)."),
+    tile_strokes: int = typer.Option(125, "--tile-strokes", min=0, metavar="N", rich_help_panel=SIZES,
+                                     help="Strokes per tile."),
+    size: int = typer.Option(512, "--size", min=32, max=4096, metavar="PX", rich_help_panel=SIZES,
+                             help="Working width of the photo in pixels."),
+    width_mm: float = typer.Option(200.0, "--width-mm", min=1.0, metavar="MM", rich_help_panel=SIZES,
+                                   help="Physical canvas width."),
+    png_width: int = typer.Option(1024, "--png-width", min=16, max=8192, metavar="PX", rich_help_panel=SIZES,
+                                  help="Width of painting.png."),
+    samples: int = typer.Option(1, "--samples", min=1, max=64, metavar="N", rich_help_panel=EXPERT,
+                                help="Paint each bundle of strokes N ways and keep the one closest to the photo "
+                                     "(N times the work)."),
+    late_bundle: int = typer.Option(None, "--late-bundle", min=1, max=40, metavar="N", rich_help_panel=EXPERT,
+                                    show_default="20; the policies were trained with 5",
+                                    help="Strokes placed together per step from stroke 80 of its 200 on."),
+    middle_bundle: int = typer.Option(None, "--middle-bundle", min=1, max=40, metavar="N", rich_help_panel=EXPERT,
+                                      show_default="10",
+                                      help="Strokes placed together per step from stroke 30 until the late bundles."),
+    exact: bool = typer.Option(True, "--exact/--no-exact", metavar="", rich_help_panel=EXPERT,
+                               help="From stroke 50 on, score each stroke's nearby variants exactly on the "
+                                    "canvas and keep the best."),
 ) -> None:
-    """Paint PHOTO: plan brush strokes and write strokes.json and painting.png."""
-    import cv2
+    """Paint PHOTO: plan brush strokes and write strokes.json and painting.png into ./<photo name>/."""
+    from brushbot.cli.outputs import output_folder
+    from brushbot.core.errors import InputError
+    from brushbot.core.image_io import load_image
+
+    planner_name, reward_name = planner.value, reward.value
+    if samples > 1 and planner_name != "policy":
+        raise InputError("--samples applies to the policy planner (the search planner already picks the best of "
+                         "many candidates per stroke)")
+    if (late_bundle is not None or middle_bundle is not None) and planner_name != "policy":
+        raise InputError("--late-bundle and --middle-bundle apply to the policy planner")
+    folder = output_folder(output, photo.stem)  # checked before any work
+    image = load_image(photo)
 
     from brushbot.core import strokes_file
     from brushbot.core.atomic import write_text
-    from brushbot.core.errors import InputError
     from brushbot.core.image_io import save_png
     from brushbot.painter import PaintOptions, paint_image, source_meta
     from brushbot.planners.masking import user_mask
@@ -58,29 +99,19 @@ def paint(
     from brushbot.render.gif import write_gif
     from brushbot.render.svg import to_svg
 
-    if samples > 1 and planner != "policy":
-        raise InputError("--samples applies to the policy planner (the search planner already picks the best of "
-                         "many candidates per stroke)")
-    if (late_bundle is not None or middle_bundle is not None) and planner != "policy":
-        raise InputError("--late-bundle and --middle-bundle apply to the policy planner")
-    plan = make_planner(planner, reward=reward, policy=policy, seed=seed, samples=samples, late_bundle=late_bundle,
-                        middle_bundle=middle_bundle, exact=exact)
-    tiles = tiles if tiles is not None else (5 if planner == "policy" else 1)
-    opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
-                        width_mm=width_mm, seed=seed)
-    reward_name = getattr(plan, "reward", reward)
-    # A user mask is read at the working size; its aspect is that of the photo.
-    from brushbot.core.image_io import load_image
-
-    image = load_image(photo)
     h0, w0 = image.shape[:2]
     own_mask = user_mask(mask, (max(1, round(size * h0 / w0)), size)) if mask is not None else None
-    folder = output or photo.with_name(f"{photo.stem}-painting")
-    with progress_bar(f"painting {photo.name}") as update:
-        result = paint_image(image, plan, opts, reward=reward_name, mask=own_mask, progress=update,
-                             meta={**source_meta(photo), "reward": reward_name,
-                                   "policy": getattr(plan, "policy_name", None),
-                                   **({"samples": samples} if samples > 1 else {}), "command": "brushbot paint"})
+    plan = make_planner(planner_name, reward=reward_name, policy=policy, seed=seed, samples=samples,
+                        late_bundle=late_bundle, middle_bundle=middle_bundle, exact=exact)
+    tiles = tiles if tiles is not None else (5 if planner_name == "policy" else 1)
+    opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
+                        width_mm=width_mm, seed=seed)
+    used_reward = getattr(plan, "reward", reward_name)
+    meta = {**source_meta(photo), "reward": used_reward, "policy": getattr(plan, "policy_name", None),
+            **({"samples": samples} if samples > 1 else {}), "command": "brushbot paint"}
+    with progress_bar(f"painting {photo.name}", disable=quiet) as update:
+        result = paint_image(image, plan, opts, reward=used_reward, mask=own_mask, progress=update, meta=meta)
+        update(len(result.painting), len(result.painting))  # the bar ends at the strokes written
     p = result.painting
     folder.mkdir(parents=True, exist_ok=True)
     strokes_file.save(p, folder / "strokes.json")
@@ -93,24 +124,50 @@ def paint(
     if svg:
         write_text(folder / "painting.svg", to_svg(p))
         written.append("painting.svg")
+    summary = _summary(p, result, plan.name, used_reward, samples, picture, folder, written)
+    if as_json:
+        typer.echo(json.dumps(summary))
+    elif not quiet:
+        _print_table(summary)
+        console.print(f"[green]wrote[/] {folder}")
+
+
+def _summary(p, result, planner: str, reward: str | None, samples: int, picture: np.ndarray, folder: Path,
+             written: list[str]) -> dict:
+    """What was painted, from the painting itself: its stroke counts are those in strokes.json."""
+    import cv2
+
+    from brushbot.render.export import render_painting
+
     h, w = result.target.shape[:2]
-    if png_width >= w:  # the saved picture, area-averaged to the working size, is the painting there
+    if picture.shape[1] >= w:  # the saved picture, area-averaged to the working size, is the painting there
         final = cv2.resize(picture, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
     else:
         final = render_painting(p, w).astype(np.float32) / 255.0
-    mse = float(np.mean((final - result.target) ** 2))
-    table = Table(title=f"brushbot paint → {folder}", show_header=False)
-    table.add_row("planner", f"{plan.name}" + (f" ({reward_name})" if reward_name else "")
-                  + (f", best of {samples} per bundle" if samples > 1 else ""))
-    detail = f" ({opts.strokes} whole + {opts.tile_strokes} per tile)" if tiles > 1 else ""
-    table.add_row("strokes", f"{len(p)}{detail}")
-    table.add_row("colours", str(len(p.palette)) if p.palette else "continuous")
-    table.add_row("canvas", f"{p.canvas.width_mm:.0f} × {p.canvas.height_mm:.0f} mm")
-    table.add_row("seconds", f"{result.seconds:.2f}")
-    table.add_row("MSE", f"{mse:.5f}")
-    table.add_row("files", ", ".join(written))
+    meta = p.meta
+    return {
+        "folder": str(folder), "files": written, "planner": planner, "reward": reward, "samples": samples,
+        "strokes": len(p), "strokes_whole": int(meta.get("strokes_whole", len(p))),
+        "tiles": int(meta.get("tiles", 0)), "strokes_per_tile": int(meta.get("strokes_per_tile", 0)),
+        "paints": len(p.palette), "canvas_mm": [round(p.canvas.width_mm, 3), round(p.canvas.height_mm, 3)],
+        "seconds": round(result.seconds, 3), "mse": round(float(np.mean((final - result.target) ** 2)), 6),
+    }
+
+
+def _print_table(s: dict) -> None:
+    table = Table(title=f"brushbot paint → {s['folder']}", show_header=False)
+    table.add_row("planner", s["planner"] + (f" ({s['reward']})" if s["reward"] else "")
+                  + (f", best of {s['samples']} per bundle" if s["samples"] > 1 else ""))
+    detail = ""
+    if s["tiles"]:
+        detail = f" = {s['strokes_whole']} whole + {s['tiles']} tiles × {s['strokes_per_tile']}"
+    table.add_row("strokes", f"{s['strokes']}{detail}")
+    table.add_row("paints", str(s["paints"]) if s["paints"] else "continuous colour")
+    table.add_row("canvas", f"{s['canvas_mm'][0]:.0f} × {s['canvas_mm'][1]:.0f} mm")
+    table.add_row("seconds", f"{s['seconds']:.2f}")
+    table.add_row("MSE", f"{s['mse']:.5f}")
+    table.add_row("files", ", ".join(s["files"]))
     out.print(table)
-    console.print(f"[green]wrote[/] {folder}")
 
 
 def register(app: typer.Typer) -> None:

@@ -21,10 +21,12 @@ out = Console()
 
 
 @contextlib.contextmanager
-def progress_bar(description: str, total: int | None = None) -> Iterator:
-    """Yield ``update(done, total)`` driving a rich progress bar on stderr."""
+def progress_bar(description: str, total: int | None = None, disable: bool = False) -> Iterator:
+    """Yield ``update(done, total)`` driving a rich progress bar on stderr (nothing shown when
+    ``disable``)."""
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TimeElapsedColumn(), TimeRemainingColumn(), console=console, transient=False) as prog:
+                  TimeElapsedColumn(), TimeRemainingColumn(), console=console, transient=False,
+                  disable=disable) as prog:
         task = prog.add_task(description, total=total)
 
         def update(done: int, total_: int | None = None, description: str | None = None) -> None:

@@ -28,7 +28,7 @@ class Planner(Protocol):
 
     def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
              masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
-             progress: Progress | None = None) -> Plan:
+             progress: Progress | None = None, palette: torch.Tensor | None = None) -> Plan:
         """Paint ``targets`` ``(B, 3, H, W)`` (width = 1 canvas unit) with ``strokes`` strokes each,
-        starting from ``canvas`` (white when None)."""
+        starting from ``canvas`` (white when None); with ``palette`` ``(K, 3)``, in those paints."""
         ...

@@ -68,9 +68,11 @@ class PolicyPlanner:
 
     def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
              masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
-             progress: Progress | None = None) -> Plan:
+             progress: Progress | None = None, palette: torch.Tensor | None = None) -> Plan:
         """Paint a batch (e.g. all tiles at once). Non-square targets are padded square with
-        white paper; strokes that land only on the padding are dropped."""
+        white paper; strokes that land only on the padding are dropped. ``palette`` is not used
+        in the loop (the rollout fits each stroke's colour itself): the caller snaps the colours
+        to it afterwards."""
         spec = self.policy.spec
         if spec.use_mask and masks is None:
             from brushbot.agent.observation import MASK_SHORT_SIDE

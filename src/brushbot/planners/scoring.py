@@ -21,10 +21,13 @@ def patch_buckets(full: int) -> list[int]:
 
 
 def stroke_gains(ctrl: torch.Tensor, canvas: torch.Tensor, target: torch.Tensor, weight: torch.Tensor | None,
-                 loss: str, brush: Brush, segments: int = SEGMENTS) -> tuple[torch.Tensor, torch.Tensor]:
+                 loss: str, brush: Brush, segments: int = SEGMENTS,
+                 palette: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """Loss decrease ``(B, n)`` of each candidate ``ctrl`` ``(B, n, 3, 2)`` painted alone on its
     canvas, and its best colour ``(B, n, 3)`` (least squares for L2 losses, else the coverage mean).
-    ``weight`` ``(B, 1, H, W)`` weights the per-pixel loss (a content mask)."""
+    ``weight`` ``(B, 1, H, W)`` weights the per-pixel loss (a content mask). With ``palette``
+    ``(K, 3)`` every candidate is scored with the best paint it can actually have
+    (:func:`best_paint`), so a plan is planned in the paints that will be mixed."""
     b, n = ctrl.shape[:2]
     _, _, h, w = canvas.shape
     m = b * n
@@ -52,12 +55,42 @@ def stroke_gains(ctrl: torch.Tensor, canvas: torch.Tensor, target: torch.Tensor,
         old = flat_c[:, idx].view(3, k, ph * pw).transpose(0, 1)
         goal = flat_y[:, idx].view(3, k, ph * pw).transpose(0, 1)
         a = alpha.view(k, 1, ph * pw)
+        wts = None if flat_w is None else flat_w[idx].view(k, ph * pw)
+        if palette is not None:
+            gain[sel], col[sel] = best_paint(a, old, goal, wts, loss, palette)
+            continue
         c = best_colour(a, old, goal, least_squares=loss.endswith("l2"))
         new = old + (c[..., None] - old) * a
         g = (pixel_error(loss, old, goal) - pixel_error(loss, new, goal)).sum(1)
-        if flat_w is not None:
-            g = g * flat_w[idx].view(k, ph * pw)
+        if wts is not None:
+            g = g * wts
         gain[sel] = g.sum(-1)
         col[sel] = c
     return gain.view(b, n), col.view(b, n, 3)
 
+
+
+def best_paint(alpha: torch.Tensor, old: torch.Tensor, goal: torch.Tensor, weight: torch.Tensor | None,
+               loss: str, palette: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The palette paint that lowers the loss most for each flattened patch, and that decrease.
+
+    ``alpha`` ``(N, 1, P)``, ``old``/``goal`` ``(N, 3, P)``, ``weight`` ``(N, P)`` or None,
+    ``palette`` ``(K, 3)``. For L2 losses in closed form: painting ``p`` makes the error
+    ``e + α·p`` with ``e = old·(1 − α) − goal``, so its loss is ``Σe² + 2 p·Σαe + |p|²·Σα²``
+    (weighted sums) — three sums per patch, then K dot products. L1 losses try every paint.
+    """
+    w = torch.ones_like(alpha[:, 0]) if weight is None else weight  # (N, P)
+    w = w[:, None]
+    base = (pixel_error(loss, old, goal) * w).sum((1, 2))  # (N,) loss of the patch as it is
+    pal = palette.to(old.dtype)
+    if loss.endswith("l2"):
+        e = old * (1.0 - alpha) - goal
+        s_ee = (e * e * w).sum((1, 2))
+        s_ae = (alpha * e * w).sum(-1)  # (N, 3)
+        s_aa = (alpha * alpha * w).sum(-1)  # (N, 1)
+        new_loss = s_ee[:, None] + 2.0 * s_ae @ pal.T + s_aa * (pal * pal).sum(-1)[None]  # (N, K)
+    else:
+        new_loss = torch.stack([(pixel_error(loss, old + (p[None, :, None] - old) * alpha, goal) * w).sum((1, 2))
+                                for p in pal], 1)
+    best = new_loss.argmin(1)
+    return base - new_loss.gather(1, best[:, None])[:, 0], pal[best]

@@ -43,7 +43,8 @@ class SearchPlanner:
 
     def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
              masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
-             progress: Progress | None = None) -> Plan:
+             progress: Progress | None = None, palette: torch.Tensor | None = None) -> Plan:
+        """``palette`` ``(K, 3)``: every stroke is chosen and painted with one of these paints."""
         gen = torch.Generator().manual_seed(self.seed)
         b, _, h, w = targets.shape
         canvas = blank(b, h, w) if canvas is None else canvas.clone()
@@ -52,7 +53,7 @@ class SearchPlanner:
         with torch.no_grad():
             flow = isophote_angles(targets).flatten(1) if self.follow_structure else None
             for i in range(strokes):
-                ctrl, col = self._one_stroke(canvas, targets, weight, brush, gen, flow)
+                ctrl, col = self._one_stroke(canvas, targets, weight, brush, gen, flow, palette)
                 canvas = self._paint(canvas, ctrl, col, brush)
                 ctrls.append(ctrl)
                 cols.append(col)
@@ -107,12 +108,14 @@ class SearchPlanner:
 
     # --- scoring -----------------------------------------------------------------------------
     def _score(self, ctrl: torch.Tensor, canvas: torch.Tensor, target: torch.Tensor,
-               weight: torch.Tensor | None, brush: Brush) -> tuple[torch.Tensor, torch.Tensor]:
-        return stroke_gains(ctrl, canvas, target, weight, self.loss, brush, self.segments)
+               weight: torch.Tensor | None, brush: Brush,
+               palette: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        return stroke_gains(ctrl, canvas, target, weight, self.loss, brush, self.segments, palette)
 
     def _one_stroke(self, canvas: torch.Tensor, target: torch.Tensor, weight: torch.Tensor | None,
                     brush: Brush, gen: torch.Generator,
-                    flow: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+                    flow: torch.Tensor | None = None,
+                    palette: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         b, _, h, w = canvas.shape
         aspect = h / w
         err = pixel_error(self.loss, canvas, target).sum(1)
@@ -123,9 +126,9 @@ class SearchPlanner:
         if f > 1:
             pool = torch.nn.functional.avg_pool2d
             gain, _ = self._score(cand, pool(canvas, f), pool(target, f),
-                                  None if weight is None else pool(weight, f), brush)
+                                  None if weight is None else pool(weight, f), brush, palette)
         else:
-            gain, _ = self._score(cand, canvas, target, weight, brush)
+            gain, _ = self._score(cand, canvas, target, weight, brush, palette)
         top = gain.topk(min(self.keep, gain.shape[1]), dim=1)
         best = cand.gather(1, top.indices[..., None, None].expand(-1, -1, 3, 2))
         best_gain = top.values
@@ -133,14 +136,14 @@ class SearchPlanner:
         for _ in range(self.rounds):
             kids = self._mutate(best.repeat_interleave(self.children, dim=1), scale, brush, gen, aspect)
             pool = torch.cat([best, kids], 1)
-            g, _ = self._score(kids, canvas, target, weight, brush)
+            g, _ = self._score(kids, canvas, target, weight, brush, palette)
             allg = torch.cat([best_gain, g], 1)
             top = allg.topk(best.shape[1], dim=1)
             best = pool.gather(1, top.indices[..., None, None].expand(-1, -1, 3, 2))
             best_gain = top.values
             scale *= 0.5
         winner = best[:, :1]
-        _, col = self._score(winner, canvas, target, weight, brush)
+        _, col = self._score(winner, canvas, target, weight, brush, palette)
         return winner[:, 0], col[:, 0]
 
     @staticmethod

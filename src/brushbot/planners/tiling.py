@@ -73,6 +73,10 @@ class Strokes:
     ctrl: np.ndarray  # (N, 3, 2)
     rgb: np.ndarray  # (N, 3)
     widths: np.ndarray  # (N,)
+    whole: int = 0
+    """How many of them the whole-canvas pass painted (the rest are tile strokes)."""
+    tiles: int = 0
+    """Tiles in the finer pass."""
 
 
 def _to_tensor(img: np.ndarray) -> torch.Tensor:
@@ -88,12 +92,13 @@ def _mask_batch(masks: list[np.ndarray] | None) -> torch.Tensor | None:
 def plan_tiled(
     planner: Planner, image: np.ndarray, brush: Brush, whole_strokes: int, tile_strokes: int,
     tiles: int, *, whole_px: int = 128, tile_px: int = 128, overlap: float = 0.125,
-    mask: np.ndarray | None = None, progress: Progress | None = None,
+    mask: np.ndarray | None = None, progress: Progress | None = None, palette: np.ndarray | None = None,
 ) -> Strokes:
     """Plan ``image`` (RGB float ``(H, W, 3)``) with a whole pass and a ``tiles``-wide grid.
 
     ``mask`` (an ``(H, W)`` content mask of the whole photo in [0, 1]) is resampled and cropped
-    exactly like the photo for the whole pass and for every tile.
+    exactly like the photo for the whole pass and for every tile. ``palette`` ``(K, 3)``: the paints
+    every stroke must be planned with (handed to the planner).
     """
     h, w = image.shape[:2]
     aspect = h / w
@@ -108,6 +113,7 @@ def plan_tiled(
                 progress(base + i * per, total)
         return f
 
+    paints = {} if palette is None else {"palette": torch.as_tensor(np.asarray(palette), dtype=torch.float32)}
     parts_ctrl, parts_rgb, parts_w = [], [], []
     if whole_strokes > 0:
         wh = max(1, round(whole_px * aspect))
@@ -115,7 +121,7 @@ def plan_tiled(
         t = _to_tensor(target)[None]
         user = None if mask is None else [cv2.resize(mask, (whole_px, wh), interpolation=cv2.INTER_AREA)]
         plan = planner.plan(t, whole_strokes, brush, masks=_mask_batch(user),
-                            progress=tick(0, 1))
+                            progress=tick(0, 1), **paints)
         parts_ctrl.append(plan.ctrl[0].numpy().astype(np.float64))
         parts_rgb.append(plan.rgb[0].numpy().astype(np.float64))
         parts_w.append(np.full(len(parts_ctrl[-1]), brush.width))  # a policy may drop off-canvas strokes
@@ -137,7 +143,7 @@ def plan_tiled(
             user = [crop(msrc, t, tile_px) for t in grid]
         plan = planner.plan(targets, tile_strokes, brush, canvas=starts,
                             masks=_mask_batch(user),
-                            progress=tick(whole_strokes, len(grid)))
+                            progress=tick(whole_strokes, len(grid)), **paints)
         ctrl = plan.ctrl.numpy().astype(np.float64)  # (T, N, 3, 2) tile units
         glob = np.stack([t.to_canvas(ctrl[i]) for i, t in enumerate(grid)])
         # Interleave tiles stroke by stroke, so the painting sharpens everywhere at once.
@@ -146,4 +152,5 @@ def plan_tiled(
         parts_w.append(np.full(glob.shape[0] * glob.shape[1], brush.width * side))
     if not parts_ctrl:
         return Strokes(np.zeros((0, 3, 2)), np.zeros((0, 3)), np.zeros(0))
-    return Strokes(np.concatenate(parts_ctrl), np.concatenate(parts_rgb), np.concatenate(parts_w))
+    whole = len(parts_ctrl[0]) if whole_strokes > 0 else 0
+    return Strokes(np.concatenate(parts_ctrl), np.concatenate(parts_rgb), np.concatenate(parts_w), whole, len(grid))
