@@ -231,3 +231,45 @@ def test_help_names_choices_defaults_and_puts_expert_options_apart():
     assert [p.strip() for p in panels] == ["Arguments", "Options", "Sizes and tiles", "Expert: policy planner"]
     expert = text.split("Expert: policy planner")[1]
     assert all(opt in expert for opt in ("--samples", "--late-bundle", "--middle-bundle", "--exact"))
+
+
+def test_a_black_and_white_mask_weights_the_effort_and_does_not_cut_the_canvas(tmp_path):
+    import numpy as np
+    from PIL import Image
+
+    from brushbot.core.image_io import load_image, resize_to_width
+
+    mask = np.zeros((64, 64), np.uint8)
+    mask[:, :32] = 255  # only the left half matters
+    Image.fromarray(mask).save(tmp_path / "mask.png")
+    out = tmp_path / "m"
+    r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "--planner", "search",
+                                  "-n", "40", "--size", "64", "-k", "0", "--png-width", "64", "--mask",
+                                  str(tmp_path / "mask.png"), "--json", "--quiet"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["reward"] == "cm-l2"  # the masked form of the default loss
+    target = resize_to_width(load_image(EXAMPLES / "astronaut.png"), 64)
+    painted = np.asarray(Image.open(out / "painting.png").convert("RGB"), np.float32) / 255
+    err = ((painted - target) ** 2).mean(-1)
+    paper = ((1.0 - target) ** 2).mean(-1)
+    assert err[:, 32:].mean() < 0.5 * paper[:, 32:].mean()  # the unimportant half is painted too
+    assert err[:, :32].mean() < err[:, 32:].mean()  # ... less closely than the important one
+
+
+def test_tiles_wholly_outside_a_users_mask_get_no_finer_pass():
+    import numpy as np
+
+    from brushbot.core.brush import Brush
+    from brushbot.planners.masking import MASK_FLOOR
+    from brushbot.planners.search import SearchPlanner
+    from brushbot.planners.tiling import plan_tiled
+
+    image = np.random.default_rng(0).random((64, 64, 3)).astype(np.float32)
+    mask = np.full((64, 64), MASK_FLOOR, np.float32)
+    mask[:20, :20] = 1.0  # white only in the top-left tile
+    planner = SearchPlanner(candidates=16, rounds=1)
+    st = plan_tiled(planner, image, Brush(), 3, 2, 2, whole_px=32, tile_px=32, mask=mask,
+                    skip_tiles_below=MASK_FLOOR + 0.05)
+    assert (st.whole, st.tiles, len(st.ctrl)) == (3, 1, 3 + 2)
+    st = plan_tiled(planner, image, Brush(), 3, 2, 2, whole_px=32, tile_px=32, mask=mask)
+    assert (st.tiles, len(st.ctrl)) == (4, 3 + 4 * 2)

@@ -67,6 +67,7 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *, rewa
     from brushbot.planners.masking import needs_mask, photo_mask
 
     start = time.perf_counter()
+    own_mask = mask is not None
     target = resize_to_width(image, opts.size)
     h, w = target.shape[:2]
     if mask is None and needs_mask(planner, reward):
@@ -76,8 +77,12 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *, rewa
     # (snapping a continuous plan afterwards measured 1.40x its MSE, planning in them 1.16x).
     palette = photo_paints(target, opts.colors, seed=opts.seed) if opts.colors > 0 else []
     paints = np.array([p.rgb for p in palette]) if palette else None
+    from brushbot.planners.masking import MASK_FLOOR
+
+    # A user's mask weights the effort: tiles wholly outside its white part get no finer pass.
+    skip = MASK_FLOOR + 0.05 if own_mask else None
     strokes = plan_tiled(planner, target, opts.brush, opts.strokes, opts.tile_strokes, opts.tiles,
-                         mask=mask, progress=progress, palette=paints)
+                         mask=mask, progress=progress, palette=paints, skip_tiles_below=skip)
     info = {"planner": planner.name, "seed": opts.seed, "brushbot": __version__, "px": [w, h],
             "strokes_whole": strokes.whole, "tiles": strokes.tiles,
             "strokes_per_tile": opts.tile_strokes if strokes.tiles else 0, **(meta or {})}

@@ -16,14 +16,17 @@ console = Console(highlight=False)
 
 
 def mask_command(
-    photo: Path = typer.Argument(..., help="The photo to mask."),
-    output: Path = typer.Option(..., "-o", "--output", help="PNG to write: the mask over the photo."),
-    mask: Path | None = typer.Option(None, "--mask", help="Show this user-painted mask (white = important) "
-                                     "instead of computing one."),
-    width: int = typer.Option(128, "--width", min=8, max=4096,
+    photo: Path = typer.Argument(..., metavar="PHOTO", help="The photo to mask."),
+    output: Path = typer.Option(..., "-o", "--output", metavar="FILE.png",
+                                help="PNG to write: the mask over the photo."),
+    mask: Path | None = typer.Option(None, "--mask", metavar="IMAGE",
+                                     help="Show this user-painted mask (white = important) instead of computing "
+                                          "one (`paint --mask` weights its black part 0.25, not 0)."),
+    width: int = typer.Option(128, "--width", min=8, max=4096, metavar="PX",
                               help="Canvas width in pixels the mask is made for (the painter's canvas)."),
-    raw: Path | None = typer.Option(None, "--raw", help="Also write the mask itself as a grey PNG at the "
-                                    "canvas size, reusable with --mask."),
+    raw: Path | None = typer.Option(None, "--raw", metavar="FILE.png",
+                                    help="Also write the mask itself as a grey PNG at the canvas size, reusable "
+                                         "with --mask."),
 ) -> None:
     """Write the content mask (VGG-16 layer 17, as in the paper) laid over the photo as a heat map."""
     from brushbot.perception.content_mask import content_mask, load_mask_image

@@ -44,7 +44,7 @@ def paint(
     reward: Reward = typer.Option(Reward.l2, "--reward", help="Search planner: the loss each stroke lowers most."),
     mask: Path = typer.Option(None, "--mask", metavar="IMAGE",
                               help="Your own content mask (white = important): more effort there, the rest "
-                                   "painted coarsely."),
+                                   "painted coarsely (the search planner then uses the cm- form of --reward)."),
     gif: bool = typer.Option(False, "--gif", metavar="", help="Also write painting.gif (the stroke sequence)."),
     svg: bool = typer.Option(False, "--svg", metavar="", help="Also write painting.svg (layers in paint order)."),
     seed: int = typer.Option(0, "--seed", metavar="N", help="Random seed (planner choices, palette)."),
@@ -103,6 +103,14 @@ def paint(
     own_mask = user_mask(mask, (max(1, round(size * h0 / w0)), size)) if mask is not None else None
     plan = make_planner(planner_name, reward=reward_name, policy=policy, seed=seed, samples=samples,
                         late_bundle=late_bundle, middle_bundle=middle_bundle, exact=exact)
+    if own_mask is not None:
+        from brushbot.planners.masking import needs_mask
+
+        if planner_name == "search" and not reward_name.startswith("cm-"):
+            reward_name = f"cm-{reward_name}"  # a mask weights the loss: the masked form of the same loss
+            plan = make_planner(planner_name, reward=reward_name, seed=seed)
+        elif planner_name == "policy" and not needs_mask(plan, None):
+            raise InputError(f"--mask needs a policy that reads a content mask (cm-l1, cm-l2); {policy} does not")
     tiles = tiles if tiles is not None else (5 if planner_name == "policy" else 1)
     opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
                         width_mm=width_mm, seed=seed)

@@ -24,10 +24,16 @@ def photo_mask(image: np.ndarray) -> np.ndarray:
     return content_mask(image, image.shape[:2], precision="auto", short_side=MASK_SHORT_SIDE)
 
 
+#: The weight of the user mask's black part: a mask weights the effort, it does not cut the
+#: canvas. With 0 a black/white mask left the black part as bare paper crossed by random strokes
+#: (astronaut, face-ellipse mask: MSE 0.254 with the policy planner, 0.328 with search cm-l2).
+MASK_FLOOR = 0.25
+
+
 def user_mask(path: Path | None, size: tuple[int, int]) -> np.ndarray | None:
-    """The user's own mask image (white = important) at ``size`` = (H, W), in [0, 1]."""
+    """The user's own mask image (white = important) at ``size`` = (H, W), in [MASK_FLOOR, 1]."""
     if path is None:
         return None
     from brushbot.perception.content_mask import load_mask_image
 
-    return load_mask_image(path, size)
+    return MASK_FLOOR + (1.0 - MASK_FLOOR) * load_mask_image(path, size)

@@ -79,6 +79,14 @@ class Strokes:
     """Tiles in the finer pass."""
 
 
+def _region(image: np.ndarray, tile: Tile) -> np.ndarray:
+    """The pixels of ``image`` (width = 1 canvas unit) under ``tile``."""
+    w = image.shape[1]
+    x0, y0 = int(tile.x * w), int(tile.y * w)
+    side = max(1, int(math.ceil(tile.side * w)))
+    return image[y0:y0 + side, x0:x0 + side]
+
+
 def _to_tensor(img: np.ndarray) -> torch.Tensor:
     return torch.from_numpy(np.ascontiguousarray(img.transpose(2, 0, 1))).float()
 
@@ -93,19 +101,24 @@ def plan_tiled(
     planner: Planner, image: np.ndarray, brush: Brush, whole_strokes: int, tile_strokes: int,
     tiles: int, *, whole_px: int = 128, tile_px: int = 128, overlap: float = 0.125,
     mask: np.ndarray | None = None, progress: Progress | None = None, palette: np.ndarray | None = None,
+    skip_tiles_below: float | None = None,
 ) -> Strokes:
     """Plan ``image`` (RGB float ``(H, W, 3)``) with a whole pass and a ``tiles``-wide grid.
 
     ``mask`` (an ``(H, W)`` content mask of the whole photo in [0, 1]) is resampled and cropped
     exactly like the photo for the whole pass and for every tile. ``palette`` ``(K, 3)``: the paints
-    every stroke must be planned with (handed to the planner).
+    every stroke must be planned with (handed to the planner). ``skip_tiles_below``: tiles where the
+    mask nowhere reaches this weight get no finer pass (outside a user's mask the paper is painted
+    by the whole pass only: coarsely).
     """
     h, w = image.shape[:2]
     aspect = h / w
     grid = tile_grid(tiles, aspect, overlap) if tiles > 1 and tile_strokes > 0 else []
-    total = whole_strokes + tile_strokes * len(grid)
     if mask is not None:
         mask = cv2.resize(mask.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+        if skip_tiles_below is not None:
+            grid = [t for t in grid if _region(mask, t).max(initial=0.0) >= skip_tiles_below]
+    total = whole_strokes + tile_strokes * len(grid)
 
     def tick(base: int, per: int) -> Progress:
         def f(i: int, n: int) -> None:
