@@ -230,7 +230,8 @@ def test_help_names_choices_defaults_and_puts_expert_options_apart():
     panels = re.findall(r"╭─ ([^─]+) ─", text)
     assert [p.strip() for p in panels] == ["Arguments", "Options", "Sizes and tiles", "Expert: policy planner"]
     expert = text.split("Expert: policy planner")[1]
-    assert all(opt in expert for opt in ("--samples", "--late-bundle", "--middle-bundle", "--exact"))
+    assert all(opt in expert for opt in ("--samples", "--late-bundle", "--middle-bundle"))
+    assert "--no-exact" not in text  # measured not faster
 
 
 def test_a_black_and_white_mask_weights_the_effort_and_does_not_cut_the_canvas(tmp_path):

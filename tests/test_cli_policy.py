@@ -32,21 +32,6 @@ def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
     assert pts[..., 1].min() >= 0 and pts[..., 1].max() <= h + 1e-6
 
 
-def test_no_exact_paints_without_the_exact_round(tmp_path):
-    """``--no-exact`` keeps the closed-form fine round: the first 50 strokes are the same
-    painting, the rest differ."""
-    plans = {}
-    for flag in ("--exact", "--no-exact"):
-        out = tmp_path / flag
-        r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "-n", "80",
-                                      "--tiles", "1", "--size", "128", "--png-width", "128", "-k", "0", flag])
-        assert r.exit_code == 0, r.output
-        plans[flag] = np.array([s["points"] for s in json.loads((out / "strokes.json").read_text())["strokes"]])
-    exact, closed = plans["--exact"], plans["--no-exact"]
-    assert len(exact) == len(closed)
-    assert np.allclose(exact[:50], closed[:50]) and not np.allclose(exact[50:], closed[50:])
-
-
 def test_middle_bundle_sets_the_middle_of_the_schedule(tmp_path):
     """``--middle-bundle 5`` keeps the trained bundles until the late ones: the same first 30
     strokes as the default, different ones from there; the search planner refuses it."""

@@ -63,17 +63,15 @@ def paint(
     png_width: int = typer.Option(1024, "--png-width", min=16, max=8192, metavar="PX", rich_help_panel=SIZES,
                                   help="Width of painting.png."),
     samples: int = typer.Option(1, "--samples", min=1, max=64, metavar="N", rich_help_panel=EXPERT,
-                                help="Paint each bundle of strokes N ways and keep the one closest to the photo "
-                                     "(N times the work)."),
+                                help="Paint each bundle of strokes N ways and keep the one closest to the photo: "
+                                     "N times the work, usually a little closer (4: 5 of 6 test photos, by "
+                                     "0.5-6 %)."),
     late_bundle: int = typer.Option(None, "--late-bundle", min=1, max=40, metavar="N", rich_help_panel=EXPERT,
                                     show_default="20; the policies were trained with 5",
                                     help="Strokes placed together per step from stroke 80 of its 200 on."),
     middle_bundle: int = typer.Option(None, "--middle-bundle", min=1, max=40, metavar="N", rich_help_panel=EXPERT,
                                       show_default="10",
                                       help="Strokes placed together per step from stroke 30 until the late bundles."),
-    exact: bool = typer.Option(True, "--exact/--no-exact", metavar="", rich_help_panel=EXPERT,
-                               help="From stroke 50 on, score each stroke's nearby variants exactly on the "
-                                    "canvas and keep the best."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png into ./<photo name>/."""
     from brushbot.cli.outputs import output_folder
@@ -102,7 +100,7 @@ def paint(
     h0, w0 = image.shape[:2]
     own_mask = user_mask(mask, (max(1, round(size * h0 / w0)), size)) if mask is not None else None
     plan = make_planner(planner_name, reward=reward_name, policy=policy, seed=seed, samples=samples,
-                        late_bundle=late_bundle, middle_bundle=middle_bundle, exact=exact)
+                        late_bundle=late_bundle, middle_bundle=middle_bundle)
     if own_mask is not None:
         from brushbot.planners.masking import needs_mask
 
