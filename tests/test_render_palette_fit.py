@@ -3,7 +3,7 @@ import numpy as np
 from brushbot.core.brush import Brush, Canvas
 from brushbot.core.painting import Painting, PaletteColor
 from brushbot.render.export import render_painting
-from brushbot.render.palette_fit import fit_paints, stroke_area
+from brushbot.render.palette_fit import refine_paints, stroke_area
 
 
 def painting(paints):
@@ -19,7 +19,7 @@ def test_refitted_paints_are_the_ones_that_painted_the_picture_and_unused_ones_g
     target = render_painting(painting(true), 96).astype(np.float32) / 255
     off = [(0.6, 0.4, 0.3), (0.3, 0.5, 0.4), (0.2, 0.3, 0.5), (1.0, 1.0, 0.0)]
     before = painting(off)
-    fitted = fit_paints(before, target)
+    fitted = refine_paints(before, target)
     assert len(fitted.palette) == 3  # the unused paint is not a paint of the painting
     got = {tuple(np.round(p.rgb, 2)) for p in fitted.palette}
     assert all(any(np.allclose(g, t, atol=0.02) for g in got) for t in true[:3])
@@ -28,3 +28,15 @@ def test_refitted_paints_are_the_ones_that_painted_the_picture_and_unused_ones_g
     area = np.bincount(before.color, weights=stroke_area(before))
     assert np.allclose(sorted(p.share for p in fitted.palette), sorted(area / area.sum()))
     assert np.array_equal(fitted.ctrl, before.ctrl)  # the strokes stay as planned
+
+
+def test_reassigning_gives_visible_strokes_the_paint_of_the_photo_under_them():
+    true = [(0.8, 0.3, 0.2), (0.2, 0.6, 0.3), (0.1, 0.2, 0.7)]
+    good = painting(true + [(1.0, 1.0, 0.0)])
+    target = render_painting(good, 256).astype(np.float32) / 255  # the map path (>= 256 px)
+    scrambled = np.random.default_rng(1).integers(0, 3, len(good))  # strokes in random paints
+    wrong = good.with_palette(good.palette, scrambled)
+    fixed = refine_paints(wrong, target, reassign=True)
+    mixes_only = refine_paints(wrong, target)
+    err = [float(((render_painting(p, 256) / 255 - target) ** 2).mean()) for p in (wrong, mixes_only, fixed)]
+    assert err[2] < 0.05 * err[0] and err[2] < 0.2 * err[1]

@@ -89,9 +89,11 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *, rewa
     painting = Painting.from_arrays(canvas, opts.brush, strokes.ctrl, strokes.rgb, widths=strokes.widths,
                                     meta=info)
     if palette and len(painting):
-        from brushbot.render.palette_fit import fit_paints
+        from brushbot.render.palette_fit import refine_paints
 
-        painting = fit_paints(painting.with_palette(palette, nearest(painting.rgb, palette)), target)
+        painting = painting.with_palette(palette, nearest(painting.rgb, palette))
+        mapped_after = not np.allclose(painting.rgb, strokes.rgb, atol=1e-6)  # not planned in the paints
+        painting = refine_paints(painting, target, reassign=mapped_after)
     return PaintResult(painting, target, time.perf_counter() - start)
 
 

@@ -101,6 +101,19 @@ def _draw(
     return canvas
 
 
+def draw_ids(painting: Painting, width_px: int) -> np.ndarray:
+    """``(H, W)`` int64: the index of the stroke that shows at each pixel (-1: bare paper), drawn
+    without anti-aliasing (ids must not blend)."""
+    h, w = painting.canvas.pixel_size(width_px)
+    code = np.arange(1, len(painting) + 1)
+    rgb = np.stack([code % 256, code // 256 % 256, code // 65536], -1) / 255.0
+    canvas = np.zeros((h, w, 3), np.uint8)
+    if len(painting):
+        _draw(canvas, painting.ctrl, rgb, painting.widths / 2, width_px, cv2.LINE_8)
+    c = canvas.astype(np.int64)
+    return c[..., 0] + 256 * c[..., 1] + 65536 * c[..., 2] - 1
+
+
 def blank_canvas(painting: Painting, width_px: int) -> np.ndarray:
     h, w = painting.canvas.pixel_size(width_px)
     bg = np.clip(np.asarray(painting.canvas.background) * 255 + 0.5, 0, 255).astype(np.uint8)

@@ -3,9 +3,13 @@
 With opaque paint the rendered picture is linear in the paint colours once the strokes are fixed:
 each pixel shows the paper times the part no stroke covers plus, for every paint ``k``, its colour
 times ``V_k`` — how much of the pixel the strokes in that paint cover where nothing later covers
-them. ``V`` is drawn exactly by the export raster (painting with one-hot "colours"), and the
-paints minimising the squared error are a ``K × K`` least-squares solve. Each stroke keeps its
-paint; only the mix of each paint is corrected.
+them. The paints minimising the squared error are then a ``K × K`` least-squares solve. Each
+stroke keeps its paint; only the mix of each paint is corrected. ``V`` comes from the export
+raster with one-hot "colours" on small canvases, where anti-aliased edges are a large part of the
+picture, and from a map of which stroke shows at each pixel on large ones (one drawing instead
+of four; measured on the example's default 512-px paint: MSE 0.005409 against 0.005382, 0.4 s
+against 2.7 s; at 128 px the map made the fit worse than none, 1.166x against 1.156x the
+continuous plan, the anti-aliased fit 1.144x).
 """
 
 from __future__ import annotations
@@ -14,7 +18,10 @@ import numpy as np
 
 from brushbot.core.painting import Painting, PaletteColor
 from brushbot.core.palette import to_lab
-from brushbot.render.export import draw_strokes
+from brushbot.render.export import draw_ids, draw_strokes
+
+#: From this working width on, visibility is read from the map of which stroke shows where.
+MAP_FROM_PX = 256
 
 
 def visibility(painting: Painting, width_px: int) -> np.ndarray:
@@ -37,20 +44,34 @@ def stroke_area(painting: Painting) -> np.ndarray:
     return painting.widths * (painting.lengths() + painting.widths)
 
 
-def fit_paints(painting: Painting, target: np.ndarray) -> Painting:
-    """The painting with each paint's colour refitted to ``target`` (RGB float, the working
-    photo), unused paints dropped and shares = the part of the paint laid that each one is."""
+def refine_paints(painting: Painting, target: np.ndarray, reassign: bool = False) -> Painting:
+    """The painting with each paint's mix refitted to ``target`` (RGB float, the working photo),
+    unused paints dropped and shares = the part of the paint laid that each one is.
+
+    ``reassign`` first gives each stroke the paint nearest the photo where the stroke stays
+    visible — for a plan whose colours were mapped to the paints after planning (the policy
+    planner), whose strokes' colours were fitted partly to pixels later strokes cover. Measured
+    on the example's default paint: MSE 0.00607 → 0.00544 (0.00541 with the refit). Strokes
+    covered entirely keep their paint.
+    """
     if not painting.palette or not len(painting):
         return painting
     h, w = target.shape[:2]
-    v = visibility(painting, w)
-    paper = 1.0 - v.sum(1, keepdims=True)
-    bg = np.asarray(painting.canvas.background, dtype=np.float64)
-    y = target.reshape(-1, 3).astype(np.float64) - paper * bg
+    y = target.reshape(-1, 3).astype(np.float64)
+    owner = draw_ids(painting, w).reshape(-1) if reassign or w >= MAP_FROM_PX else None
+    if reassign:
+        painting = _reassign(painting, owner, y)
     old = np.array([p.rgb for p in painting.palette])
+    if owner is not None and w >= MAP_FROM_PX:
+        v = np.zeros((len(y), len(old)))
+        shown = owner >= 0
+        v[np.flatnonzero(shown), painting.color[owner[shown]]] = 1.0
+    else:
+        v = visibility(painting, w)
+    paper = 1.0 - v.sum(1, keepdims=True)
+    y = y - paper * np.asarray(painting.canvas.background, dtype=np.float64)
     used = np.bincount(painting.color, minlength=len(old)) > 0
-    seen = v.sum(0) > 1e-6  # a paint entirely painted over has no say in the picture
-    fit = used & seen
+    fit = used & (v.sum(0) > 1e-6)  # a paint entirely painted over has no say in the picture
     colours = old.copy()
     if fit.any():
         vf = v[:, fit]
@@ -66,3 +87,16 @@ def fit_paints(painting: Painting, target: np.ndarray) -> Painting:
     palette = [PaletteColor(tuple(float(c) for c in colours[i]), float(s), tuple(float(c) for c in lab[j]))
                for j, (i, s) in enumerate(zip(keep, share, strict=True))]
     return painting.with_palette(palette, remap[painting.color])
+
+
+def _reassign(painting: Painting, owner: np.ndarray, y: np.ndarray) -> Painting:
+    shown = owner >= 0
+    ids, yy = owner[shown], y[shown]
+    counts = np.bincount(ids, minlength=len(painting))
+    sums = np.stack([np.bincount(ids, weights=yy[:, c], minlength=len(painting)) for c in range(3)], -1)
+    seen = counts > 0
+    paints = np.array([p.rgb for p in painting.palette])
+    color = painting.color.copy()
+    mean = sums[seen] / counts[seen, None]
+    color[seen] = ((mean[:, None, :] - paints[None]) ** 2).sum(-1).argmin(1)
+    return painting.with_palette(painting.palette, color)
