@@ -1,8 +1,8 @@
 """The paint job: photo → strokes plan, independent of any user interface.
 
-Loads and sizes the photo, runs a planner over the whole canvas and its tiles, snaps every stroke
-to a k-colour palette (what a person can actually mix), and returns a :class:`Painting` with the
-provenance the strokes.json format records.
+Sizes the photo, chooses the k paints from it (what a person can actually mix), runs a planner
+over the whole canvas and its tiles with those paints, refits each paint's mix to the finished
+plan, and returns a :class:`Painting` with the provenance the strokes.json format records.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from brushbot import __version__
 from brushbot.core.brush import Brush, Canvas
 from brushbot.core.image_io import Photo, resize_to_width
 from brushbot.core.painting import Painting
-from brushbot.core.palette import nearest, palette_for_strokes
+from brushbot.core.palette import nearest, photo_paints
 from brushbot.planners.base import Planner, Progress
 from brushbot.planners.tiling import plan_tiled
 
@@ -57,22 +57,31 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
     from brushbot.planners.masking import photo_mask
 
     start = time.perf_counter()
+    own_mask = mask is not None
     target = resize_to_width(image, opts.size)
     h, w = target.shape[:2]
     if mask is None and planner.uses_mask:
         mask = photo_mask(target)
     canvas = Canvas(width_mm=opts.width_mm, aspect=h / w)
+    # The paints come first: a planner that can use them plans every stroke in one of them
+    # (snapping a continuous plan afterwards measured 1.40x its MSE, planning in them 1.16x).
+    palette = photo_paints(target, opts.colors, seed=opts.seed) if opts.colors > 0 else []
+    paints = np.array([p.rgb for p in palette]) if palette else None
+    # A user's mask weights the effort: tiles wholly outside its white part get no finer pass.
+    skip = 0.05 if own_mask else None
     strokes = plan_tiled(planner, target, opts.brush, opts.strokes, opts.tile_strokes, opts.tiles,
-                         mask=mask, progress=progress)
+                         mask=mask, progress=progress, palette=paints, skip_tiles_below=skip)
     info = {"planner": planner.name, "seed": opts.seed, "brushbot": __version__, "px": [w, h],
-            "strokes_whole": opts.strokes, "tiles": opts.tiles, "strokes_per_tile": opts.tile_strokes,
-            **(meta or {})}
+            "strokes_whole": strokes.whole, "tiles": strokes.tiles,
+            "strokes_per_tile": opts.tile_strokes if strokes.tiles else 0, **(meta or {})}
     painting = Painting.from_arrays(canvas, opts.brush, strokes.ctrl, strokes.rgb, widths=strokes.widths,
                                     meta=info)
-    if opts.colors > 0 and len(painting):
-        area = painting.widths * (painting.lengths() + painting.widths)  # a stroke's painted area
-        palette = palette_for_strokes(painting.rgb, area, opts.colors, seed=opts.seed)
+    if palette and len(painting):
+        from brushbot.render.palette_fit import refine_paints
+
         painting = painting.with_palette(palette, nearest(painting.rgb, palette))
+        mapped_after = not np.allclose(painting.rgb, strokes.rgb, atol=1e-6)  # not planned in the paints
+        painting = refine_paints(painting, target, reassign=mapped_after)
     return PaintResult(painting, target, time.perf_counter() - start)
 
 

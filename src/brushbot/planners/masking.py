@@ -16,7 +16,9 @@ def photo_mask(image: np.ndarray) -> np.ndarray:
 
 
 def user_mask(path: Path | None, size: tuple[int, int]) -> np.ndarray | None:
-    """The user's own mask image (white = important) at ``size`` = (H, W), in [0, 1]."""
+    """The user's own mask image (white = important) at ``size`` = (H, W), in [0, 1]. Planners
+    weight by it as by the content mask: at least ``objectives.losses.MASK_FLOOR`` everywhere, so
+    its black part is painted coarsely, not left bare."""
     if path is None:
         return None
     from brushbot.perception.content_mask import load_mask_image

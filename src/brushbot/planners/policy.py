@@ -54,8 +54,9 @@ class PolicyPlanner:
 
     def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
              masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
-             progress: Progress | None = None) -> Plan:
+             progress: Progress | None = None, palette: torch.Tensor | None = None) -> Plan:
         """Paint with the policy's own brush and schedule (``brush`` is the one it was trained
-        with: the paper's)."""
+        with: the paper's). ``palette`` is not used in the loop (the rollout fits each stroke's
+        colour itself): the caller gives the strokes their paints afterwards."""
         return plan_bundles(self.policy.actor, self.policy.spec, self.reward, self.settings, targets, strokes,
                             masks=masks, canvas=canvas, progress=progress)
