@@ -223,13 +223,14 @@ def test_help_names_choices_defaults_and_puts_expert_options_apart():
     r = runner.invoke(get_app(), ["paint", "--help"], env={"COLUMNS": "200", "TERM": "dumb"})
     assert r.exit_code == 0
     text = "\n".join(line for line in r.output.splitlines() if "--help" not in line)  # typer's own
-    assert "policy|search" in text and "l2|l1|cm-l2|cm-l1" in text
+    assert "greedy|policy|search" in text and "l2|l1|cm-l2|cm-l1" in text
     assert all(name in text for name in BUNDLED)
     assert "<bool>" not in text and "<int" not in text and "<str>" not in text.split("Options")[1]
-    assert "5 for policy" in text and "./<photo name>/" in text and "[default: 200]" in text
+    assert "5 for greedy and policy" in text and "./<photo name>/" in text and "[default: 200]" in text
     panels = re.findall(r"╭─ ([^─]+) ─", text)
-    assert [p.strip() for p in panels] == ["Arguments", "Options", "Sizes and tiles", "Expert: policy planner"]
-    expert = text.split("Expert: policy planner")[1]
+    assert [p.strip() for p in panels] == ["Arguments", "Options", "Sizes and tiles",
+                                           "Expert: greedy and policy planners"]
+    expert = text.split("Expert: greedy and policy planners")[1]
     assert all(opt in expert for opt in ("--samples", "--late-bundle", "--middle-bundle"))
     assert "--no-exact" not in text  # measured not faster
 
@@ -261,16 +262,15 @@ def test_tiles_wholly_outside_a_users_mask_get_no_finer_pass():
     import numpy as np
 
     from brushbot.core.brush import Brush
-    from brushbot.planners.masking import MASK_FLOOR
     from brushbot.planners.search import SearchPlanner
     from brushbot.planners.tiling import plan_tiled
 
     image = np.random.default_rng(0).random((64, 64, 3)).astype(np.float32)
-    mask = np.full((64, 64), MASK_FLOOR, np.float32)
+    mask = np.zeros((64, 64), np.float32)
     mask[:20, :20] = 1.0  # white only in the top-left tile
     planner = SearchPlanner(candidates=16, rounds=1)
     st = plan_tiled(planner, image, Brush(), 3, 2, 2, whole_px=32, tile_px=32, mask=mask,
-                    skip_tiles_below=MASK_FLOOR + 0.05)
+                    skip_tiles_below=0.05)
     assert (st.whole, st.tiles, len(st.ctrl)) == (3, 1, 3 + 2)
     st = plan_tiled(planner, image, Brush(), 3, 2, 2, whole_px=32, tile_px=32, mask=mask)
     assert (st.tiles, len(st.ctrl)) == (4, 3 + 4 * 2)

@@ -19,8 +19,7 @@ from brushbot.render.raster import blank
 
 @dataclass(frozen=True)
 class BundleSettings:
-    """How a bundle planner paints (``brushbot paint``'s --samples, --late-bundle, --middle-bundle,
-    --exact/--no-exact)."""
+    """How a bundle planner paints (``brushbot paint``'s --samples, --late-bundle, --middle-bundle)."""
 
     samples: int = 1
     """Paint each bundle this many ways (the choice is randomised) and keep the one that lowers
