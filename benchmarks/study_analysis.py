@@ -1,9 +1,9 @@
 """The content-mask study's pre-registered analysis (docs/RESULTS.md, "Content-mask study").
 
 Primary: strokes to the first MTCNN detection (p > 0.5, checked every 5 strokes; none within 200
-counts as 205), each map against ``none`` by a paired two-sided Wilcoxon signed-rank test, medians
-with bootstrap 95 % intervals; detection by 20 / 30 / 50 strokes against ``none`` by an exact
-McNemar test. Secondary: MSE at 200 strokes, MSE inside the target's face box at 30 and 200, Haar.
+counts as 205), each map against ``l2`` (and ``none``) by a paired two-sided Wilcoxon signed-rank
+test, medians with bootstrap 95 % intervals; detection by 20 / 30 / 50 strokes against ``l2`` by an
+exact McNemar test. Secondary: MSE at 200 strokes, MSE inside the target's face box at 30 and 200, Haar.
 """
 
 from __future__ import annotations
@@ -41,24 +41,29 @@ def analyse(path: Path, plot: Path | None = None) -> str:
     first = {m: first_detection(r[f"{m}.found"], steps) for m in maps}
     n = len(first[maps[0]])
     lines = [f"n = {n} paintings ({int(r['target_face'].sum())} targets with an MTCNN face)", "",
-             "| map | median strokes to 1st detection [95 % CI] | vs none | Wilcoxon p | "
-             + " | ".join(f"detected by {k} (McNemar p)" for k in AT) + " |",
+             "| map | median strokes to 1st detection [95 % CI] | vs l2 (Wilcoxon p) | vs none (Wilcoxon p) | "
+             + " | ".join(f"detected by {k} (McNemar p vs l2)" for k in AT) + " |",
              "|---|---|---|---|" + "---|" * len(AT)]
-    base = first.get("none")
+
+    def versus(f: np.ndarray, ref: str, m: str) -> str:
+        if ref not in first or m == ref:
+            return "—"
+        base = first[ref]
+        change = (np.median(f) - np.median(base)) / np.median(base)
+        p = stats.wilcoxon(f, base).pvalue if np.any(f != base) else 1.0
+        return f"{change:+.0%} ({p:.2g})"
+
+    ref = first.get("l2", first.get("none"))
     for m in maps:
         f = first[m]
         lo, hi = boot_ci(f)
-        cmp, p = "—", "—"
-        if base is not None and m != "none":
-            change = (np.median(f) - np.median(base)) / np.median(base)
-            cmp = f"{change:+.0%}"
-            p = f"{stats.wilcoxon(f, base).pvalue:.2g}" if np.any(f != base) else "1"
         cells = []
         for k in AT:
             d = f <= k
-            q = f" ({mcnemar(base <= k, d):.2g})" if base is not None and m != "none" else ""
+            q = f" ({mcnemar(ref <= k, d):.2g})" if m != "l2" and "l2" in first else ""
             cells.append(f"{d.mean():.1%}{q}")
-        lines.append(f"| {m} | {np.median(f):.0f} [{lo:.0f}, {hi:.0f}] | {cmp} | {p} | " + " | ".join(cells) + " |")
+        lines.append(f"| {m} | {np.median(f):.0f} [{lo:.0f}, {hi:.0f}] | {versus(f, 'l2', m)} | "
+                     f"{versus(f, 'none', m)} | " + " | ".join(cells) + " |")
     lines += ["", "| map | MSE@200 [95 % CI] | face-box MSE@30 | face-box MSE@200 | Haar at 30 / 50 / 200 |",
               "|---|---|---|---|---|"]
     i30, i200 = list(steps).index(30), list(steps).index(200)

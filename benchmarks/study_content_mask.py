@@ -7,7 +7,7 @@
 Weight maps (128², per target): ``none`` (all ones: the planner's plain loss), ``imagenet`` (the
 bundled mask), ``hed`` (HED's edge-tuned VGG-16, zero-padded, from ``--hed``), ``oracle`` (MTCNN's
 box and landmarks of the target), ``placebo`` (the ImageNet mask of another image of the set);
-for the search planner ``l2`` is its plain l2 loss.
+``l2`` is the planner with its plain l2 loss.
 Each painting is replayed every 5 strokes to 200 and scored: MTCNN face probability, Haar at
 30/50/200, MSE, MSE inside the target's face box. ``analyse`` prints the pre-registered tables.
 """
@@ -78,7 +78,8 @@ def make_planner(name: str, weights: str):  # noqa: ANN201 - any Planner
     from brushbot.planners.registry import make_planner as build
 
     if name == "default":
-        return build("greedy", reward="cm-l1"), "cm-l1"
+        reward = "l2" if weights == "l2" else "cm-l1"
+        return build("greedy", reward=reward), reward
     if name == "search":
         reward = "l2" if weights == "l2" else "cm-l1"
         return build("search", reward=reward), reward

@@ -185,18 +185,18 @@ def test_a_neutral_head_returns_the_exact_rounds_strokes_as_it_would_compute_the
 
 def test_the_exact_round_scores_by_the_loss_the_reward_names(monkeypatch):
     """Which per-pixel loss the exact round ranks strokes by comes from one table keyed by the
-    reward: today cm-l1 is scored by mask-weighted L2; naming cm-l1 there paints other strokes."""
+    reward: cm-l1 by its own (clipped L1 × mask); scoring it by weighted L2 paints other strokes."""
     from brushbot.agent.actor import Actor
     from brushbot.agent.observation import EnvSpec
     from brushbot.agent.rollout import rollout
     from brushbot.objectives import losses
 
-    assert losses.scoring_loss("cm-l1") == "cm-l2" and losses.scoring_loss("l2") == "l2"
+    assert losses.scoring_loss("cm-l1") == "cm-l1" and losses.scoring_loss("l2") == "l2"
     torch.manual_seed(4)
     spec = EnvSpec(use_mask=True, max_steps=3)
     actor = Actor(in_ch=spec.actor_channels, placement="refined")
     y, mask = torch.rand(1, 3, 128, 128), torch.rand(1, 1, 128, 128)
-    l2, _, _ = rollout(actor, y, spec, reward="cm-l1", masks=mask, exact_from=0)
-    monkeypatch.setitem(losses.SCORING_LOSS, "cm-l1", "cm-l1")
     l1, _, _ = rollout(actor, y, spec, reward="cm-l1", masks=mask, exact_from=0)
+    monkeypatch.setitem(losses.SCORING_LOSS, "cm-l1", "cm-l2")
+    l2, _, _ = rollout(actor, y, spec, reward="cm-l1", masks=mask, exact_from=0)
     assert not torch.equal(l1, l2)

@@ -63,16 +63,13 @@ def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None, middle: i
     return sizes
 
 
-#: From this fraction of the trained horizon on (50 strokes for the bundled policies) a painting's
-#: fine round scores its best-rated variants exactly (``agent/exact.py``); before it the strokes
-#: are long and few, and the closed form judges them well enough for the painting at 200 strokes.
-#: Scoring from the first stroke (about the same time, since the chosen strokes are
-#: painted from the coverage the round measured) paints the early strokes closer but ends a
-#: little worse — MSE at 30 / 50 / 100 / 200 strokes, cm-l1, 64 faces/val: 0.0934 / 0.0371 /
-#: 0.00659 / 0.00260 from stroke 50, 0.0891 / 0.0342 / 0.00631 / 0.00262 from stroke 0; 200
-#: faces at 200 strokes 0.00250 / 0.00252; the policy-against-search benchmark's 32 faces
-#: 1.23 × / 1.25 × the search's — and the bar is at 200 strokes.
-EXACT_FROM = 0.25
+#: From this fraction of the trained horizon on a painting's fine round scores its best-rated
+#: variants exactly, by the reward's own loss (``agent/exact.py``, ``objectives.SCORING_LOSS``).
+#: From the first stroke: the early strokes, where a subject becomes recognisable, are the ones
+#: the closed form judges worst. Measured on 60 faces/train, greedy cm-l1, ImageNet mask: first
+#: face detection median 75 strokes (21.7 % by 50) against 80 (16.7 %) from stroke 50, MSE@200
+#: 0.00230 against 0.00227; 200 strokes at 128² 0.153 s against 0.124 s (one thread, busy machine).
+EXACT_FROM = 0.0
 
 
 def exact_start(spec: EnvSpec) -> int:

@@ -37,11 +37,11 @@ def uses_mask(name: str) -> bool:
 
 
 #: The per-pixel loss the greedy planner's exact round ranks candidate strokes by, per reward
-#: (``agent/exact.py``; a cm- loss weights it by the content mask). Today every reward is
-#: scored by (mask-weighted) L2, which the closed-form proposals optimise too; the exact scorer
-#: takes any pixel loss (L2 from a few sums per stroke, others pixel by pixel), so scoring cm-l1
-#: by its own loss is the one-line change ``"cm-l1": "cm-l1"``.
-SCORING_LOSS = {"l2": "l2", "l1": "l2", "cm-l2": "cm-l2", "cm-l1": "cm-l2", "gan": "l2"}
+#: (``agent/exact.py``; a cm- loss weights it by the content mask): each pixel reward by its own
+#: loss (L2 from a few sums per stroke, the clipped L1 pixel by pixel), so cm-l1 optimises what its
+#: name says; the closed-form proposals it ranks are screened by (weighted) L2. gan has no pixel
+#: loss: plain L2.
+SCORING_LOSS = {"l2": "l2", "l1": "l1", "cm-l2": "cm-l2", "cm-l1": "cm-l1", "gan": "l2"}
 
 
 #: The least weight a content-masked loss gives a pixel when painting: the paper's min–max mask is 0
