@@ -33,7 +33,7 @@ def test_mask_command_writes_overlay_and_reusable_raw_mask(tmp_path: Path) -> No
                                  "--raw", str(raw), "--width", "64"])
     assert res.exit_code == 0, res.output
     view = np.asarray(Image.open(out))
-    assert view.shape == (300, 256, 3)  # the photo's size
+    assert view.shape[0] == 300 and view.shape[1] > 2 * 256  # photo | heat map | legend, at the photo's size
     grey = np.asarray(Image.open(raw))
     assert grey.shape == (75, 64) and grey.min() == 0 and grey.max() == 255
     # Feeding the raw mask back shows the same mask.
@@ -43,6 +43,13 @@ def test_mask_command_writes_overlay_and_reusable_raw_mask(tmp_path: Path) -> No
     assert res.exit_code == 0, res.output
     diff = np.abs(np.asarray(Image.open(again)).astype(int) - view.astype(int))
     assert diff.mean() < 2.0
+
+
+def test_mask_command_writes_into_a_folder_named_after_the_photo(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    res = CliRunner().invoke(_app(), ["mask", str(EXAMPLES / "grace_hopper.jpg"), "--width", "32"])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "grace_hopper" / "mask.png").is_file()
 
 
 def test_overlay_shows_the_mask() -> None:

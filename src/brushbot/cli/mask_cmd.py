@@ -17,8 +17,8 @@ console = Console(highlight=False)
 
 def mask_command(
     photo: Path = typer.Argument(..., metavar="PHOTO", help="The photo to mask."),
-    output: Path = typer.Option(..., "-o", "--output", metavar="FILE.png",
-                                help="PNG to write: the mask over the photo."),
+    output: Path = typer.Option(None, "-o", "--output", metavar="FILE.png", show_default="./<photo name>/mask.png",
+                                help="PNG to write: the photo, the mask over it as a heat map, and a legend."),
     mask: Path | None = typer.Option(None, "--mask", metavar="IMAGE",
                                      help="Show this user-painted mask (white = important) instead of computing "
                                           "one (`paint --mask` weights its black part 0.25, not 0)."),
@@ -28,14 +28,19 @@ def mask_command(
                                     help="Also write the mask itself as a grey PNG at the canvas size, reusable "
                                          "with --mask."),
 ) -> None:
-    """Write the content mask (VGG-16 layer 17, as in the paper) laid over the photo as a heat map."""
+    """Show the content mask (ImageNet VGG-16 layer 17, as in the paper): the photo beside the mask
+    laid over it as a heat map, with its legend (1 = weighted most)."""
+    from brushbot.cli.outputs import output_folder
     from brushbot.perception.content_mask import content_mask, load_mask_image
-    from brushbot.perception.mask_view import mask_size, mask_to_uint8, overlay
+    from brushbot.perception.mask_view import mask_sheet, mask_size, mask_to_uint8
 
+    if output is None:
+        output = output_folder(None, photo.stem) / "mask.png"
     image = load_image(photo)
     size = mask_size(image.shape[:2], width)
     m = load_mask_image(mask, size) if mask is not None else content_mask(image, size)
-    save_png(output, overlay(image, m))
+    output.parent.mkdir(parents=True, exist_ok=True)
+    save_png(output, mask_sheet(image, m))
     console.print(f"wrote {output} ({'your mask' if mask else 'content mask'} over {photo.name}, "
                   f"canvas {size[1]}×{size[0]} px; mean weight {float(np.mean(m)):.2f}, "
                   f"{float(np.mean(m > 0.5)):.0%} of the canvas above 0.5)")
