@@ -48,3 +48,53 @@ def test_pattern_strokes_respect_the_length_limit() -> None:
     pat = pattern_strokes(calib.Paper())
     lengths = np.linalg.norm(pat[:, 2] - pat[:, 0], axis=1)
     assert len(pat) >= 6 and lengths.max() <= 100.0
+
+
+def _tip(link: object, cal: calib.Calibration) -> np.ndarray:
+    return kinematics.forward(cal, np.asarray(link.status().angles))  # type: ignore[attr-defined]
+
+
+def test_calibrate_at_human_pace_then_parks(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A minute without a key (on the simulated board's clock), then a key: the arm still moves."""
+    protocol_sim.register("slow", World())
+    link = connect("sim://slow")
+    cal = calib.Calibration()
+    c = Calibrator(cal, link)
+    before = _tip(link, cal)
+    protocol_sim.entry("slow")["fw"].skew += 60.0  # the board idles for 60 s
+    link.ser.read(0)  # the board's main loop runs (its watchdog would fire here)
+    assert c.key("w").startswith("tip at"), "the arm refused a key after a minute's thought"
+    after = _tip(link, cal)
+    assert np.linalg.norm(after - before - [5.0, 0.0, 0.0]) < 0.5
+    c.key("f")
+    assert c.finish() == "parked"
+    assert np.linalg.norm(_tip(link, cal) - np.asarray(cal.park)) < 0.5
+    assert protocol_sim.entry("slow")["fw"].wd_ms == 5000  # the watchdog is back for painting
+    link.ser.close()
+    protocol_sim.forget("slow")
+
+
+def test_calibrate_cli_ctrl_c_parks_and_exits_130(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from typer.testing import CliRunner
+
+    from brushbot.cli import robot_cmd
+
+    monkeypatch.setenv("BRUSHBOT_CONFIG_DIR", str(tmp_path))
+    protocol_sim.register("cc", World(), reset_on_open=False)
+    keys = iter("ffff")
+
+    def key() -> str:
+        k = next(keys, None)
+        if k is None:
+            raise KeyboardInterrupt
+        return k
+
+    monkeypatch.setattr(robot_cmd, "_read_key", key)
+    r = CliRunner().invoke(robot_cmd.robot_app, ["calibrate", "--port", "sim://cc"])
+    assert r.exit_code == 130, r.output
+    assert "parked" in r.output and "not saved" in r.output
+    assert not calib.default_path().exists()
+    link = connect("sim://cc")
+    assert np.linalg.norm(_tip(link, calib.Calibration()) - np.asarray(calib.Calibration().park)) < 0.5
+    link.ser.close()
+    protocol_sim.forget("cc")

@@ -23,6 +23,7 @@ robot_app = typer.Typer(help="Paint with a TinkerKit Braccio robot arm (or the s
                         no_args_is_help=True)
 console = Console(highlight=False)
 RESUME_HINT = "resume with: brushbot robot resume"
+EXIT_INTERRUPTED = 130
 
 
 def register(app: typer.Typer) -> None:
@@ -108,13 +109,22 @@ class ConsoleUI:
         self.job, self.bar, self.task = job, progress, task
         self.fill = getattr(link_serial, "fill_pot", None)  # the simulator's "human" fills pots
         self.interrupted = False
+        self.at_prompt = False  # Ctrl-C at a prompt stops at once (the arm is parked there)
+
+    def _prompt(self, text: str, default: str) -> str:
+        self.at_prompt = True
+        try:
+            return str(typer.prompt(text, default=default, show_default=bool(default), prompt_suffix=" "))
+        except typer.Abort:  # click turns Ctrl-C / end of input into Abort
+            raise KeyboardInterrupt from None
+        finally:
+            self.at_prompt = False
 
     def ask_mix(self, color: int, hex_color: str, share: float, pot: int) -> None:
         self.bar.stop()
         console.print(f"\n{_swatch(hex_color)}  colour {color + 1}: [bold]{hex_color}[/] "
                       f"({share:.0%} of the painting)")
-        typer.prompt(f"Mix this paint and put it in pot {pot + 1}, then press Enter",
-                     default="", show_default=False, prompt_suffix=" ")
+        self._prompt(f"Mix this paint and put it in pot {pot + 1}, then press Enter", "")
         if self.fill is not None:
             self.fill(pot, hex_color)
         self.bar.start()
@@ -132,8 +142,8 @@ class ConsoleUI:
         console.print("\n[bold]paused[/] (brush up)")
         choice = ""
         while choice not in ("c", "r", "s", "p"):
-            choice = typer.prompt("[c]ontinue, [r]e-dip, [s]kip next stroke, [p]ark and quit",
-                                  default="c").strip().lower()[:1]
+            choice = self._prompt("[c]ontinue, [r]e-dip, [s]kip next stroke, [p]ark and quit",
+                                  "c").strip().lower()[:1]
         self.bar.start()
         return {"c": "continue", "r": "redip", "s": "skip", "p": "park"}[choice]
 
@@ -150,7 +160,7 @@ def _execute(job: Job, port: str, resume: bool) -> None:
     ui = ConsoleUI(job, link.ser, progress, task)
 
     def on_sigint(signum: int, frame: FrameType | None) -> None:
-        if ui.interrupted:  # second Ctrl-C: stop now (the journal is saved on the way out)
+        if ui.interrupted or ui.at_prompt:  # stop now (the runner saves the journal, paused)
             raise KeyboardInterrupt
         ui.interrupted = True
 
@@ -167,9 +177,13 @@ def _execute(job: Job, port: str, resume: bool) -> None:
         raise DeviceError(f"{exc}; progress saved ({runner._strokes_done()} of {job.est.strokes} "
                           f"strokes) — fix it, then {RESUME_HINT}") from None
     except KeyboardInterrupt:
-        job.journal.state = "paused"
-        job.journal.save()
-        raise DeviceError(f"stopped by Ctrl-C; progress saved — {RESUME_HINT}") from None
+        if job.journal.state != "paused":  # interrupted before the runner took over
+            job.journal.state = "paused"
+            job.journal.save()
+        console.print(f"\nstopped by Ctrl-C; progress saved ({runner._strokes_done()} of "
+                      f"{job.est.strokes} strokes)")
+        console.print(RESUME_HINT, soft_wrap=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
     finally:
         if old is not None:
             signal.signal(signal.SIGINT, old)
@@ -225,23 +239,31 @@ def resume_cmd(
 
 
 # --- calibrate ---------------------------------------------------------------------------------
+def _read_key() -> str:
+    """One key press (a line's first character when stdin is not a terminal)."""
+    return typer.getchar() if sys.stdin.isatty() else (sys.stdin.read(1) or "Q")
+
+
 @robot_app.command("calibrate")
 def calibrate_cmd(
     port: str = typer.Option(..., "--port", help="Serial port or URL of the arm."),
     calibration: Path | None = typer.Option(None, "--calibration", help="File to update (default: saved)."),
 ) -> None:
-    """Jog the brush with keys and mark paper corners, pots, water, towel and park position."""
+    """Jog the brush with keys and mark paper corners, pots, water, towel and park position.
+
+    Ctrl-C parks the arm and quits without saving (exit 130)."""
     from brushbot.robot.calibrate import HELP, Calibrator, pattern_strokes
 
     cal = calib.load(calibration)
     link = connect(port)
+    c: Calibrator | None = None
+    interrupted = False
     try:
         c = Calibrator(cal, link)
         console.print(HELP)
         console.print(c.where())
         while not c.done:
-            key = typer.getchar() if sys.stdin.isatty() else (sys.stdin.read(1) or "Q")
-            console.print(c.key(key))
+            console.print(c.key(_read_key()))
             if c.pattern:
                 c.pattern = False
                 try:
@@ -249,9 +271,18 @@ def calibrate_cmd(
                 except UnreachableError as exc:  # keep the marks made so far
                     console.print(f"[red]{exc}[/]")
                 c.goto(c.tip)
+    except KeyboardInterrupt:
+        interrupted = True
     finally:
-        link.ser.close()
-    if c.save:
+        try:
+            if c is not None:
+                console.print(c.finish())
+        finally:
+            link.ser.close()
+    if interrupted:
+        console.print("stopped by Ctrl-C: calibration not saved")
+        raise typer.Exit(EXIT_INTERRUPTED)
+    if c is not None and c.save:
         console.print(f"saved {calib.save(c.cal, calibration)}")
 
 

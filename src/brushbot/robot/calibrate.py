@@ -3,6 +3,10 @@
 The brush tip is jogged in the robot frame; each mark key stores the current tip position as a
 paper corner, pot, water jar, towel or park position. Keeping this free of any terminal makes it
 testable: a test feeds keys and checks the saved calibration.
+
+A human takes seconds to minutes between keys, so the firmware's watchdog (which lifts the brush
+and holds the arm when the host goes quiet) is switched off while calibrating and restored by
+:meth:`Calibrator.finish`, which also parks the arm: calibration never leaves the brush in a pot.
 """
 
 from __future__ import annotations
@@ -13,13 +17,17 @@ import numpy as np
 
 from brushbot.robot import kinematics
 from brushbot.robot.calibration import Calibration, Paper
+from brushbot.robot.errors import DeviceError
 from brushbot.robot.link import Link
+from brushbot.robot.protocol import ERR_HELD
 
 JOG = {"w": (1, 0, 0), "s": (-1, 0, 0), "a": (0, 1, 0), "d": (0, -1, 0), "r": (0, 0, 1), "f": (0, 0, -1)}
 STEPS_MM = (0.1, 0.5, 1.0, 5.0, 20.0)
 HELP = ("w/s ±x  a/d ±y  r/f up/down  [ ] step size  |  mark: t top-left  y top-right  b bottom-left  "
         "1–9 pot  W water  T towel  P park  |  x test pattern  q save+quit  Q quit")
 SPEED = 20.0
+#: The firmware's own watchdog time, restored when calibration ends.
+DEFAULT_WATCHDOG_MS = 5000
 
 
 class Calibrator:
@@ -30,7 +38,15 @@ class Calibrator:
         self.done = False
         self.save = False
         self.pattern = False  # set when the user asked for a test pattern (the CLI runs it)
+        self._human_pace()
         self.goto(self.tip)
+
+    def _human_pace(self) -> None:
+        """Watchdog off (keys come at human pace) and any hold it already caused cleared."""
+        for op, args in (("W", (0,)), ("R", ())):
+            r = self.link.command(op, *args)
+            if not r.ok:
+                raise DeviceError(f"the arm refused {op}: {r.text}")
 
     @property
     def step(self) -> float:
@@ -41,10 +57,21 @@ class Calibrator:
         if not ik.ok[0]:
             return f"unreachable: {np.round(target, 1).tolist()}"
         r = self.link.move(tuple(ik.servo[0]), SPEED, 2.0)
+        if not r.ok and r.code == ERR_HELD:  # held anyway (a board that reset): clear it once
+            self._human_pace()
+            r = self.link.move(tuple(ik.servo[0]), SPEED, 2.0)
         if not r.ok:
             return f"the arm refused: {r.text}"
         self.tip = np.asarray(target, dtype=np.float64)
         return self.where()
+
+    def finish(self) -> str:
+        """Park (slowly, brush up first) and give the firmware its watchdog back."""
+        up = self.tip + [0.0, 0.0, max(0.0, self.cal.park[2] - self.tip[2])]
+        self.goto(up)
+        msg = self.goto(np.asarray(self.cal.park, dtype=np.float64))
+        self.link.command("W", DEFAULT_WATCHDOG_MS)
+        return "parked" if msg.startswith("tip at") else msg
 
     def where(self) -> str:
         x, y, z = self.tip
