@@ -103,6 +103,8 @@ def test_moves_pulses_dedup_and_errors(board: Board) -> None:
     line = P.encode_move(10, [c / 100 for c in target], 300.0).decode().strip()
     assert board.ask(line) == "ok 10"
     assert board.ask(line) == "ok 10"  # retransmission: acknowledged, not repeated
+    other = P.encode_move(10, [90, 90, 90, 90, 90, 73], 300.0).decode().strip()
+    assert board.ask(other) == "ok 10"  # the number decides: a finished move never runs again
     time.sleep(0.3)  # let a few 20 ms frames pass so the pins carry the new widths
     widths = [int(v) for v in board.ask("!pulses").split()[1:]]
     expected = servo.cdeg_to_ticks(target).tolist()

@@ -101,14 +101,16 @@ def iou(world: World, painting: Painting) -> float:
 
 
 def paint_counts(world: World, job: object) -> np.ndarray:
-    """For each planned painting segment, how often the sim completed exactly that movement."""
+    """For each planned painting segment, how often the sim completed exactly that movement; every
+    completed movement must be a planned one, painted in its stroke's colour."""
     plan = job.plan  # type: ignore[attr-defined]
-    segs = []
+    segs, colors = [], []
     for u in plan.units:
         if u.kind == "stroke":
             for k in range(u.start, u.end):
                 if plan.steps[k].kind == "paint":
                     segs.append((plan.steps[k - 1].tip, plan.steps[k].tip))
+                    colors.append(plan.colors[u.color])
     a = world.sheet.to_canvas(np.array([s[0] for s in segs]))
     b = world.sheet.to_canvas(np.array([s[1] for s in segs]))
     done = [m for m in world.moves if m.complete]
@@ -117,6 +119,9 @@ def paint_counts(world: World, job: object) -> np.ndarray:
     hit = ((np.linalg.norm(a[:, None] - ms[None], axis=-1) < 0.5)
            & (np.linalg.norm(b[:, None] - me[None], axis=-1) < 0.5))
     assert hit.any(axis=0).all(), "the arm completed a painting move that is not in the plan"
+    wrong = [(int(s), colors[s], done[m].color) for s, m in zip(*np.nonzero(hit), strict=True)
+             if done[m].color != colors[s]]
+    assert not wrong, f"{len(wrong)} segments painted in the wrong colour, e.g. {wrong[:3]}"
     return hit.sum(axis=1)
 
 
@@ -160,6 +165,26 @@ def test_exactly_once_under_faults(env: Path, name: str, faults: dict, reset_on_
     assert runs == expected_runs
     assert reopen().journal.state == "done"
     protocol_sim.forget(name)
+
+
+def _move_number(plan: object, step: int) -> int:
+    """The simulator's move count at which a fault-free first run sends plan step ``step``."""
+    return sum(1 for s in plan.steps[: step + 1] if s.kind != "prompt")  # type: ignore[attr-defined]
+
+
+def test_resume_trusts_the_boards_last_move_after_a_lost_ack(env: Path) -> None:
+    """The cable is pulled right after painting moves, their acks lost; the board kept running, so
+    its ``last`` says they were done: no segment may be painted twice."""
+    job = prepare(env, None, "sim://x", CompileOptions())
+    paint = [k for k, s in enumerate(job.plan.steps) if s.kind == "paint"]
+    cuts = {_move_number(job.plan, paint[i]) for i in (len(paint) // 5, len(paint) // 2, 4 * len(paint) // 5)}
+    world = World(px_per_mm=2.0)
+    protocol_sim.register("last", world, Faults(disconnect=cuts), reset_on_open=False)
+    runs, job = run_until_done(env, "last")
+    assert runs == 1 + len(cuts)
+    counts = paint_counts(world, job)
+    assert (counts == 1).all(), f"segments painted {counts.max()} times"
+    protocol_sim.forget("last")
 
 
 def test_resume_refuses_changed_strokes_or_calibration(env: Path) -> None:
@@ -267,3 +292,15 @@ def test_guarded_cli_prints_one_line_and_exit_codes(env: Path, capsys: pytest.Ca
     err = capsys.readouterr().err
     assert err == ("brushbot: error: no such port: /dev/ttyNOPE "
                    "(run `brushbot robot ports` to list connected boards)\n")
+
+
+def test_cli_ctrl_c_at_a_prompt_pauses_with_exit_130(env: Path) -> None:
+    """Ctrl-C (or the end of input) at the mixing prompt: exit 130, journal paused, hint printed."""
+    protocol_sim.register("ctrlc", World())
+    r = CliRunner().invoke(_app(), ["robot", "run", str(env), "--port", "sim://ctrlc"], input="\n")
+    assert r.exit_code == 130, r.output
+    assert "resume with: brushbot robot resume" in r.output
+    assert reopen().journal.state == "paused"
+    r = CliRunner().invoke(_app(), ["robot", "resume"], input="\n" * 20)
+    assert r.exit_code == 0, r.output
+    protocol_sim.forget("ctrlc")

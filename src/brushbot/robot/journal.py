@@ -3,6 +3,11 @@
 Written atomically (temp file + rename) so a crash never leaves half a journal. It pins the
 strokes file and the calibration by SHA-256: resuming against either changed would paint a
 different picture on top of the half-finished one.
+
+Between two saves (an fsync'd save costs ~8 ms, a move can take 20 ms) every move is also
+appended to a progress log next to the journal: ``s <step> <seq>`` before a move is sent and
+``a <step>`` once it is acknowledged. A plain ``write`` reaches the kernel at once, so a host
+killed with ``kill -9`` loses nothing; loading replays the log over the saved journal.
 """
 
 from __future__ import annotations
@@ -61,6 +66,46 @@ class Journal:
         self.updated = time.time()
         doc = {"format": FORMAT, "version": VERSION, **{k: v for k, v in asdict(self).items() if k != "path"}}
         write_text(self.path, json.dumps(doc, indent=1) + "\n")
+        if self.path != os.devnull:
+            with open(self.log_path, "wb"):  # the saved journal now holds everything logged
+                pass
+
+    @property
+    def log_path(self) -> str:
+        return self.path + ".log"
+
+    def log_send(self, step: int, seq: int) -> None:
+        """Move ``step`` is about to go out as ``seq`` (it may finish without us hearing back)."""
+        self.inflight = {"seq": seq, "step": step}
+        self._append(f"s {step} {seq}\n")
+
+    def log_ack(self, step: int) -> None:
+        """The arm confirmed move ``step``."""
+        self.inflight = None
+        self._append(f"a {step}\n")
+
+    def _append(self, line: str) -> None:
+        if self.path == os.devnull:
+            return
+        fd = os.open(self.log_path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            os.write(fd, line.encode())
+        finally:
+            os.close(fd)
+
+    def _replay(self) -> None:
+        """Apply the progress logged after the last save (stale lines only ever lag behind)."""
+        try:
+            lines = Path(self.log_path).read_text("ascii").splitlines()
+        except OSError:
+            return
+        for line in lines:
+            parts = line.split()
+            if len(parts) == 3 and parts[0] == "s" and int(parts[1]) >= self.done:
+                self.inflight = {"seq": int(parts[2]), "step": int(parts[1])}
+            elif len(parts) == 2 and parts[0] == "a" and int(parts[1]) >= self.done:
+                self.done = int(parts[1]) + 1
+                self.inflight = None
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> Journal:
@@ -75,9 +120,11 @@ class Journal:
             raise JobError(f"{p}: not a brushbot robot job journal of version {VERSION}")
         doc = {k: v for k, v in doc.items() if k not in ("format", "version")}
         try:
-            return cls(**doc, path=str(p))
-        except TypeError as exc:
+            j = cls(**doc, path=str(p))
+            j._replay()
+        except (TypeError, ValueError) as exc:
             raise JobError(f"{p}: malformed job journal ({exc})") from None
+        return j
 
     def check_unchanged(self, strokes_sha: str, calibration_sha: str) -> None:
         """Refuse to resume over a changed plan or setup (say which one changed)."""

@@ -22,7 +22,7 @@ from brushbot.robot.journal import Journal
 from brushbot.robot.link import Link
 from brushbot.robot.placement import place
 from brushbot.robot.plan import Plan
-from brushbot.robot.protocol import ERR_HELD
+from brushbot.robot.protocol import ERR_HELD, next_seq
 
 #: Save the journal at least this often inside a unit (and always at unit ends and on faults).
 SAVE_EVERY_S = 0.5
@@ -58,7 +58,7 @@ class Runner:
         self.placement = place(cal, painting.canvas)
         self.recoveries = 0
         self._saved_at = 0.0
-        self._t0 = time.monotonic()
+        self._arm_s = 0.0  # wall time spent in planned moves (prompts and pauses not counted)
         self._est0 = float(step_s[: journal.done].sum())
 
     # --- setup ---------------------------------------------------------------------------------
@@ -86,6 +86,10 @@ class Runner:
             j.faults += 1
             j.save()
             raise
+        except KeyboardInterrupt:  # Ctrl-C at a prompt or a second one mid-move: resumable
+            j.state, j.message = "paused", "stopped by Ctrl-C"
+            j.save()
+            raise
         j.state = "done"
         j.save()
         return RunResult(self._strokes_done(), self.link.retransmits, self.recoveries)
@@ -104,16 +108,16 @@ class Runner:
                 k = self._commit(k + 1, force=True)
                 k = self._ready(k)
                 continue
-            try:
-                reply = self.link.move(tuple(plan.servo[k]), st.speed, float(self.step_s[k]))
-            except DeviceError:
-                j.inflight = {"seq": self.link.seq, "step": k}  # did it finish? ask the board later
-                raise
+            j.log_send(k, next_seq(self.link.seq))  # did it finish? after a fault, ask the board
+            t0 = time.monotonic()
+            reply = self.link.move(tuple(plan.servo[k]), st.speed, float(self.step_s[k]))
+            self._arm_s += time.monotonic() - t0
             if not reply.ok:
                 if reply.code == ERR_HELD:  # the watchdog lifted the brush: come back properly
                     k = self._ready(k, force=True)
                     continue
                 raise DeviceError(f"the arm refused step {k} ({st.kind}): {reply.text}")
+            j.log_ack(k)
             self._account(k)
             k = self._commit(k + 1, force=k + 1 == u.end)
             if k == u.end:
@@ -130,6 +134,7 @@ class Runner:
             self._account(j.done)
             j.done += 1
         j.inflight = None
+        j.save()  # settled: a second interruption must not ask the board about this move again
 
     def _commit(self, done: int, force: bool = False) -> int:
         self.journal.done = done
@@ -157,10 +162,12 @@ class Runner:
         return sum(1 for u in self.plan.units if u.kind == "stroke" and u.end <= d)
 
     def _progress(self, k: int) -> None:
+        """ETA from the estimate, scaled by how the arm's own time compared so far (a human at a
+        prompt or the pause menu does not slow the painting down)."""
         est_done = float(self.step_s[:k].sum()) - self._est0
         rest = float(self.step_s[k:].sum())
-        elapsed = time.monotonic() - self._t0
-        ratio = elapsed / est_done if est_done > 5.0 else 1.0
+        real = self.link.time_scale > 0 and est_done > 5.0
+        ratio = min(2.0, max(0.5, self._arm_s / est_done)) if real else 1.0
         total = sum(1 for u in self.plan.units if u.kind == "stroke")
         self.ui.progress(k, len(self.plan.steps), self._strokes_done(), total, rest * ratio)
 

@@ -41,6 +41,7 @@ class PaintMove:
     end: np.ndarray
     complete: bool  # the whole move touched and ran to its end
     loaded: bool  # the brush carried paint
+    color: str | None = None  # the paint on the brush (hex), None when it was clean
 
 
 @dataclass
@@ -133,7 +134,7 @@ class World:
         length = float(np.linalg.norm(np.diff(seg, axis=0), axis=1).sum()) if len(seg) > 1 else 0.0
         loaded = self.paint is not None and self.left_mm > 0
         self.moves.append(PaintMove(seg[0].copy(), seg[-1].copy(), complete and bool(touch[-1])
-                                    and bool(touch.all()), loaded))
+                                    and bool(touch.all()), loaded, self.paint))
         if not loaded:
             self.events["dry_mm"] += int(round(length))
             return
