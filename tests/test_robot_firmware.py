@@ -62,8 +62,8 @@ class Board:
         return self.line()
 
     def banner(self) -> P.Banner:
-        while True:
-            msg = P.decode(self.line().encode())
+        while True:  # after 6 s of soft start in simulated time (slower than real time on a busy host)
+            msg = P.decode(self.line(timeout=120.0).encode())
             if isinstance(msg, P.Banner):
                 return msg
 
@@ -91,7 +91,12 @@ def test_boot_banner_soft_start_version_and_status(board: Board) -> None:
     b = board.banner()
     assert b.protocol == P.PROTOCOL_VERSION
     level, edges = board.ask("!pin12").split()[1:]
-    assert level == "1" and int(edges) > 100  # pin 12 was ramped, then left high
+    assert level == "1" and int(edges) > 100  # pin 12 was pulsed, then left high
+    # As gentle as the official Braccio library: 80/450 us until 2 s, 75/430 us until 6 s.
+    end_us, n1, high1, low1, n2, high2, low2 = (float(v) for v in board.ask("!soft").split()[1:])
+    assert 5.9e6 <= end_us <= 6.1e6
+    assert n1 > 3000 and abs(high1 - 80) <= 4 and abs(low1 - 450) <= 12
+    assert n2 > 6000 and abs(high2 - 75) <= 4 and abs(low2 - 430) <= 12
     assert board.ask("1 V") == f"ok 1 brushbot-braccio fw={b.firmware} proto={P.PROTOCOL_VERSION}"
     st = P.parse_status(P.decode(board.ask("2 ?").encode()))  # type: ignore[arg-type]
     assert st.state == "idle" and st.last == 0

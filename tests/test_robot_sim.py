@@ -304,3 +304,20 @@ def test_cli_ctrl_c_at_a_prompt_pauses_with_exit_130(env: Path) -> None:
     r = CliRunner().invoke(_app(), ["robot", "resume"], input="\n" * 20)
     assert r.exit_code == 0, r.output
     protocol_sim.forget("ctrlc")
+
+
+def test_host_caps_speeds_and_makes_the_first_move_slowly() -> None:
+    """From a pose the host did not choose, the first move is slow; no move is faster than the cap."""
+    from brushbot.robot import link as link_mod
+
+    protocol_sim.register("caps", World())
+    link = connect("sim://caps")
+    fw = protocol_sim.entry("caps")["fw"]
+    t0 = fw.skew
+    assert link.move((90, 60, 90, 90, 90, 73), 300.0, 0.1).ok  # 30° at the first-move speed
+    assert fw.skew - t0 == pytest.approx(30.0 / link_mod.FIRST_DEG_S, abs=0.021)
+    t0 = fw.skew
+    assert link.move((90, 120, 90, 90, 90, 73), 300.0, 0.1).ok  # 60° at the cap, not at 300 °/s
+    assert fw.skew - t0 == pytest.approx(60.0 / link_mod.MAX_DEG_S, abs=0.021)
+    link.ser.close()
+    protocol_sim.forget("caps")

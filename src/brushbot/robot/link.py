@@ -18,6 +18,12 @@ from brushbot.robot.errors import BoardReset, DeviceError, LinkLost
 #: Extra seconds allowed beyond the move's expected duration before a command is sent again.
 ACK_MARGIN_S = 1.5
 RETRIES = 6
+#: An Uno resets when the port opens: bootloader (~0.5 s) + the 6 s soft start, then the banner.
+BOOT_TIMEOUT_S = 9.0
+#: Host-side speed caps (°/s of the joint that moves most): no move is faster than MAX_DEG_S, and
+#: the first move after connecting, from a pose the host did not choose, is made at FIRST_DEG_S.
+MAX_DEG_S = 120.0
+FIRST_DEG_S = 20.0
 
 
 class Link:
@@ -36,6 +42,7 @@ class Link:
         self.boot_status: P.Status | None = None
         self.retransmits = 0
         self.garbage = 0
+        self.moves = 0  # moves sent since connecting (the first one is made slowly)
 
     # --- low level -----------------------------------------------------------------------------
     def _read_line(self, deadline: float) -> bytes | None:
@@ -62,10 +69,10 @@ class Link:
             raise LinkLost(f"lost the connection to {self.port} ({exc})") from None
 
     # --- handshake --------------------------------------------------------------------------------
-    def handshake(self, boot_timeout_s: float = 5.0) -> P.Status:
-        """Wait for the boot banner (an Uno resets on open: bootloader + soft start ≈ 3 s), else
+    def handshake(self, boot_timeout_s: float = BOOT_TIMEOUT_S) -> P.Status:
+        """Wait for the boot banner (an Uno resets on open: bootloader + soft start ≈ 6.5 s), else
         ask; check the protocol."""
-        deadline = time.monotonic() + boot_timeout_s * (self.time_scale or 0.1)
+        deadline = time.monotonic() + (boot_timeout_s * self.time_scale if self.time_scale else 0.5)
         heard: list[bytes] = []
         while (line := self._read_line(deadline)) is not None:
             msg = P.decode(line)
@@ -122,6 +129,12 @@ class Link:
         raise LinkLost(f"no reply from the arm on {self.port} after {self.retries + 1} tries")
 
     def move(self, angles: tuple[float, ...] | list[float], speed: float, expected_s: float) -> P.Reply:
+        """One synchronised move, acknowledged once done; speed capped on the host side."""
+        cap = FIRST_DEG_S if self.moves == 0 else MAX_DEG_S
+        if speed > cap:
+            expected_s *= speed / cap
+            speed = cap
+        self.moves += 1
         text = P.encode_move(0, angles, speed).split(b" ", 1)[1]
         return self.command("M", raw=text, timeout_s=expected_s * self.time_scale + self.margin_s)
 

@@ -1,7 +1,7 @@
 /* brushbot firmware for the TinkerKit Braccio on an Arduino Uno (ATmega328P, 16 MHz).
  *
- * Boot: servo pulses start at the boot pose, the shield's soft start (pin 12) ramps servo power
- * up, then the banner "brushbot-braccio fw=<x.y.z> proto=<n>" is sent. The main loop reads
+ * Boot: servo pulses start at the boot pose, the shield's soft start (pin 12) brings servo power
+ * up gently for 6 s, then the banner "brushbot-braccio fw=<x.y.z> proto=<n>" is sent. The main loop reads
  * command lines and advances motion once per 20 ms servo frame. Watchdog: if the host is silent
  * while the arm is idle for the watchdog time, the brush is lifted by the host-set lift offsets
  * and motion is held until the host sends R.
@@ -20,22 +20,27 @@
 /* Upright, gripper closed on the brush (brushbot/robot/servo.py BOOT_CDEG). */
 static const int16_t boot_pose[NSERVO] = {9000, 9000, 9000, 9000, 9000, 7300};
 
+/* Software PWM on pin 12 with constant widths (the delays must be compile-time constants). */
+#define SOFT_PWM(high_us, low_us)                                                                 \
+    do {                                                                                          \
+        PORTB |= _BV(4);                                                                          \
+        _delay_us(high_us);                                                                       \
+        PORTB &= (uint8_t)~_BV(4);                                                                \
+        _delay_us(low_us);                                                                        \
+    } while (0)
+
 static void soft_start(void)
 {
-    /* The Braccio shield switches servo power with pin 12 (PB4): hold it low, then pulse it with
-     * a rising duty cycle so the servos' inrush current stays low, then leave it high. */
+    /* The Braccio shield switches servo power with pin 12 (PB4). As the official library's
+     * _softStart does: 80 us high / 450 us low until 2 s, then 75 / 430 us until 6 s, then high,
+     * so the servos' inrush stays low while they settle into the boot pose. Timed by the servo
+     * frame counter (20 ms frames, running already). */
     DDRB |= _BV(4);
-    PORTB &= (uint8_t)~_BV(4);
-    _delay_ms(250);
-    for (uint16_t i = 0; i < 2000; i++) { /* 2000 x 500 us = 1 s ramp */
-        uint16_t on = 250 + i / 8; /* 50 % → 100 % */
-        PORTB |= _BV(4);
-        for (uint16_t k = 0; k < on; k += 10)
-            _delay_us(10);
-        PORTB &= (uint8_t)~_BV(4);
-        for (uint16_t k = on; k < 500; k += 10)
-            _delay_us(10);
-    }
+    uint16_t t0 = servo_now();
+    while ((uint16_t)(servo_now() - t0) < 2000 / FRAME_MS)
+        SOFT_PWM(80, 450);
+    while ((uint16_t)(servo_now() - t0) < 6000 / FRAME_MS)
+        SOFT_PWM(75, 430);
     PORTB |= _BV(4);
 }
 

@@ -4,6 +4,9 @@
  * Lines starting with '!' are for the harness itself:
  *   !pulses  print "#pulses t0 … t5": the last measured pulse width of each servo pin, in 0.5 us
  *   !pin12   print "#pin12 <level> <edges>": the soft-start pin's level and edge count
+ *   !soft    print "#soft <end_us> <n1> <high1> <low1> <n2> <high2> <low2>": when pin 12 went high
+ *            for good (from its first rise), and the pulse count and mean high/low widths (us)
+ *            of its PWM in the first 2 s and from 2 s on
  *   !reset   reset the MCU (a board reset mid-job)
  * Used by tests/test_robot_firmware.py; built with `make harness`.
  */
@@ -33,6 +36,7 @@ static const int ch_bit[6] = {3, 2, 1, 6, 5, 3};
 static uint64_t rise[6];
 static uint64_t width[6];
 static int pin12_level, pin12_edges;
+static uint64_t p12_first, p12_rise, p12_fall, p12_n[2], p12_high[2], p12_low[2];
 
 static void uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
 {
@@ -68,9 +72,24 @@ static void on_pin(struct avr_irq_t *irq, uint32_t value, void *param)
 static void on_pin12(struct avr_irq_t *irq, uint32_t value, void *param)
 {
     (void)irq, (void)param;
-    if ((int)value != pin12_level)
-        pin12_edges++;
+    if ((int)value == pin12_level)
+        return;
+    pin12_edges++;
     pin12_level = (int)value;
+    uint64_t now = avr->cycle;
+    if (value) {
+        if (!p12_first)
+            p12_first = now;
+        else if (p12_fall > p12_rise) { /* a whole period: high rise..fall, low fall..now */
+            int w = p12_rise - p12_first >= 2 * 16000000ull;
+            p12_n[w]++;
+            p12_high[w] += p12_fall - p12_rise;
+            p12_low[w] += now - p12_fall;
+        }
+        p12_rise = now;
+    } else {
+        p12_fall = now;
+    }
 }
 
 static void harness_command(const char *line)
@@ -82,6 +101,13 @@ static void harness_command(const char *line)
         printf("\n");
     } else if (!strcmp(line, "!pin12")) {
         printf("#pin12 %d %d\n", pin12_level, pin12_edges);
+    } else if (!strcmp(line, "!soft")) {
+        printf("#soft %llu", (unsigned long long)((p12_rise - p12_first) / 16));
+        for (int w = 0; w < 2; w++) {
+            uint64_t n = p12_n[w] ? p12_n[w] : 1;
+            printf(" %llu %.1f %.1f", (unsigned long long)p12_n[w], p12_high[w] / 16.0 / n, p12_low[w] / 16.0 / n);
+        }
+        printf("\n");
     } else if (!strcmp(line, "!reset")) {
         avr_reset(avr);
         pend_len = pend_pos = 0;
