@@ -26,7 +26,7 @@ def test_jog_and_mark_then_save(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     assert np.allclose(c.tip, start + [10.0, 20.0, -40.0])
     st = link.status()
     assert np.linalg.norm(kinematics.forward(c.cal, np.asarray(st.angles)) - c.tip) < 0.5  # the arm is there
-    assert "marked paper corner tl" in c.key("t")
+    assert "touched mark (0, 0)" in c.key("t")
     assert c.cal.paper.tl == tuple(float(round(v, 2)) for v in c.tip)
     c.key("2")
     c.key("W")

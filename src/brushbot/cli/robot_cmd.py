@@ -239,6 +239,18 @@ def resume_cmd(
 
 
 # --- calibrate ---------------------------------------------------------------------------------
+def _sheet_size(text: str | None) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    try:
+        w, h = (float(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise typer.BadParameter("--sheet must look like 297x210 (mm)") from None
+    if not (20 <= w <= 1000 and 20 <= h <= 1000):
+        raise typer.BadParameter("--sheet sides must be 20..1000 mm")
+    return (w, h)
+
+
 def _read_key() -> str:
     """One key press (a line's first character when stdin is not a terminal)."""
     return typer.getchar() if sys.stdin.isatty() else (sys.stdin.read(1) or "Q")
@@ -248,18 +260,20 @@ def _read_key() -> str:
 def calibrate_cmd(
     port: str = typer.Option(..., "--port", help="Serial port or URL of the arm."),
     calibration: Path | None = typer.Option(None, "--calibration", help="File to update (default: saved)."),
+    sheet: str | None = typer.Option(None, "--sheet", help="Sheet size WxH in mm, for the touched marks "
+                                     "(default: the calibrated sheet's)."),
 ) -> None:
-    """Jog the brush with keys and mark paper corners, pots, water, towel and park position.
-
-    Ctrl-C parks the arm and quits without saving (exit 130)."""
+    """Jog the brush with keys, touch marks on the sheet (then F fits tool, joints and heights),
+    mark pots, water, towel and park. Ctrl-C parks the arm and quits without saving (exit 130)."""
     from brushbot.robot.calibrate import HELP, Calibrator, pattern_strokes
 
+    sheet_mm = _sheet_size(sheet)
     cal = calib.load(calibration)
     link = connect(port)
     c: Calibrator | None = None
     interrupted = False
     try:
-        c = Calibrator(cal, link)
+        c = Calibrator(cal, link, sheet_mm)
         console.print(HELP)
         console.print(c.where())
         while not c.done:

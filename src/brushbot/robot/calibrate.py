@@ -16,23 +16,44 @@ from dataclasses import replace
 import numpy as np
 
 from brushbot.robot import kinematics
-from brushbot.robot.calibration import Calibration, Paper
+from brushbot.robot.backlash import PLAY_JOINTS
+from brushbot.robot.calibration import LIMITS, Calibration, Paper
 from brushbot.robot.errors import DeviceError
+from brushbot.robot.fit import MIN_TOUCHES, Touch, fit_touches
 from brushbot.robot.link import Link
 from brushbot.robot.protocol import ERR_HELD
 
 JOG = {"w": (1, 0, 0), "s": (-1, 0, 0), "a": (0, 1, 0), "d": (0, -1, 0), "r": (0, 0, 1), "f": (0, 0, -1)}
 STEPS_MM = (0.1, 0.5, 1.0, 5.0, 20.0)
-HELP = ("w/s ±x  a/d ±y  r/f up/down  [ ] step size  |  mark: t top-left  y top-right  b bottom-left  "
-        "1–9 pot  W water  T towel  P park  |  x test pattern  q save+quit  Q quit")
+HELP = ("w/s ±x  a/d ±y  r/f up/down  [ ] step size  g/G gripper  |  touch the sheet's marks: t top-left  "
+        "y top-right  b bottom-left  n bottom-right  c centre  e next edge middle, then F fits  |  "
+        "k press depth (below the last touch)  |  1–9 pot  W water  T towel  P park  |  x test pattern  "
+        "q save+quit  Q quit")
+#: Sheet marks as fractions of its width and height (u toward top-right, v toward bottom-left).
+MARKS = {"t": (0.0, 0.0), "y": (1.0, 0.0), "b": (0.0, 1.0), "n": (1.0, 1.0), "c": (0.5, 0.5)}
+EDGE_MIDDLES = ((0.5, 0.0), (1.0, 0.5), (0.5, 1.0), (0.0, 0.5))
 SPEED = 20.0
+#: Every jog ends with the base and the wrist turning the same way by at least this much (degrees),
+#: so each touch knows which side of their play they rest on; the side alternates between touches
+#: so the fit can measure the play.
+OVERSHOOT_DEG = 1.0
+#: Brush tilt for a second and third touch of a mark (key v): the same point reached with other
+#: shoulder and elbow angles.
+TILT_DEG = 15.0
 #: The firmware's own watchdog time, restored when calibration ends.
 DEFAULT_WATCHDOG_MS = 5000
 
 
 class Calibrator:
-    def __init__(self, cal: Calibration, link: Link) -> None:
+    def __init__(self, cal: Calibration, link: Link, sheet_mm: tuple[float, float] | None = None) -> None:
         self.cal, self.link = cal, link
+        self.sheet_mm = sheet_mm or (cal.paper.width_mm, cal.paper.height_mm)
+        self.touches: dict[tuple[float, ...], Touch] = {}  # by mark fraction (and tilt)
+        self.edge_i = 0
+        self.last_touch_z: float | None = None
+        self.approach = 1.0  # the direction the base and the wrist end every jog in
+        self.dirs = [0.0, 0.0]  # the direction they really ended the last jog in
+        self.tilt: float | None = None  # brush tilt while jogging (None: as vertical as it can)
         self.tip = np.asarray(cal.park, dtype=np.float64)
         self.step_i = 3
         self.done = False
@@ -53,17 +74,60 @@ class Calibrator:
         return STEPS_MM[self.step_i]
 
     def goto(self, target: np.ndarray) -> str:
-        ik = kinematics.inverse(self.cal, target[None, :])
+        if self.tilt is None:
+            ik = kinematics.inverse(self.cal, target[None, :])
+        else:
+            ik = kinematics.inverse_at_tilt(self.cal, target[None, :], self.tilt)
         if not ik.ok[0]:
             return f"unreachable: {np.round(target, 1).tolist()}"
-        r = self.link.move(tuple(ik.servo[0]), SPEED, 2.0)
+        angles = ik.servo[0]
+        pre = angles.copy()
+        for i in PLAY_JOINTS:  # come from the approach side, or from the other where a limit is near
+            lo, hi = LIMITS[i]
+            side = self.approach if lo <= angles[i] - self.approach * OVERSHOOT_DEG <= hi else -self.approach
+            pre[i] = angles[i] - side * OVERSHOOT_DEG
+            self.dirs[PLAY_JOINTS.index(i)] = side
+        r = self.link.move(tuple(pre), SPEED, 2.0)
         if not r.ok and r.code == ERR_HELD:  # held anyway (a board that reset): clear it once
             self._human_pace()
-            r = self.link.move(tuple(ik.servo[0]), SPEED, 2.0)
+            r = self.link.move(tuple(pre), SPEED, 2.0)
+        if r.ok:
+            r = self.link.move(tuple(angles), SPEED, 2.0)
         if not r.ok:
             return f"the arm refused: {r.text}"
         self.tip = np.asarray(target, dtype=np.float64)
         return self.where()
+
+    def touch(self, k: str) -> str:
+        """The tip touches a sheet mark now: keep its servo angles for the fit (the three corner
+        keys also place the sheet directly, the way a fit-less calibration does)."""
+        if k == "e":
+            frac = EDGE_MIDDLES[self.edge_i % 4]
+            self.edge_i += 1
+        else:
+            frac = MARKS[k]
+        key = frac if self.tilt is None else (*frac, self.tilt)
+        angles = tuple(float(a) for a in self.link.status().angles)
+        w, h = self.sheet_mm
+        self.touches[key] = Touch(angles, (frac[0] * w, frac[1] * h), (self.dirs[0], self.dirs[1]))
+        self.approach = -self.approach
+        self.last_touch_z = float(self.tip[2])
+        v = tuple(float(round(c, 2)) for c in self.tip)
+        name = {(0.0, 0.0): "tl", (1.0, 0.0): "tr", (0.0, 1.0): "bl"}.get(frac)
+        if name:
+            self.cal = replace(self.cal, paper=replace(self.cal.paper, **{name: v}))
+        return (f"touched mark ({frac[0]:g}, {frac[1]:g}) of the sheet at {v}: {len(self.touches)} marks"
+                + (" — F fits" if len(self.touches) >= MIN_TOUCHES else ""))
+
+    def fit(self) -> str:
+        """Fit tool length, offsets, gains, sheet and heights to the touches; show the residual."""
+        try:
+            result = fit_touches(self.cal, list(self.touches.values()), *self.sheet_mm)
+        except ValueError as exc:
+            return str(exc)
+        self.cal = result.cal
+        self.tip = kinematics.forward(self.cal, np.asarray(self.link.status().angles))
+        return result.summary()
 
     def finish(self) -> str:
         """Park (slowly, brush up first) and give the firmware its watchdog back."""
@@ -85,10 +149,25 @@ class Calibrator:
             self.step_i = max(0, min(len(STEPS_MM) - 1, self.step_i + (1 if k == "]" else -1)))
             return self.where()
         v = tuple(float(round(c, 2)) for c in self.tip)
-        if k in ("t", "y", "b"):
-            name = {"t": "tl", "y": "tr", "b": "bl"}[k]
-            self.cal = replace(self.cal, paper=replace(self.cal.paper, **{name: v}))
-            return f"marked paper corner {name} at {v}"
+        if k in MARKS or k == "e":
+            return self.touch(k)
+        if k == "F":
+            return self.fit()
+        if k == "v":
+            order = [None, TILT_DEG, 2 * TILT_DEG]
+            self.tilt = order[(order.index(self.tilt) + 1) % 3]
+            msg = self.goto(self.tip)
+            return (f"brush tilt {'auto' if self.tilt is None else f'{self.tilt:+g}°'}: " + msg)
+        if k == "k":
+            if self.last_touch_z is None:
+                return "touch a mark first, then jog down to the press you want and press k"
+            self.cal = replace(self.cal, press_mm=round(max(0.0, self.last_touch_z - float(self.tip[2])), 2))
+            return f"press depth {self.cal.press_mm:g} mm"
+        if k in ("g", "G"):
+            grip = min(73.0, max(10.0, self.cal.gripper_deg + (1.0 if k == "g" else -1.0)))
+            self.cal = replace(self.cal, gripper_deg=grip)
+            self.goto(self.tip)
+            return f"gripper {grip:g}°"
         if k.isdigit() and k != "0":
             i = int(k) - 1
             pots = list(self.cal.pots)

@@ -20,7 +20,9 @@ from brushbot.core.atomic import write_text
 from brushbot.core.errors import FormatError, InputError
 
 FORMAT = "brushbot.braccio-calibration"
-VERSION = 1
+#: 2 added joint gains, the sheet's height map and the brush width; version 1 files still load.
+VERSION = 2
+READS = (1, 2)
 #: Order of the arm joints in every angle vector (the Braccio library's order).
 JOINTS = ("base", "shoulder", "elbow", "wrist", "wrist_rot", "gripper")
 #: Servo limits of the Braccio (degrees), from the official library.
@@ -31,10 +33,17 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True)
 class JointCal:
-    """Servo angle ``s`` ↔ model angle ``q`` (degrees): ``q = sign · (s − 90 − offset)``."""
+    """Servo angle ``s`` ↔ model angle ``q`` (degrees): ``q = sign · gain · (s − 90 − offset)``.
+
+    ``gain`` is the servo's real degrees per commanded degree (hobby servos are off by a few %);
+    ``backlash_deg`` half the play of a joint without a steady load (base, wrist), which the host
+    adds in the direction of motion (servo degrees).
+    """
 
     offset_deg: float = 0.0
     sign: int = 1
+    gain: float = 1.0
+    backlash_deg: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -57,6 +66,9 @@ class Paper:
     tl: Vec3 = (320.0, 100.0, 0.0)
     tr: Vec3 = (320.0, -100.0, 0.0)
     bl: Vec3 = (120.0, 100.0, 0.0)
+    #: Measured height of the sheet above the plane through the corners: ``[u, v, dz]`` in sheet
+    #: mm (u along tl→tr, v along tl→bl), interpolated between the touched points.
+    height_map: tuple[tuple[float, float, float], ...] = ()
 
     @property
     def width_mm(self) -> float:
@@ -96,6 +108,8 @@ class Calibration:
     clearance_mm: float = 15.0
     #: How far below the touch height the brush is pressed while painting.
     press_mm: float = 1.0
+    #: Width of the stroke the fitted brush paints at ``press_mm`` (mm).
+    brush_mm: float = 10.0
     #: Painted length after which the brush is dipped again.
     paint_budget_mm: float = 150.0
     wiggles: int = 3
@@ -111,7 +125,7 @@ class Calibration:
         out = np.empty(servo.shape[:-1] + (4,))
         for i, name in enumerate(JOINTS[:4]):
             j = self.joints[name]
-            out[..., i] = j.sign * (servo[..., i] - 90.0 - j.offset_deg)
+            out[..., i] = j.sign * j.gain * (servo[..., i] - 90.0 - j.offset_deg)
         return out
 
     def model_to_servo(self, q: np.ndarray) -> np.ndarray:
@@ -120,7 +134,7 @@ class Calibration:
         out = np.empty(q.shape[:-1] + (6,))
         for i, name in enumerate(JOINTS[:4]):
             j = self.joints[name]
-            out[..., i] = 90.0 + j.offset_deg + j.sign * q[..., i]
+            out[..., i] = 90.0 + j.offset_deg + j.sign * q[..., i] / j.gain
         out[..., 4] = self.wrist_rot_deg
         out[..., 5] = self.gripper_deg
         return out
@@ -151,7 +165,7 @@ def from_dict(doc: Any) -> Calibration:
     """Parse a calibration document, naming the first bad field."""
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise FormatError(f"not a brushbot calibration file (expected format {FORMAT!r})")
-    if doc.get("version") != VERSION:
+    if doc.get("version") not in READS:
         raise FormatError(f"calibration version {doc.get('version')!r} is not supported (expected {VERSION})")
     base = Calibration()
     try:
@@ -163,11 +177,19 @@ def from_dict(doc: Any) -> Calibration:
             sign = int(j.get("sign", 1))
             if sign not in (-1, 1):
                 raise FormatError(f"calibration: joints.{name}.sign must be 1 or -1")
-            joints[name] = JointCal(float(j.get("offset_deg", 0.0)), sign)
+            gain = float(j.get("gain", 1.0))
+            if not 0.5 <= gain <= 2.0:
+                raise FormatError(f"calibration: joints.{name}.gain must be between 0.5 and 2")
+            play = float(j.get("backlash_deg", 0.0))
+            if not 0.0 <= play <= 3.0:
+                raise FormatError(f"calibration: joints.{name}.backlash_deg must be between 0 and 3")
+            joints[name] = JointCal(float(j.get("offset_deg", 0.0)), sign, gain, play)
         p = doc.get("paper", {})
-        paper = Paper(*(_vec(p.get(k, getattr(base.paper, k)), f"paper.{k}") for k in ("tl", "tr", "bl")))
+        hmap = tuple(_vec(v, f"paper.height_map[{i}]") for i, v in enumerate(p.get("height_map", [])))
+        paper = Paper(*(_vec(p.get(k, getattr(base.paper, k)), f"paper.{k}") for k in ("tl", "tr", "bl")),
+                      height_map=hmap)
         scalars = {k: float(doc[k]) for k in (
-            "wrist_rot_deg", "gripper_deg", "max_tilt_deg", "rim_mm", "clearance_mm", "press_mm",
+            "wrist_rot_deg", "gripper_deg", "max_tilt_deg", "rim_mm", "clearance_mm", "press_mm", "brush_mm",
             "paint_budget_mm", "wipe_mm", "travel_deg_s", "paint_deg_s", "vertical_deg_s",
         ) if k in doc}
         cal = Calibration(

@@ -32,7 +32,26 @@ class IKResult:
 
 def forward(cal: Calibration, servo: np.ndarray) -> np.ndarray:
     """Brush-tip positions ``(..., 3)`` in mm for servo angles ``(..., 6)``."""
-    q = np.radians(cal.servo_to_model(servo))
+    return forward_model(cal, cal.servo_to_model(servo))
+
+
+def lean(cal: Calibration, q_deg: np.ndarray) -> np.ndarray:
+    """Sign of gravity's pull on each model joint ``(..., 4)``: +1 toward larger angles (the links
+    beyond a joint reach out ahead of it), 0 for the base, which carries no moment."""
+    q = np.radians(np.asarray(q_deg, dtype=np.float64))
+    a = cal.arm
+    phi1 = np.pi / 2 - q[..., 1]
+    phi2 = phi1 - q[..., 2]
+    phi3 = phi2 - q[..., 3]
+    wrist = a.tool_mm * np.cos(phi3)
+    elbow = a.forearm_mm * np.cos(phi2) + wrist
+    shoulder = a.upper_arm_mm * np.cos(phi1) + elbow
+    return np.stack([np.zeros_like(wrist), np.sign(shoulder), np.sign(elbow), np.sign(wrist)], axis=-1)
+
+
+def forward_model(cal: Calibration, q_deg: np.ndarray) -> np.ndarray:
+    """Brush-tip positions ``(..., 3)`` for model angles ``(..., 4)`` (degrees)."""
+    q = np.radians(np.asarray(q_deg, dtype=np.float64))
     a = cal.arm
     phi1 = np.pi / 2 - q[..., 1]
     phi2 = phi1 - q[..., 2]
@@ -94,3 +113,11 @@ def inverse(cal: Calibration, points: np.ndarray) -> IKResult:
     tilt = np.where(need, hi, tilt)
     servo, ok1 = _solve(cal, pts, tilt[:, None])
     return IKResult(servo=servo[:, 0, :] if n else np.zeros((0, 6)), tilt=tilt, ok=any_ok & ok1[:, 0])
+
+
+def inverse_at_tilt(cal: Calibration, points: np.ndarray, tilt_deg: float) -> IKResult:
+    """Servo angles with the brush at a chosen tilt (calibration touches a mark at several tilts
+    so the shoulder's and the elbow's errors can be told apart)."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    servo, ok = _solve(cal, pts, np.full((len(pts), 1), float(tilt_deg)))
+    return IKResult(servo=servo[:, 0, :], tilt=np.full(len(pts), float(tilt_deg)), ok=ok[:, 0])

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -21,10 +21,29 @@ class Placement:
     origin: np.ndarray  # canvas (0, 0) in the robot frame
     ex: np.ndarray  # robot-frame step per canvas mm along x
     ey: np.ndarray  # robot-frame step per canvas mm along y
+    #: Measured sheet heights ``(K, 3)``: canvas x, y (mm) and height above the corners' plane.
+    bumps: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    @property
+    def normal(self) -> np.ndarray:
+        n = np.cross(self.ex, self.ey)
+        n = n / np.linalg.norm(n)
+        return -n if n[2] < 0 else n
+
+    def surface(self, xy_mm: np.ndarray) -> np.ndarray:
+        """Height of the sheet above the corners' plane at canvas points: inverse-distance
+        weighting of the measured heights (exact at each touched point)."""
+        xy = np.asarray(xy_mm, dtype=np.float64)
+        if not len(self.bumps):
+            return np.zeros(xy.shape[:-1])
+        d2 = ((xy[..., None, :] - self.bumps[:, :2]) ** 2).sum(-1)
+        w = 1.0 / (d2 + 1e-6)
+        return (w * self.bumps[:, 2]).sum(-1) / w.sum(-1)
 
     def to_robot(self, xy_mm: np.ndarray) -> np.ndarray:
         xy = np.asarray(xy_mm, dtype=np.float64)
-        return self.origin + xy[..., 0:1] * self.ex + xy[..., 1:2] * self.ey
+        flat = self.origin + xy[..., 0:1] * self.ex + xy[..., 1:2] * self.ey
+        return flat + self.surface(xy)[..., None] * self.normal if len(self.bumps) else flat
 
     def to_canvas(self, p: np.ndarray) -> np.ndarray:
         """Inverse map, projecting a robot point onto the sheet plane (for the simulator)."""
@@ -35,11 +54,7 @@ class Placement:
 
     def height_above(self, p: np.ndarray) -> np.ndarray:
         """Signed height of robot points above the sheet plane, along its normal."""
-        n = np.cross(self.ex, self.ey)
-        n = n / np.linalg.norm(n)
-        if n[2] < 0:
-            n = -n
-        return (np.asarray(p, dtype=np.float64) - self.origin) @ n
+        return (np.asarray(p, dtype=np.float64) - self.origin) @ self.normal
 
 
 def place(cal: Calibration, canvas: Canvas) -> Placement:
@@ -55,5 +70,7 @@ def place(cal: Calibration, canvas: Canvas) -> Placement:
     uy = bl - tl
     uy = uy - ux * (uy @ ux)  # orthogonalise: measured corners are never exactly square
     uy = uy / np.linalg.norm(uy)
-    origin = tl + ux * (w - canvas.width_mm) / 2 + uy * (h - canvas.height_mm) / 2
-    return Placement(origin=origin, ex=ux, ey=uy)
+    shift = np.array([(w - canvas.width_mm) / 2, (h - canvas.height_mm) / 2, 0.0])
+    origin = tl + ux * shift[0] + uy * shift[1]
+    bumps = np.asarray(cal.paper.height_map, dtype=np.float64).reshape(-1, 3) - shift
+    return Placement(origin=origin, ex=ux, ey=uy, bumps=bumps)

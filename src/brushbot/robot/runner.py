@@ -15,6 +15,7 @@ import numpy as np
 
 from brushbot.core.painting import Painting
 from brushbot.robot import kinematics
+from brushbot.robot.backlash import Compensator
 from brushbot.robot.calibration import Calibration
 from brushbot.robot.compiler import CompileOptions, _Builder
 from brushbot.robot.errors import DeviceError
@@ -56,6 +57,7 @@ class Runner:
         self.plan, self.painting, self.cal, self.opts = plan, painting, cal, opts
         self.link, self.journal, self.ui, self.step_s = link, journal, ui, step_s
         self.placement = place(cal, painting.canvas)
+        self.play = Compensator(cal)  # backlash: overshoot by the play in the direction of motion
         self.recoveries = 0
         self._saved_at = 0.0
         self._arm_s = 0.0  # wall time spent in planned moves (prompts and pauses not counted)
@@ -110,7 +112,7 @@ class Runner:
                 continue
             j.log_send(k, next_seq(self.link.seq))  # did it finish? after a fault, ask the board
             t0 = time.monotonic()
-            reply = self.link.move(tuple(plan.servo[k]), st.speed, float(self.step_s[k]))
+            reply = self.link.move(self.play.command(plan.servo[k]), st.speed, float(self.step_s[k]))
             self._arm_s += time.monotonic() - t0
             if not reply.ok:
                 if reply.code == ERR_HELD:  # the watchdog lifted the brush: come back properly
@@ -235,7 +237,7 @@ class Runner:
             if not ok:
                 continue  # a lift leg from an odd pose; the next reachable leg takes over
             expected = 2.0 if prev is None else float(np.max(np.abs(ang - prev))) / max(s.speed, 1.0)
-            r = self.link.move(tuple(ang), s.speed, expected + 0.1)
+            r = self.link.move(self.play.command(ang), s.speed, expected + 0.1)
             if not r.ok:
                 raise DeviceError(f"the arm refused a recovery move: {r.text}")
             prev = ang

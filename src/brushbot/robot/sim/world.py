@@ -1,13 +1,18 @@
 """The physical side of the simulator: an arm whose tip paints what it touches on a sheet.
 
-The world outlives connections (a reset or an unplugged cable does not wipe the paper), keeps the
-true calibration the arm was built with, and logs what happened so tests can check it: every move
-made while touching the sheet, dips, water dunks, towel wipes, dry strokes and smears.
+The world outlives connections (a reset or an unplugged cable does not wipe the paper) and logs
+what happened so tests can check it: every move made while touching the sheet, dips, water dunks,
+towel wipes, dry strokes and smears.
+
+``cal`` is the user's calibration: where the host believes the sheet and the stations are. With
+an error model (:class:`ArmErrors`) the arm moves as one built differently; the sheet and the
+stations then lie where that arm's tip really was when the user marked them (or at ``true_paper``,
+a sheet placed by hand), so the PNG shows what the real arm would paint with this calibration.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import cv2
@@ -15,8 +20,9 @@ import numpy as np
 
 from brushbot.core.brush import Canvas
 from brushbot.robot import kinematics, servo
-from brushbot.robot.calibration import Calibration
+from brushbot.robot.calibration import Calibration, Paper
 from brushbot.robot.placement import place
+from brushbot.robot.sim.arm_errors import ArmErrors, Play
 
 #: Tip within this height of a surface counts as touching it (bristles bend).
 TOUCH_MM = 0.3
@@ -53,10 +59,19 @@ class World:
     #: Painted length a full brush lasts (mm); longer and the brush runs dry.
     capacity_mm: float = 400.0
     png: Path | None = None
+    errors: ArmErrors = field(default_factory=ArmErrors)
+    true_paper: Paper | None = None
 
     def __post_init__(self) -> None:
-        p = self.cal.paper
-        self.sheet = place(self.cal, Canvas(width_mm=p.width_mm, aspect=p.height_mm / p.width_mm))
+        self.true = self.errors.true_cal(self.cal)
+        self.play = Play(self.errors.backlash_deg)
+        self.paper = self.true_paper or Paper(*(self._as_built(v) for v in
+                                                (self.cal.paper.tl, self.cal.paper.tr, self.cal.paper.bl)))
+        self.stations = [*(self._as_built(v) for v in self.cal.pots), self._as_built(self.cal.water),
+                         self._as_built(self.cal.towel)]
+        p = self.paper
+        self.sheet = place(replace(self.cal, paper=p), Canvas(width_mm=p.width_mm, aspect=p.height_mm / p.width_mm))
+        self.last_tip = np.full(3, np.nan)
         w = int(round(p.width_mm * self.px_per_mm))
         h = int(round(p.height_mm * self.px_per_mm))
         self.image = np.full((h, w, 3), 255, np.uint8)
@@ -73,10 +88,24 @@ class World:
         self._station: str | None = None
 
     # --- physics ---------------------------------------------------------------------------
+    def _as_built(self, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        """Where the real arm's tip is at the angles the host computes for ``v`` (what the user
+        marked as ``v`` is really there)."""
+        if self.errors.none:
+            return v
+        ik = kinematics.inverse(self.cal, np.asarray(v)[None])
+        t = kinematics.forward(self.true, ik.servo[0]) if ik.ok[0] else np.asarray(v)
+        return (float(t[0]), float(t[1]), float(t[2]))
+
     def tip(self, cdeg: np.ndarray) -> np.ndarray:
-        """Tip positions for commanded centidegrees, through the servos' tick quantisation."""
+        """Tip positions along a path of commanded centidegrees, through the servos' tick
+        quantisation and (with errors) the real arm's gains, offsets, tool and play."""
         deg = servo.ticks_to_deg(servo.cdeg_to_ticks(cdeg))
-        return kinematics.forward(self.cal, deg)
+        if self.errors.none:
+            return kinematics.forward(self.cal, deg)
+        q = self.true.servo_to_model(deg.reshape(-1, 6))
+        q = self.play.apply(q, kinematics.lean(self.true, q))
+        return kinematics.forward_model(self.true, q).reshape(np.shape(deg)[:-1] + (3,))
 
     def sweep(self, path_cdeg: np.ndarray, complete: bool = True) -> None:
         """The arm passed through these poses (frames of a move); paint and use stations."""
@@ -90,9 +119,10 @@ class World:
                 pieces.append(np.round(path[i] + (path[i + 1] - path[i]) * f).astype(np.int64))
             path = np.concatenate(pieces)
         tips = self.tip(path)
+        self.last_tip = tips[-1].copy()
         height = self.sheet.height_above(tips)
         uv = self.sheet.to_canvas(tips)
-        p, m = self.cal.paper, self.brush_mm / 2  # a brush centred on the edge still touches
+        p, m = self.paper, self.brush_mm / 2  # a brush centred on the edge still touches
         on_sheet = ((uv[:, 0] >= -m) & (uv[:, 0] <= p.width_mm + m)
                     & (uv[:, 1] >= -m) & (uv[:, 1] <= p.height_mm + m))
         touch = on_sheet & (height <= TOUCH_MM)
@@ -102,8 +132,8 @@ class World:
             self._paint(uv, touch, complete)
 
     def _stations(self, tips: np.ndarray) -> None:
-        c = self.cal
-        places = [(f"pot{i}", v) for i, v in enumerate(c.pots)] + [("water", c.water), ("towel", c.towel)]
+        *pots, water, towel = self.stations
+        places = [(f"pot{i}", v) for i, v in enumerate(pots)] + [("water", water), ("towel", towel)]
         for name, v in places:
             v = np.asarray(v)
             near = (np.hypot(*(tips[:, :2] - v[:2]).T) <= STATION_RADIUS_MM) & (tips[:, 2] <= v[2] + 2.0)
@@ -154,7 +184,7 @@ class World:
     # --- output ----------------------------------------------------------------------------
     def canvas_image(self, canvas: Canvas) -> np.ndarray:
         """The part of the sheet a centred canvas of this size covers (RGB)."""
-        p = self.cal.paper
+        p = self.paper
         x0 = (p.width_mm - canvas.width_mm) / 2 * self.px_per_mm
         y0 = (p.height_mm - canvas.height_mm) / 2 * self.px_per_mm
         w = int(round(canvas.width_mm * self.px_per_mm))

@@ -1,0 +1,90 @@
+"""How a real Braccio differs from the calibration the host believes: the simulator's error model.
+
+Hobby servos turn a few per cent more or less than commanded (gain) around a misaligned horn
+(offset), the brush sits deeper or shallower in the gripper than measured (tool length), and the
+gear trains have play (backlash). The simulated arm moves with these errors, so a calibration
+that only fits offsets leaves the brush above the paper or pressed into it, as on the real arm.
+
+Backlash: the shoulder and elbow carry the arm's weight, which keeps them on one side of their
+play (on the side gravity pulls the arm); the base and the wrist carry no steady load, so they lag
+the commanded angle by up to half the play whenever they reverse (a play operator).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from brushbot.robot.calibration import JOINTS, Calibration
+
+#: Model joints (base, shoulder, elbow, wrist): which carry the arm's weight.
+GRAVITY = (False, True, True, False)
+
+
+@dataclass(frozen=True)
+class ArmErrors:
+    gain: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)  #: true ÷ calibrated gain
+    offset_deg: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  #: true − calibrated
+    tool_mm: float = 0.0  #: true − calibrated tool length
+    backlash_deg: float = 0.0  #: total play of each joint
+
+    @classmethod
+    def typical(cls) -> ArmErrors:
+        """5 % gain error on two joints, the brush 20 mm off, 0.5° of play, horns 1–2° off."""
+        return cls(gain=(1.0, 1.05, 0.95, 1.0), offset_deg=(0.0, 1.5, -2.0, 1.0), tool_mm=20.0,
+                   backlash_deg=0.5)
+
+    @classmethod
+    def from_query(cls, q: dict[str, list[str]]) -> ArmErrors:
+        base = cls.typical() if q.get("errors", ["none"])[0] == "typical" else cls()
+
+        def four(name: str, default: tuple[float, ...]) -> tuple[float, float, float, float]:
+            if name not in q:
+                return default  # type: ignore[return-value]
+            v = [float(x) for x in q[name][0].split(",")]
+            if len(v) != 4:
+                raise ValueError(f"{name} needs 4 numbers (base, shoulder, elbow, wrist)")
+            return (v[0], v[1], v[2], v[3])
+
+        return cls(gain=four("gain", base.gain), offset_deg=four("offset", base.offset_deg),
+                   tool_mm=float(q.get("tool_err", [base.tool_mm])[0]),
+                   backlash_deg=float(q.get("backlash", [base.backlash_deg])[0]))
+
+    @property
+    def none(self) -> bool:
+        return self == ArmErrors()
+
+    def true_cal(self, cal: Calibration) -> Calibration:
+        """The arm as built: the believed calibration with these errors applied."""
+        joints = dict(cal.joints)
+        for i, name in enumerate(JOINTS[:4]):
+            j = joints[name]
+            joints[name] = replace(j, gain=j.gain * self.gain[i], offset_deg=j.offset_deg + self.offset_deg[i])
+        return replace(cal, joints=joints, arm=replace(cal.arm, tool_mm=cal.arm.tool_mm + self.tool_mm))
+
+
+class Play:
+    """Backlash state: where each joint really is, given the commanded model angles so far."""
+
+    def __init__(self, backlash_deg: float) -> None:
+        self.half = backlash_deg / 2.0
+        self.actual: np.ndarray | None = None
+
+    def apply(self, q: np.ndarray, lean: np.ndarray) -> np.ndarray:
+        """Real model angles ``(N, 4)`` along a path of commanded ones; ``lean`` ``(N, 4)`` is the
+        sign of the gravity moment on each joint (+: pulls toward larger model angles)."""
+        if self.half <= 0 or not len(q):
+            return q
+        out = q.copy()
+        for i, loaded in enumerate(GRAVITY):
+            if loaded:
+                out[:, i] = q[:, i] + self.half * lean[:, i]
+                continue
+            a = q[0, i] if self.actual is None else self.actual[i]
+            col = out[:, i]
+            for k in range(len(q)):  # the play operator: move only when pushed past half the play
+                a = min(max(a, q[k, i] - self.half), q[k, i] + self.half)
+                col[k] = a
+        self.actual = out[-1].copy()
+        return out
