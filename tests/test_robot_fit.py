@@ -47,8 +47,13 @@ def landing_errors(world: World, link: object, cal: calib.Calibration, n: int = 
     return float(np.abs(dz).max()), float(np.max(dxy))
 
 
-def _calibrate(name: str, keys: str) -> tuple[World, object, Calibrator]:
-    nominal = calib.Calibration()
+#: A sheet 10 mm farther out than the default: the real arm's longer brush cannot reach the
+#: default sheet's near edge middle.
+FAR_PAPER = calib.Paper((330.0, 100.0, 0.0), (330.0, -100.0, 0.0), (130.0, 100.0, 0.0))
+
+
+def _calibrate(name: str, keys: str, paper: calib.Paper | None = None) -> tuple[World, object, Calibrator]:
+    nominal = calib.Calibration() if paper is None else calib.Calibration(paper=paper)
     world = World(cal=nominal, errors=ArmErrors.typical(), true_paper=nominal.paper)
     protocol_sim.register(name, world)
     link = connect(f"sim://{name}")
@@ -109,3 +114,63 @@ def test_version_1_calibrations_still_load_and_fits_round_trip(tmp_path) -> None
     assert calib.load(path) == fitted
     with pytest.raises(Exception, match="gain"):
         calib.from_dict({**fitted.to_dict(), "joints": {"elbow": {"gain": 3.0}}})
+
+
+def test_painting_on_an_arm_with_errors_after_touch_calibration(tmp_path, monkeypatch) -> None:  # noqa: ANN001
+    """The whole way a user goes: touch five marks, fit, save; paint a plan on the arm with its
+    errors, the cable pulled twice and the simulated pots emptied each time (resume re-confirms
+    them). The painting must match the planned render, every segment in its stroke's colour."""
+    from brushbot.core import strokes_file
+    from brushbot.render.export import render_painting
+    from test_robot_sim import example, run_until_done
+
+    monkeypatch.setenv("BRUSHBOT_STATE_DIR", str(tmp_path / "state"))
+    monkeypatch.setenv("BRUSHBOT_CONFIG_DIR", str(tmp_path / "config"))
+    world, link, c = _calibrate("paint-err", FIVE, FAR_PAPER)
+    c.key("F")
+    c.finish()
+    link.ser.close()  # type: ignore[attr-defined]
+    cal_path = calib.save(c.cal, tmp_path / "fitted.json")
+    strokes = tmp_path / "strokes.json"
+    strokes_file.save(example(), strokes)
+    protocol_sim.forget("paint-err")
+    world = World(cal=calib.Calibration(paper=FAR_PAPER), errors=ArmErrors.typical(), true_paper=FAR_PAPER,
+                  px_per_mm=2.0)
+    from brushbot.robot.sim.faults import Faults
+
+    protocol_sim.register("paint-err", world, Faults(disconnect={400, 1100}))
+    runs, job = run_until_done(strokes, "paint-err", cal=cal_path, forget_pots=True)
+    assert runs == 3
+    img = world.canvas_image(job.painting.canvas)
+    ref = render_painting(job.painting, img.shape[1])
+    a, b = img.min(axis=2) < 250, ref.min(axis=2) < 250
+    iou = float((a & b).sum() / (a | b).sum())
+    wrong = _wrong_colours(world, job)
+    print(f"IoU {iou:.3f}; segments in the wrong colour {wrong[0]} of {wrong[1]}")
+    assert iou >= 0.95 and wrong[0] == 0
+    protocol_sim.forget("paint-err")
+
+
+def _wrong_colours(world: World, job: object) -> tuple[int, int]:
+    """Planned painting segments (canvas mm) matched to the simulated arm's painted movements
+    (true sheet mm, within 1 mm): how many were painted in another colour than their stroke's."""
+    plan, painting = job.plan, job.painting  # type: ignore[attr-defined]
+    pl = place(job.cal, painting.canvas)  # type: ignore[attr-defined]
+    shift = np.array([(world.paper.width_mm - painting.canvas.width_mm) / 2,
+                      (world.paper.height_mm - painting.canvas.height_mm) / 2])
+    moves = [m for m in world.moves if m.complete]
+    ms, me = np.array([m.start for m in moves]), np.array([m.end for m in moves])
+    wrong = total = 0
+    for u in plan.units:
+        if u.kind != "stroke":
+            continue
+        for k in range(u.start + 1, u.end):
+            if plan.steps[k].kind != "paint":
+                continue
+            a = pl.to_canvas(np.array(plan.steps[k - 1].tip)) + shift
+            b = pl.to_canvas(np.array(plan.steps[k].tip)) + shift
+            hit = (np.linalg.norm(ms - a, axis=1) < 1.0) & (np.linalg.norm(me - b, axis=1) < 1.0)
+            total += 1
+            assert hit.any(), f"planned segment {k} was never painted"
+            wrong += any(moves[i].color != plan.colors[u.color] for i in np.nonzero(hit)[0])
+    return wrong, total

@@ -59,6 +59,11 @@ class AutoUI:
         self.asked.append((color, pot))
         self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
 
+    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
+        self.confirmed = pots
+        for pot, _, hex_color in pots:
+            self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
+
     def progress(self, *a: object) -> None:
         self.units += 1
 
@@ -72,9 +77,11 @@ class AutoUI:
         pass
 
 
-def run_until_done(strokes: Path, name: str, max_runs: int = 20) -> tuple[int, object]:
-    """Start a job, then resume after every fault, as a user following the printed hint would."""
-    job = prepare(strokes, None, f"sim://{name}", CompileOptions())
+def run_until_done(strokes: Path, name: str, max_runs: int = 20, cal: Path | None = None,
+                   forget_pots: bool = False) -> tuple[int, object]:
+    """Start a job, then resume after every fault, as a user following the printed hint would
+    (``forget_pots``: the simulated pots are emptied at each fault, as a restarted simulator's)."""
+    job = prepare(strokes, cal, f"sim://{name}", CompileOptions())
     job.journal.save()
     runs = 0
     while True:
@@ -89,6 +96,8 @@ def run_until_done(strokes: Path, name: str, max_runs: int = 20) -> tuple[int, o
             return runs, job
         except DeviceError as exc:
             assert "reset" in str(exc) or "connection" in str(exc) or "no reply" in str(exc)
+            if forget_pots:
+                protocol_sim.entry(name)["world"].pot_colors[:] = ["#000000"] * 10
         finally:
             link.ser.close()
 

@@ -129,6 +129,17 @@ class ConsoleUI:
             self.fill(pot, hex_color)
         self.bar.start()
 
+    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
+        self.bar.stop()
+        console.print("\nbefore going on, check the pots (stir or top up paint that dried):")
+        for pot, color, hex_color in pots:
+            console.print(f"  pot {pot + 1}: {_swatch(hex_color)} colour {color + 1} [bold]{hex_color}[/]")
+        self._prompt("Each pot holds the paint shown? Press Enter", "")
+        if self.fill is not None:
+            for pot, _, hex_color in pots:
+                self.fill(pot, hex_color)
+        self.bar.start()
+
     def progress(self, done: int, total: int, strokes_done: int, strokes_total: int, eta_s: float) -> None:
         self.bar.update(self.task, completed=strokes_done, total=strokes_total,
                              eta=_fmt_time(eta_s))

@@ -125,9 +125,20 @@ class Calibrator:
             result = fit_touches(self.cal, list(self.touches.values()), *self.sheet_mm)
         except ValueError as exc:
             return str(exc)
-        self.cal = result.cal
+        old, self.cal = self.cal, self._remap(self.cal, result.cal)
         self.tip = kinematics.forward(self.cal, np.asarray(self.link.status().angles))
-        return result.summary()
+        return result.summary() + ("" if old.pots == self.cal.pots else "; stations kept where they were marked")
+
+    @staticmethod
+    def _remap(old: Calibration, new: Calibration) -> Calibration:
+        """Stations marked before the fit are where the old model put them: keep the arm's
+        angles there, expressed in the fitted model."""
+        pts = np.array([*old.pots, old.water, old.towel, old.park], dtype=np.float64)
+        ik = kinematics.inverse(old, pts)
+        moved = np.where(ik.ok[:, None], kinematics.forward(new, ik.servo), pts)
+        vec = [tuple(float(round(c, 2)) for c in v) for v in moved]
+        n = len(old.pots)
+        return replace(new, pots=vec[:n], water=vec[n], towel=vec[n + 1], park=vec[n + 2])
 
     def finish(self) -> str:
         """Park (slowly, brush up first) and give the firmware its watchdog back."""

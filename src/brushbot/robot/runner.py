@@ -33,6 +33,7 @@ LIFT_MM = 30.0
 
 class RunnerUI(Protocol):
     def ask_mix(self, color: int, hex_color: str, share: float, pot: int) -> None: ...
+    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None: ...  # (pot, colour, hex)
     def progress(self, done: int, total: int, strokes_done: int, strokes_total: int,
                  eta_s: float) -> None: ...
     def pause_requested(self) -> bool: ...
@@ -81,6 +82,7 @@ class Runner:
             self._settle_inflight()
             k = j.done
             if resume or k > 0:
+                self._confirm_pots(k)
                 k = self._recover(k)
             k = self._loop(k)
         except DeviceError as exc:
@@ -127,6 +129,21 @@ class Runner:
                 if self.ui.pause_requested():
                     k = self._pause(k)
         return k
+
+    def pots_at(self, k: int) -> list[tuple[int, int, str]]:
+        """What each pot holds when step ``k`` runs, for the pots the rest of the job dips into."""
+        held: dict[int, int] = {}
+        for u in self.plan.units:
+            if u.kind == "prompt" and u.start < k:
+                held[u.pot] = u.color
+        needed = {u.pot for u in self.plan.units if u.kind == "dip" and u.end > k}
+        return [(pot, c, self.plan.colors[c]) for pot, c in sorted(held.items()) if pot in needed]
+
+    def _confirm_pots(self, k: int) -> None:
+        """After a break the paint may have dried or been moved: the human checks every pot."""
+        pots = self.pots_at(k)
+        if pots:
+            self.ui.confirm_pots(pots)
 
     def _settle_inflight(self) -> None:
         """A move whose reply was lost counts as done if the board (not reset since) says so."""

@@ -3,7 +3,10 @@
 Register with ``brushbot.robot.sim.protocol_sim.install()`` (the transport does it). Options:
 ``png=PATH`` (where the sheet is saved on close; an existing PNG is painted on),
 ``pots=#hex,#hex…`` (paint in each pot), ``px_per_mm``, ``brush_mm``, ``reset_on_open=0|1``
-(an Uno resets when the port opens; default 1), and the fault options of :class:`Faults`.
+(an Uno resets when the port opens; default 1), the fault options of :class:`Faults`, and the
+arm's build: ``cal=PATH`` (default: the user's saved calibration, so the simulated sheet and
+pots are where the user marked them) and the error model of :class:`ArmErrors` (``errors=typical``,
+``gain=``, ``offset=``, ``tool_err=``, ``backlash=``).
 Worlds live per name for the life of the process, so a test can reconnect to the same sheet.
 """
 
@@ -15,6 +18,7 @@ import urllib.parse
 import serial
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
+from brushbot.robot.sim.arm_errors import ArmErrors
 from brushbot.robot.sim.device import Firmware
 from brushbot.robot.sim.faults import Faults
 from brushbot.robot.sim.world import World
@@ -43,7 +47,9 @@ def forget(name: str) -> None:
 
 
 def _world_from_query(q: dict[str, list[str]]) -> World:
-    kw: dict = {}
+    from brushbot.robot import calibration as calib
+
+    kw: dict = {"cal": calib.load(q["cal"][0] if "cal" in q else None), "errors": ArmErrors.from_query(q)}
     if "png" in q:
         kw["png"] = q["png"][0]
     if "pots" in q:

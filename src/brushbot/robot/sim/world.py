@@ -12,12 +12,14 @@ a sheet placed by hand), so the PNG shows what the real arm would paint with thi
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from brushbot.core.atomic import atomic_path, write_text
 from brushbot.core.brush import Canvas
 from brushbot.robot import kinematics, servo
 from brushbot.robot.calibration import Calibration, Paper
@@ -79,6 +81,9 @@ class World:
             old = cv2.imread(str(self.png), cv2.IMREAD_COLOR)
             if old is not None and old.shape == self.image.shape:
                 self.image = cv2.cvtColor(old, cv2.COLOR_BGR2RGB)
+            pots = self._pots_path()
+            if pots.exists():  # the paint left in the pots, from the session that painted this sheet
+                self.pot_colors = list(json.loads(pots.read_text())["pot_colors"])
         self.paint: str | None = None  # colour on the brush
         self.left_mm = 0.0  # paint left on the brush
         self.moves: list[PaintMove] = []
@@ -196,8 +201,12 @@ class World:
         target = Path(path) if path is not None else self.png
         if target is None:
             return None
-        from brushbot.core.atomic import atomic_path
 
         with atomic_path(target) as tmp:
             cv2.imwrite(str(tmp), cv2.cvtColor(self.image, cv2.COLOR_RGB2BGR))
+        write_text(self._pots_path(target), json.dumps({"pot_colors": self.pot_colors}) + "\n")
         return target
+
+    def _pots_path(self, png: str | Path | None = None) -> Path:
+        p = Path(png if png is not None else self.png)  # type: ignore[arg-type]
+        return p.with_name(p.name + ".pots.json")
