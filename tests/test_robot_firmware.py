@@ -168,6 +168,29 @@ def test_watchdog_lifts_and_holds_until_resumed(board: Board) -> None:
     assert board.ask("37 M 90 60 60 60 90 73 300") == "ok 37"
 
 
+def test_queued_moves_follow_each_other_without_a_dwell(board: Board) -> None:
+    """Three moves sent at once: each starts in the frame after the previous one ends, so their
+    acknowledgements are exactly their own durations apart (an unqueued firmware answers busy)."""
+    st = P.parse_status(P.decode(board.ask("40 ?").encode()))  # type: ignore[arg-type]
+    a = list(st.angles)
+    lines, frames = [], []
+    for seq, step in ((41, 6.0), (42, 6.0), (43, 3.0)):  # 30 °/s: 0.6° a frame
+        a[1] = round(a[1] + step, 2)
+        lines.append(P.encode_move(seq, a, 30.0).decode().strip())
+        frames.append(int(round(step / 0.6)))
+    board.send("!stamps")
+    board.send("\n".join(lines))
+    got = [board.line().split() for _ in range(3)]
+    board.send("!stamps")
+    assert [g[1:] for g in got] == [["ok", "41"], ["ok", "42"], ["ok", "43"]]
+    t = [int(g[0][1:]) for g in got]
+    for k in (1, 2):  # a dwell would add a whole 20 ms frame; frames run 11 us long (the ISR's edges)
+        assert abs((t[k] - t[k - 1]) - frames[k] * 20000) <= 1000, (t, frames)
+    # a move queued behind one the board never got is refused, so a lost line cannot reorder moves
+    assert board.ask(P.encode_move(45, a, 30.0, prev=44).decode().strip()) == f"err 45 {P.ERR_ORDER} out of order"
+    assert board.ask(P.encode_move(46, a, 30.0, prev=43).decode().strip()) == "ok 46"
+
+
 def test_reset_sends_the_banner_again(board: Board) -> None:
     board.send("!reset")
     assert board.banner().protocol == P.PROTOCOL_VERSION

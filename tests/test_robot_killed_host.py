@@ -1,8 +1,8 @@
 """A host killed with ``kill -9`` mid-job, then ``brushbot robot resume``: the simulated arm runs in
 its own process (``brushbot.robot.sim.server``), as a real arm outlives the host, and records what
 it painted. Every planned segment must be painted exactly once, in its stroke's colour (a board
-that resets when the port opens cannot tell whether the move in flight finished: that one may be
-retraced)."""
+that resets when the port opens cannot tell which of the moves queued on it finished: those, at
+most QUEUE segments of one stroke, may be retraced)."""
 
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ from typer.testing import CliRunner
 
 from brushbot.core import strokes_file
 from brushbot.robot.job import reopen
+from brushbot.robot.protocol import QUEUE
 from brushbot.robot.sim.world import PaintMove, World
 from test_robot_sim import _app, example, paint_counts
 
@@ -79,5 +80,6 @@ def test_kill_9_mid_job_then_resume_paints_every_segment_once(
     assert job.journal.state == "done"
     counts = paint_counts(world, job)
     assert counts.min() == 1, "a planned segment was never painted"
-    assert counts.max() == 1 if not reset_on_open else (counts > 1).sum() <= 1
+    # a reset board cannot tell which of the moves queued on it finished: those few are retraced
+    assert counts.max() == 1 if not reset_on_open else (counts > 1).sum() <= QUEUE
     assert doc["events"]["dry_mm"] == 0 and doc["events"]["smears"] == 0

@@ -145,6 +145,9 @@ def test_simulated_painting_matches_the_planned_render(env: Path) -> None:
     assert world.events["dry_mm"] == 0 and world.events["smears"] == 0
     assert world.events["dips"] == sum(job.plan.stats["dips"].values())
     assert world.events["dunks"] == world.events["wipes"] == sum(job.plan.stats["cleans"].values())
+    arm_s = protocol_sim.entry("clean")["fw"].skew  # the simulated arm's own clock
+    print(f"estimate {job.est.total_s:.1f} s, simulated arm clock {arm_s:.1f} s")
+    assert abs(job.est.total_s - arm_s) <= 0.10 * arm_s, (job.est.total_s, arm_s)
     protocol_sim.forget("clean")
 
 
@@ -287,8 +290,8 @@ def test_clear_errors_for_ports(monkeypatch: pytest.MonkeyPatch) -> None:
         "/dev/ttyACM0", serial.SerialException("Could not exclusively lock port /dev/ttyACM0"))
     with pytest.raises(DeviceError, match="no handshake from loop://"):
         Link(open_port("loop://")).handshake(boot_timeout_s=0.3)  # echoes our lines: nobody answers
-    monkeypatch.setattr(device, "PROTOCOL_VERSION", 2)
-    with pytest.raises(DeviceError, match="wrong firmware on sim://old: it speaks protocol 2"):
+    monkeypatch.setattr(device, "PROTOCOL_VERSION", 3)
+    with pytest.raises(DeviceError, match="wrong firmware on sim://old: it speaks protocol 3"):
         connect("sim://old")
     protocol_sim.forget("old")
 

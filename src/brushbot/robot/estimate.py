@@ -10,6 +10,8 @@ from brushbot.robot import servo
 from brushbot.robot.plan import Plan
 
 #: Round-trip and settling time per command on a 115200-baud link (measured order of magnitude).
+#: A stroke's painting steps are queued on the board behind the one before (runner._feed), so
+#: they start in the frame after it ends: no round trip.
 COMMAND_OVERHEAD_S = 0.015
 
 
@@ -31,7 +33,8 @@ def step_times(plan: Plan, start_cdeg: tuple[int, ...] = servo.BOOT_CDEG) -> np.
     for k, s in enumerate(plan.steps):
         if s.kind == "prompt":
             continue
-        out[k] = servo.move_frames(prev, cdeg[k], s.speed) * servo.FRAME_S + COMMAND_OVERHEAD_S
+        queued = s.kind == "paint"
+        out[k] = servo.move_frames(prev, cdeg[k], s.speed) * servo.FRAME_S + (0.0 if queued else COMMAND_OVERHEAD_S)
         prev = cdeg[k]
     return out
 

@@ -57,7 +57,8 @@ class Journal:
     skipped: list[int] = field(default_factory=list)  #: stroke ids skipped at the pause menu
     paint: dict[str, Any] = field(default_factory=lambda: {"color": -1, "pot": -1, "used_mm": 0.0})
     faults: int = 0
-    inflight: dict[str, int] | None = None  #: the move whose reply was lost at the last fault
+    #: moves sent but not acknowledged at the last fault, in order: ``{"step", "seq"}`` each
+    inflight: list[dict[str, int]] | None = None
     message: str = ""
     updated: float = 0.0
     path: str = ""
@@ -76,12 +77,12 @@ class Journal:
 
     def log_send(self, step: int, seq: int) -> None:
         """Move ``step`` is about to go out as ``seq`` (it may finish without us hearing back)."""
-        self.inflight = {"seq": seq, "step": step}
+        self.inflight = [*(self.inflight or []), {"seq": seq, "step": step}]
         self._append(f"s {step} {seq}\n")
 
     def log_ack(self, step: int) -> None:
-        """The arm confirmed move ``step``."""
-        self.inflight = None
+        """The arm confirmed move ``step`` (moves finish in the order sent)."""
+        self.inflight = [e for e in self.inflight or [] if e["step"] > step] or None
         self._append(f"a {step}\n")
 
     def _append(self, line: str) -> None:
@@ -101,11 +102,12 @@ class Journal:
             return
         for line in lines:
             parts = line.split()
-            if len(parts) == 3 and parts[0] == "s" and int(parts[1]) >= self.done:
-                self.inflight = {"seq": int(parts[2]), "step": int(parts[1])}
+            if len(parts) == 3 and parts[0] == "s" and int(parts[1]) >= self.done \
+                    and all(e["step"] != int(parts[1]) for e in self.inflight or []):
+                self.inflight = [*(self.inflight or []), {"seq": int(parts[2]), "step": int(parts[1])}]
             elif len(parts) == 2 and parts[0] == "a" and int(parts[1]) >= self.done:
                 self.done = int(parts[1]) + 1
-                self.inflight = None
+                self.inflight = [e for e in self.inflight or [] if e["step"] > self.done - 1] or None
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> Journal:
@@ -119,6 +121,8 @@ class Journal:
         if doc.get("format") != FORMAT or doc.get("version") != VERSION:
             raise JobError(f"{p}: not a brushbot robot job journal of version {VERSION}")
         doc = {k: v for k, v in doc.items() if k not in ("format", "version")}
+        if isinstance(doc.get("inflight"), dict):  # written by a brushbot that sent one move at a time
+            doc["inflight"] = [doc["inflight"]]
         try:
             j = cls(**doc, path=str(p))
             j._replay()

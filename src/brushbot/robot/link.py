@@ -43,6 +43,8 @@ class Link:
         self.retransmits = 0
         self.garbage = 0
         self.moves = 0  # moves sent since connecting (the first one is made slowly)
+        self._outstanding: dict[int, tuple[bytes, float]] = {}  # seq → (line, seconds it runs)
+        self._early: dict[int, P.Reply] = {}  # replies that came before the one awaited
 
     # --- low level -----------------------------------------------------------------------------
     def _read_line(self, deadline: float) -> bytes | None:
@@ -115,28 +117,83 @@ class Link:
             self._write(line)
             deadline = time.monotonic() + wait
             while (got := self._read_line(deadline)) is not None:
-                msg = P.decode(got)
-                if self.log:
-                    self.log(f"< {got.decode('ascii', 'replace').strip()}")
-                if isinstance(msg, P.Banner):
-                    self.banner = msg
-                    raise BoardReset(f"the arm on {self.port} reset mid-command")
+                msg = self._decode(got)
                 if msg is None:
-                    self.garbage += bool(got.strip()) and not got.startswith(b"#")
                     continue
                 if msg.seq == seq:
                     return msg
+                if msg.seq in self._outstanding:
+                    self._early[msg.seq] = msg
         raise LinkLost(f"no reply from the arm on {self.port} after {self.retries + 1} tries")
 
     def move(self, angles: tuple[float, ...] | list[float], speed: float, expected_s: float) -> P.Reply:
         """One synchronised move, acknowledged once done; speed capped on the host side."""
+        return self.await_move(self.send_move(angles, speed, expected_s))
+
+    def send_move(self, angles: tuple[float, ...] | list[float], speed: float, expected_s: float) -> int:
+        """Queue a move on the board without waiting (it runs after those sent before it); its
+        reply is collected by :meth:`await_move`. Returns its sequence number."""
         cap = FIRST_DEG_S if self.moves == 0 else MAX_DEG_S
         if speed > cap:
             expected_s *= speed / cap
             speed = cap
         self.moves += 1
-        text = P.encode_move(0, angles, speed).split(b" ", 1)[1]
-        return self.command("M", raw=text, timeout_s=expected_s * self.time_scale + self.margin_s)
+        prev = next(reversed(self._outstanding), 0)  # queued behind that one, and only behind it
+        self.seq = P.next_seq(self.seq)
+        line = P.encode_move(self.seq, angles, speed, prev)
+        self._outstanding[self.seq] = (line, expected_s * self.time_scale)
+        self._write(line)
+        return self.seq
+
+    def await_move(self, seq: int) -> P.Reply:
+        """The reply to a sent move: moves finish in order, so the wait allows for those queued
+        before it; on silence every unanswered move is sent again (the firmware acknowledges a
+        finished one again instead of repeating it)."""
+        for attempt in range(self.retries + 1):
+            if seq in self._early:
+                return self._take(seq, self._early.pop(seq))
+            if attempt:
+                self.retransmits += 1
+                for line, _ in self._outstanding.values():
+                    self._write(line)
+            wait = 0.0
+            for s_, (_, t) in self._outstanding.items():  # in the order sent
+                wait += t
+                if s_ == seq:
+                    break
+            deadline = time.monotonic() + wait + self.margin_s
+            while (got := self._read_line(deadline)) is not None:
+                msg = self._decode(got)
+                if msg is None:
+                    continue
+                if msg.seq == seq:
+                    if not msg.ok and msg.code == P.ERR_ORDER:
+                        break  # the move it follows was lost on the way: send them again
+                    return self._take(seq, msg)
+                if msg.seq in self._outstanding and msg.ok:  # (refusals are answered again on resending)
+                    self._early[msg.seq] = msg
+        raise LinkLost(f"no reply from the arm on {self.port} after {self.retries + 1} tries")
+
+    def _take(self, seq: int, reply: P.Reply) -> P.Reply:
+        self._outstanding.pop(seq, None)
+        if not reply.ok:  # the board refused it (held): those queued behind it come back refused too
+            self.drop_outstanding()
+        return reply
+
+    def drop_outstanding(self) -> None:
+        self._outstanding.clear()
+        self._early.clear()
+
+    def _decode(self, got: bytes) -> P.Reply | None:
+        msg = P.decode(got)
+        if self.log:
+            self.log(f"< {got.decode('ascii', 'replace').strip()}")
+        if isinstance(msg, P.Banner):
+            self.banner = msg
+            raise BoardReset(f"the arm on {self.port} reset mid-command")
+        if msg is None:
+            self.garbage += bool(got.strip()) and not got.startswith(b"#")
+        return msg
 
     def status(self) -> P.Status:
         return P.parse_status(self.command("?"))

@@ -2,7 +2,8 @@
 
 Host → arm:  ``<seq> <op> [args…]\\n``   (seq 1…65535, op one letter)
   ``V`` version · ``?`` status · ``M a0 … a5 speed`` synchronised move (degrees, 2 decimals;
-  speed in °/s of the joint that moves most) · ``H`` hold · ``R`` resume · ``W ms`` watchdog ·
+  speed in °/s of the joint that moves most; optional ``prev``: the move it must follow; moves
+  queue behind the running one) · ``H`` hold · ``R`` resume · ``W ms`` watchdog ·
   ``L d0 … d5`` brush-lift offsets applied by the watchdog.
 Arm → host: ``ok <seq> [payload]`` or ``err <seq> <code> <text>`` once the command is done;
   a boot banner ``brushbot-braccio fw=<x.y.z> proto=<n>`` after every reset; ``# …`` notes.
@@ -14,13 +15,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-PROTOCOL_VERSION = 1
+#: 2: moves queue behind the running one (the ok still comes when a move is done).
+PROTOCOL_VERSION = 2
+#: Moves the firmware queues behind the running one (firmware/motion.h MOTION_QUEUE).
+QUEUE = 4
 BANNER_PREFIX = "brushbot-braccio"
 MAX_LINE = 96
 SEQ_MOD = 65536
 
 #: Error codes shared with the firmware (firmware/protocol.h).
-ERR_SYNTAX, ERR_UNKNOWN, ERR_RANGE, ERR_HELD, ERR_BUSY, ERR_TOOLONG = 1, 2, 3, 4, 5, 6
+ERR_SYNTAX, ERR_UNKNOWN, ERR_RANGE, ERR_HELD, ERR_BUSY, ERR_TOOLONG, ERR_ORDER = 1, 2, 3, 4, 5, 6, 7
 STATES = ("idle", "move", "hold")
 
 
@@ -33,10 +37,13 @@ def _deg(v: float) -> str:
     return f"{v:.2f}"
 
 
-def encode_move(seq: int, angles: tuple[float, ...] | list[float], speed: float) -> bytes:
+def encode_move(seq: int, angles: tuple[float, ...] | list[float], speed: float, prev: int = 0) -> bytes:
+    """``prev``: the move this one must follow (sent ahead into the queue); the board refuses it
+    (``err 7``) unless that was the last move it accepted, so a lost line never reorders moves."""
     if len(angles) != 6:
         raise ValueError("a move needs six joint angles")
-    return (f"{seq} M " + " ".join(_deg(a) for a in angles) + f" {speed:.1f}\n").encode("ascii")
+    tail = f" {prev}" if prev else ""
+    return (f"{seq} M " + " ".join(_deg(a) for a in angles) + f" {speed:.1f}{tail}\n").encode("ascii")
 
 
 def encode(seq: int, op: str, *args: float | int) -> bytes:

@@ -23,7 +23,7 @@ from brushbot.robot.journal import Journal
 from brushbot.robot.link import Link
 from brushbot.robot.placement import place
 from brushbot.robot.plan import Plan
-from brushbot.robot.protocol import ERR_HELD, next_seq
+from brushbot.robot.protocol import ERR_HELD, QUEUE, next_seq
 
 #: Save the journal at least this often inside a unit (and always at unit ends and on faults).
 SAVE_EVERY_S = 0.5
@@ -98,9 +98,24 @@ class Runner:
         j.save()
         return RunResult(self._strokes_done(), self.link.retransmits, self.recoveries)
 
+    def _feed(self, k: int, sent: list[tuple[int, int]]) -> list[tuple[int, int]]:
+        """Send step ``k`` (unless already sent) and, inside a stroke, the painting steps after it,
+        keeping up to QUEUE moves on the board so the brush never waits between waypoints."""
+        plan, j = self.plan, self.journal
+        nxt = sent[-1][0] + 1 if sent else k
+        while nxt == k or (nxt < len(plan.steps) and len(sent) < QUEUE
+                           and plan.steps[nxt].kind == "paint" and plan.steps[nxt].unit == plan.steps[k].unit):
+            j.log_send(nxt, next_seq(self.link.seq))  # did it finish? after a fault, ask the board
+            st = plan.steps[nxt]
+            seq = self.link.send_move(self.play.command(plan.servo[nxt]), st.speed, float(self.step_s[nxt]))
+            sent.append((nxt, seq))
+            nxt += 1
+        return sent
+
     def _loop(self, k: int) -> int:
         plan, j = self.plan, self.journal
         n = len(plan.steps)
+        sent: list[tuple[int, int]] = []  # (step, seq) sent ahead and not yet acknowledged
         while k < n:
             st = plan.steps[k]
             u = plan.units[st.unit]
@@ -112,11 +127,13 @@ class Runner:
                 k = self._commit(k + 1, force=True)
                 k = self._ready(k)
                 continue
-            j.log_send(k, next_seq(self.link.seq))  # did it finish? after a fault, ask the board
             t0 = time.monotonic()
-            reply = self.link.move(self.play.command(plan.servo[k]), st.speed, float(self.step_s[k]))
+            sent = self._feed(k, sent)
+            reply = self.link.await_move(sent.pop(0)[1])
             self._arm_s += time.monotonic() - t0
             if not reply.ok:
+                sent = []  # the link dropped what was queued behind the refused move
+                j.inflight = None
                 if reply.code == ERR_HELD:  # the watchdog lifted the brush: come back properly
                     k = self._ready(k, force=True)
                     continue
@@ -146,14 +163,17 @@ class Runner:
             self.ui.confirm_pots(pots)
 
     def _settle_inflight(self) -> None:
-        """A move whose reply was lost counts as done if the board (not reset since) says so."""
+        """Moves whose replies were lost count as done as far as the board (not reset since) says:
+        they finish in the order sent, and ``last`` is the number of the last one finished."""
         j, st = self.journal, self.link.boot_status
-        if j.inflight and st is not None and j.inflight.get("step") == j.done \
-                and st.last == j.inflight.get("seq"):
-            self._account(j.done)
-            j.done += 1
+        sent = j.inflight or []
+        seqs = [e["seq"] for e in sent]
+        if sent and st is not None and sent[0]["step"] == j.done and st.last in seqs:
+            for e in sent[: seqs.index(st.last) + 1]:
+                self._account(e["step"])
+                j.done = e["step"] + 1
         j.inflight = None
-        j.save()  # settled: a second interruption must not ask the board about this move again
+        j.save()  # settled: a second interruption must not ask the board about these moves again
 
     def _commit(self, done: int, force: bool = False) -> int:
         self.journal.done = done

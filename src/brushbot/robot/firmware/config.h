@@ -4,8 +4,8 @@
 
 #include <stdint.h>
 
-#define FW_VERSION "1.0.0"
-#define PROTO_VERSION "1"
+#define FW_VERSION "1.1.0"
+#define PROTO_VERSION "2"
 
 #define NSERVO 6
 /* Timer1 at F_CPU/8: one tick is 0.5 us; a servo frame is 20 ms. */
@@ -19,6 +19,7 @@
 #define ERR_HELD 4
 #define ERR_BUSY 5
 #define ERR_TOOLONG 6
+#define ERR_ORDER 7
 
 #define MAX_LINE 96
 #define DEFAULT_WATCHDOG_MS 5000u

@@ -2,7 +2,7 @@
  *
  * Boot: servo pulses start at the boot pose, the shield's soft start (pin 12) brings servo power
  * up gently for 6 s, then the banner "brushbot-braccio fw=<x.y.z> proto=<n>" is sent. The main loop reads
- * command lines and advances motion once per 20 ms servo frame. Watchdog: if the host is silent
+ * command lines into a small move queue and advances motion once per 20 ms servo frame. Watchdog: if the host is silent
  * while the arm is idle for the watchdog time, the brush is lifted by the host-set lift offsets
  * and motion is held until the host sends R.
  */
@@ -47,7 +47,7 @@ static void soft_start(void)
 static void watchdog(void)
 {
     /* Armed while idle and not held; the host's R (resume) re-arms it after it fired. */
-    if (motion_moving || motion_held || !watchdog_frames)
+    if (motion_moving || motion_queued || motion_held || !watchdog_frames)
         return;
     uint16_t now = servo_now();
     uint16_t last;
@@ -77,6 +77,10 @@ int main(void)
     uart_init();
     sei();
     soft_start();
+    /* Lines that arrived while booting were meant for the board before it reset: a move queued
+     * then would start from the boot pose. Drop them; the host resends after the banner. */
+    while (uart_getc() >= 0)
+        ;
     uart_puts("brushbot-braccio fw=" FW_VERSION " proto=" PROTO_VERSION "\n");
     frame_seen = servo_now();
     uart_last_rx = frame_seen;

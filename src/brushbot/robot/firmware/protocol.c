@@ -99,7 +99,7 @@ static void status(uint16_t seq)
 {
     uart_puts("ok ");
     uart_putu(seq);
-    uart_puts(motion_held ? " hold" : (motion_moving ? " move" : " idle"));
+    uart_puts(motion_held ? " hold" : (motion_moving || motion_queued ? " move" : " idle"));
     for (uint8_t i = 0; i < NSERVO; i++) {
         uart_putc(' ');
         uart_putcdeg(motion_pos[i]);
@@ -120,17 +120,21 @@ static uint8_t parse_six(char **s, int16_t *v)
 static void move(uint16_t seq, char *s)
 {
     int16_t to[NSERVO], speed;
-    if (!parse_six(&s, to) || !parse_cdeg(token(&s), &speed) || token(&s)) {
+    uint16_t prev = 0;
+    char *after;
+    if (!parse_six(&s, to) || !parse_cdeg(token(&s), &speed) || ((after = token(&s)) && !parse_u16(after, &prev))
+        || token(&s)) {
         reply_err(seq, ERR_SYNTAX, "bad number");
         return;
     }
-    if (seq == motion_last_done) { /* a retransmission of a finished move: do not move again */
+    if (seq == motion_last_done || motion_recent(seq)) { /* a retransmission of a finished move */
         reply_ok(seq);
         return;
     }
-    if (motion_moving) {
-        if (seq != motion_seq) /* same seq: still running, its ok comes when it is done */
-            reply_err(seq, ERR_BUSY, "busy");
+    if (motion_pending(seq)) /* still running or queued: its ok comes when it is done */
+        return;
+    if (prev && prev != motion_last_accepted) { /* the move it follows never arrived: resend both */
+        reply_err(seq, ERR_ORDER, "out of order");
         return;
     }
     if (motion_held) {
@@ -148,7 +152,8 @@ static void move(uint16_t seq, char *s)
         reply_err(seq, ERR_RANGE, "speed 1..360");
         return;
     }
-    motion_start(to, (uint16_t)speed, seq);
+    if (!motion_push(to, (uint16_t)speed, seq))
+        reply_err(seq, ERR_BUSY, "queue full");
 }
 
 void protocol_line(char *line)

@@ -1,7 +1,9 @@
 """The firmware's behaviour in Python (mirrors firmware/main.c line for line where it matters).
 
 Moves run in virtual time: a move completes within the call that delivered it, the world being
-swept through every 20 ms frame, and the virtual clock advancing by the move's duration.
+swept through every 20 ms frame, and the virtual clock advancing by the move's duration. So the
+firmware's move queue never holds anything here, and queued moves follow each other without a
+dwell, as they do on the board.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from brushbot.robot import servo
 from brushbot.robot.calibration import LIMITS
 from brushbot.robot.protocol import (
     ERR_HELD,
+    ERR_ORDER,
     ERR_RANGE,
     ERR_SYNTAX,
     ERR_TOOLONG,
@@ -24,7 +27,9 @@ from brushbot.robot.protocol import (
 )
 from brushbot.robot.sim.world import World
 
-FIRMWARE_VERSION = "1.0.0"
+FIRMWARE_VERSION = "1.1.0"
+#: Completed move numbers the firmware remembers for retransmissions (motion.c RECENT).
+RECENT = 8
 DEFAULT_WATCHDOG_MS = 5000
 LIFT_SPEED = 30.0
 
@@ -55,6 +60,8 @@ class Firmware:
     def boot(self) -> None:
         self.pos = np.array(servo.BOOT_CDEG, dtype=np.int64)
         self.last_done = 0
+        self.last_accepted = 0
+        self.recent: list[int] = []
         self.held = False
         self.wd_ms = DEFAULT_WATCHDOG_MS
         self.lift = np.zeros(6, dtype=np.int64)
@@ -147,12 +154,16 @@ class Firmware:
         self.emit(f"ok {seq}")
 
     def _move(self, seq: int, args: list[str], fraction: float = 1.0) -> None:
-        if len(args) != 7:
+        if len(args) not in (7, 8) or (len(args) == 8 and not args[7].isdigit()):
             raise ValueError("M")
         target = np.array([_cdeg(a) for a in args[:6]], dtype=np.int64)
         speed10 = _cdeg(args[6]) // 10  # tenths of °/s
-        if seq == self.last_done:
+        prev = int(args[7]) if len(args) == 8 else 0
+        if seq == self.last_done or seq in self.recent:
             self.emit(f"ok {seq}")  # a retransmission: done already, do not move again
+            return
+        if prev and prev != self.last_accepted:
+            self.emit(f"err {seq} {ERR_ORDER} out of order")
             return
         if self.held:
             self.emit(f"err {seq} {ERR_HELD} held")
@@ -164,9 +175,11 @@ class Firmware:
         if not 10 <= speed10 <= 3600:
             self.emit(f"err {seq} {ERR_RANGE} speed 1..360")
             return
+        self.last_accepted = seq
         self._run(target, speed10 / 10.0, fraction)
         if fraction >= 1.0:
             self.last_done = seq
+            self.recent = [*self.recent[-(RECENT - 1):], seq]
             self.last_activity = self.now()
             self.emit(f"ok {seq}")
 

@@ -84,6 +84,7 @@ class Serial(SerialBase):
         self._out = bytearray()
         self._pending: list[tuple[float, bytes]] = []
         self._dead = False
+        self._deaf = False
         fw: Firmware | None = self.entry["fw"]
         if fw is None:
             self.entry["fw"] = Firmware(self.entry["world"], self._emit)
@@ -129,7 +130,7 @@ class Serial(SerialBase):
     def _before_line(self, line: bytes) -> bool:
         """Decide the fate of one command line before the firmware sees it."""
         f: Faults = self.entry["faults"]
-        if f.hit(f.drop_cmd):
+        if self._deaf or f.hit(f.drop_cmd):
             return False
         parts = line.split()
         fw: Firmware = self.entry["fw"]
@@ -143,6 +144,9 @@ class Serial(SerialBase):
                 except ValueError:
                     pass
                 fw.reset()
+                # Lines the host sent ahead reached the board before it reset and died with it;
+                # nothing more arrives until the host has heard the banner (virtual time).
+                self._deaf = True
                 return False
             if n in f.disconnect:
                 fw.line(line.rstrip(b"\r"))
@@ -180,6 +184,7 @@ class Serial(SerialBase):
 
     def read(self, size: int = 1) -> bytes:
         self._check()
+        self._deaf = False
         deadline = time.monotonic() + (self._timeout if self._timeout is not None else 3600.0)
         while True:
             self._release()

@@ -8,6 +8,7 @@
  *            for good (from its first rise), and the pulse count and mean high/low widths (us)
  *            of its PWM in the first 2 s and from 2 s on
  *   !reset   reset the MCU (a board reset mid-job)
+ *   !stamps  toggle starting every UART line with "@<us> ": the MCU time it began (timing tests)
  * Used by tests/test_robot_firmware.py; built with `make harness`.
  */
 #include <poll.h>
@@ -36,13 +37,17 @@ static const int ch_bit[6] = {3, 2, 1, 6, 5, 3};
 static uint64_t rise[6];
 static uint64_t width[6];
 static int pin12_level, pin12_edges;
+static int stamps, out_line_start = 1;
 static uint64_t p12_first, p12_rise, p12_fall, p12_n[2], p12_high[2], p12_low[2];
 
 static void uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
 {
     (void)irq;
     (void)param;
+    if (stamps && out_line_start)
+        printf("@%llu ", (unsigned long long)(avr->cycle / 16));
     putchar((int)value);
+    out_line_start = value == '\n';
     if (value == '\n')
         fflush(stdout);
 }
@@ -108,6 +113,8 @@ static void harness_command(const char *line)
             printf(" %llu %.1f %.1f", (unsigned long long)p12_n[w], p12_high[w] / 16.0 / n, p12_low[w] / 16.0 / n);
         }
         printf("\n");
+    } else if (!strcmp(line, "!stamps")) {
+        stamps = !stamps;
     } else if (!strcmp(line, "!reset")) {
         avr_reset(avr);
         pend_len = pend_pos = 0;
