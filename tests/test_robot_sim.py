@@ -55,8 +55,9 @@ class AutoUI:
         self.ser, self.asked, self.units = ser, [], 0
         self.pause_at, self.choices = pause_at, list(choices)
 
-    def ask_mix(self, color: int, hex_color: str, share: float, pot: int) -> None:
-        self.asked.append((color, pot))
+    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
+                previous: str | None = None) -> None:
+        self.asked.append((color, pot, ml, previous))
         self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
 
     def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:

@@ -13,9 +13,11 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
+from brushbot.robot import brush_check
 from brushbot.robot import calibration as calib
 from brushbot.robot.compiler import CompileOptions
 from brushbot.robot.errors import DeviceError, UnreachableError
+from brushbot.robot.estimate import paint_ml
 from brushbot.robot.job import Job, connect, prepare, reopen
 from brushbot.robot.runner import Paused, Runner
 
@@ -64,9 +66,10 @@ def _options(group: int, budget: float | None) -> CompileOptions:
 
 def _estimate_table(job: Job) -> Table:
     e, plan = job.est, job.plan
-    t = Table("colour", "", "share", "strokes", "dips", "cleans", title="per colour")
+    t = Table("colour", "", "share", "paint", "strokes", "dips", "cleans", title="per colour")
     for c in sorted(e.strokes_per_color):
-        t.add_row(plan.colors[c], _swatch(plan.colors[c]), f"{plan.shares[c]:.0%}",
+        ml = paint_ml(e.paint_mm_per_color.get(c, 0.0), e.dips.get(c, 0), job.cal.brush_mm)
+        t.add_row(plan.colors[c], _swatch(plan.colors[c]), f"{plan.shares[c]:.0%}", f"{ml:.0f} ml",
                   str(e.strokes_per_color[c]), str(e.dips.get(c, 0)), str(e.cleans.get(c, 0)))
     return t
 
@@ -77,7 +80,12 @@ def _preflight(job: Job, port: str) -> None:
     t.add_row("strokes", f"{e.strokes} ({e.paint_mm / 1000:.1f} m of paint)")
     t.add_row("canvas", f"{p.canvas.width_mm:.0f} × {p.canvas.height_mm:.0f} mm on a "
               f"{cal.paper.width_mm:.0f} × {cal.paper.height_mm:.0f} mm sheet")
-    t.add_row("colours / pots", f"{len(e.strokes_per_color)} / {len(cal.pots)}")
+    n_col = len(e.strokes_per_color)
+    t.add_row("colours / pots", f"{n_col} / {len(cal.pots)}")
+    refills = e.prompts - min(n_col, len(cal.pots))
+    t.add_row("mixing prompts", f"{e.prompts}" + (f" ({refills} refills: more colours than pots; you will be "
+                                                  "asked to empty and rinse a pot before each)" if refills > 0 else ""))
+    t.add_row("brush", f"{cal.brush_mm:g} mm calibrated; the plan's strokes: {brush_check.describe(p)}")
     t.add_row("dips / cleans", f"{sum(e.dips.values())} / {sum(e.cleans.values())}")
     pace = e.strokes / max(e.total_s / 60, 1e-9)
     t.add_row("estimated time", f"{_fmt_time(e.total_s)} ({pace:.1f} strokes/min)")
@@ -96,9 +104,13 @@ def estimate_cmd(
     budget: float | None = typer.Option(None, "--budget", help="Paint budget in mm between dips."),
 ) -> None:
     """Time, dips and cleans per colour for a plan, without touching the arm."""
-    job = prepare(strokes, calibration, "-", _options(group, budget), journal_path="/dev/null")
+    job = prepare(strokes, calibration, "-", _options(group, budget), journal_path="/dev/null", brush=False)
     _preflight(job, "-")
     console.print(_estimate_table(job))
+    try:
+        brush_check.check_brush(job.painting, job.cal)
+    except UnreachableError as exc:
+        console.print(f"[yellow]warning: {exc}[/]", soft_wrap=True)
 
 
 # --- run / resume ------------------------------------------------------------------------------
@@ -120,10 +132,13 @@ class ConsoleUI:
         finally:
             self.at_prompt = False
 
-    def ask_mix(self, color: int, hex_color: str, share: float, pot: int) -> None:
+    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
+                previous: str | None = None) -> None:
         self.bar.stop()
         console.print(f"\n{_swatch(hex_color)}  colour {color + 1}: [bold]{hex_color}[/] "
-                      f"({share:.0%} of the painting)")
+                      f"({share:.0%} of the painting" + (f", about {ml:.0f} ml" if ml else "") + ")")
+        if previous is not None:
+            console.print(f"  first empty and rinse pot {pot + 1} (it holds {previous}, not needed any more)")
         self._prompt(f"Mix this paint and put it in pot {pot + 1}, then press Enter", "")
         if self.fill is not None:
             self.fill(pot, hex_color)

@@ -8,6 +8,7 @@ from pathlib import Path
 from brushbot.core import strokes_file
 from brushbot.core.painting import Painting
 from brushbot.robot import calibration as calib
+from brushbot.robot.brush_check import check_brush
 from brushbot.robot.compiler import CompileOptions, compile_plan
 from brushbot.robot.estimate import Estimate, estimate
 from brushbot.robot.journal import Journal, default_path, file_sha256
@@ -28,10 +29,13 @@ class Job:
 
 
 def prepare(strokes: str | Path, cal_path: str | Path | None, port: str, opts: CompileOptions,
-            journal_path: str | Path | None = None) -> Job:
-    """Compile a new job (raises before anything moves if a point is out of reach)."""
+            journal_path: str | Path | None = None, brush: bool = True) -> Job:
+    """Compile a new job (raises before anything moves if a point is out of reach or, with
+    ``brush``, if the calibrated brush cannot paint the plan's strokes)."""
     painting = strokes_file.load(strokes)
     cal = calib.load(cal_path)
+    if brush:
+        check_brush(painting, cal)
     calibrated = cal_path is not None or calib.default_path().exists()
     plan = compile_plan(painting, cal, opts)
     journal = Journal(

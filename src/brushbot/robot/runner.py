@@ -19,6 +19,7 @@ from brushbot.robot.backlash import Compensator
 from brushbot.robot.calibration import Calibration
 from brushbot.robot.compiler import CompileOptions, _Builder
 from brushbot.robot.errors import DeviceError
+from brushbot.robot.estimate import paint_ml
 from brushbot.robot.journal import Journal
 from brushbot.robot.link import Link
 from brushbot.robot.placement import place
@@ -32,7 +33,8 @@ LIFT_MM = 30.0
 
 
 class RunnerUI(Protocol):
-    def ask_mix(self, color: int, hex_color: str, share: float, pot: int) -> None: ...
+    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
+                previous: str | None = None) -> None: ...  # previous: the paint to empty out first
     def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None: ...  # (pot, colour, hex)
     def progress(self, done: int, total: int, strokes_done: int, strokes_total: int,
                  eta_s: float) -> None: ...
@@ -123,7 +125,9 @@ class Runner:
                 k = self._commit(u.end, force=True)
                 continue
             if st.kind == "prompt":
-                self.ui.ask_mix(u.color, plan.colors[u.color], plan.shares[u.color], u.pot)
+                before = [v for v in plan.units[: st.unit] if v.kind == "prompt" and v.pot == u.pot]
+                self.ui.ask_mix(u.color, plan.colors[u.color], plan.shares[u.color], u.pot,
+                                self.amount(u.color), plan.colors[before[-1].color] if before else None)
                 k = self._commit(k + 1, force=True)
                 k = self._ready(k)
                 continue
@@ -146,6 +150,11 @@ class Runner:
                 if self.ui.pause_requested():
                     k = self._pause(k)
         return k
+
+    def amount(self, color: int) -> float:
+        """Paint to mix for a colour (ml), from its painted length and dips."""
+        length = sum(u.length_mm for u in self.plan.units if u.kind == "stroke" and u.color == color)
+        return paint_ml(length, self.plan.stats["dips"].get(color, 0), self.cal.brush_mm)
 
     def pots_at(self, k: int) -> list[tuple[int, int, str]]:
         """What each pot holds when step ``k`` runs, for the pots the rest of the job dips into."""

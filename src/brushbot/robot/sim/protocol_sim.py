@@ -49,7 +49,8 @@ def forget(name: str) -> None:
 def _world_from_query(q: dict[str, list[str]]) -> World:
     from brushbot.robot import calibration as calib
 
-    kw: dict = {"cal": calib.load(q["cal"][0] if "cal" in q else None), "errors": ArmErrors.from_query(q)}
+    cal = calib.load(q["cal"][0] if "cal" in q else None)
+    kw: dict = {"cal": cal, "errors": ArmErrors.from_query(q), "brush_mm": cal.brush_mm}
     if "png" in q:
         kw["png"] = q["png"][0]
     if "pots" in q:
