@@ -57,6 +57,24 @@ def ports_cmd() -> None:
     console.print(t)
 
 
+# --- flash ---------------------------------------------------------------------------------------
+@robot_app.command("flash")
+def flash_cmd(
+    port: str = typer.Option(..., "--port", help="The Uno's serial port (see `brushbot robot ports`)."),
+    hex_file: Path | None = typer.Option(None, "--hex", help="Firmware to write (default: the bundled one)."),
+    print_only: bool = typer.Option(False, "--print", help="Print the avrdude command; write nothing."),
+) -> None:
+    """Write the brushbot firmware to the Uno with avrdude (the prebuilt .hex in the package)."""
+    from brushbot.robot import flash
+
+    path = hex_file or flash.firmware_hex()
+    if print_only:
+        console.print(" ".join(flash.avrdude_command(port, path)), soft_wrap=True)
+        return
+    flash.flash(port, path)
+    console.print(f"flashed {path.name} to {port}; check it with `brushbot robot calibrate --port {port}`")
+
+
 # --- estimate ----------------------------------------------------------------------------------
 def _options(group: int, budget: float | None) -> CompileOptions:
     if group < 1:

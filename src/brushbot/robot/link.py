@@ -91,13 +91,13 @@ class Link:
                 got = b" ".join(heard)[:40].decode("ascii", "replace")
                 raise DeviceError(
                     f"no handshake from {self.port}: is the brushbot firmware flashed "
-                    "(make -C src/brushbot/robot/firmware upload)?" + (f" (heard {got!r})" if got else "")
+                    f"(brushbot robot flash --port {self.port})?" + (f" (heard {got!r})" if got else "")
                 ) from None
         if self.banner.protocol != P.PROTOCOL_VERSION:
             raise DeviceError(
                 f"wrong firmware on {self.port}: it speaks protocol {self.banner.protocol} "
                 f"(firmware {self.banner.firmware}), this brushbot needs protocol {P.PROTOCOL_VERSION}: "
-                "reflash with make -C src/brushbot/robot/firmware upload"
+                f"reflash with brushbot robot flash --port {self.port}"
             )
         st = self.boot_status = self.status()
         self.seq = max(self.seq, st.last)  # never reuse the number of the last completed move
