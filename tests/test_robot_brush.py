@@ -82,3 +82,10 @@ def test_more_colours_than_pots_empty_a_pot_first_with_amounts(env: Path) -> Non
     length = sum(u.length_mm for u in job.plan.units if u.kind == "stroke" and u.color == 0)
     assert ui.asked[0][2] == paint_ml(length, job.plan.stats["dips"][0], cal.brush_mm)
     protocol_sim.forget("mix")
+
+
+def test_a_real_port_without_calibration_asks_first(env: Path) -> None:
+    path = env / "p.json"
+    strokes_file.save(plan(4, 1), path)
+    r = CliRunner().invoke(_app(), ["robot", "run", str(path), "--port", "/dev/ttyNOPE"], input="n\n")
+    assert r.exit_code == 2 and "built-in defaults" in r.output and "nothing moved" in r.output

@@ -263,6 +263,15 @@ def run_cmd(
     if dry_run:
         console.print("dry run: nothing moved")
         return
+    if not job.calibrated and not port.startswith(("sim:", "simnet:")):
+        try:
+            ok = typer.confirm("No calibration is saved: paint with the built-in defaults "
+                               "(the brush may miss the paper or press into it)?", default=False)
+        except typer.Abort:
+            ok = False
+        if not ok:
+            console.print("nothing moved: run `brushbot robot calibrate --port PORT` first")
+            raise typer.Exit(2)
     job.journal.save()
     _execute(job, port, resume=False)
 
