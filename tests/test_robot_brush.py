@@ -87,5 +87,7 @@ def test_more_colours_than_pots_empty_a_pot_first_with_amounts(env: Path) -> Non
 def test_a_real_port_without_calibration_asks_first(env: Path) -> None:
     path = env / "p.json"
     strokes_file.save(plan(4, 1), path)
-    r = CliRunner().invoke(_app(), ["robot", "run", str(path), "--port", "/dev/ttyNOPE"], input="n\n")
+    port = env / "ttyACM0"  # stands for a port that exists; answering no, nothing opens it
+    port.write_text("")
+    r = CliRunner().invoke(_app(), ["robot", "run", str(path), "--port", str(port)], input="n\n")
     assert r.exit_code == 2 and "built-in defaults" in r.output and "nothing moved" in r.output

@@ -263,7 +263,7 @@ def run_cmd(
     if dry_run:
         console.print("dry run: nothing moved")
         return
-    if not job.calibrated and not port.startswith(("sim:", "simnet:")):
+    if not job.calibrated and Path(port).exists():  # a real port (a missing one fails below, exit 4)
         try:
             ok = typer.confirm("No calibration is saved: paint with the built-in defaults "
                                "(the brush may miss the paper or press into it)?", default=False)
