@@ -33,11 +33,19 @@ class Mutation:
 
 
 MUTATIONS = (
-    Mutation("firmware-dedup", ROBOT + "firmware/protocol.c", "if (seq == motion_last_done) {", "if (0) {",
+    Mutation("firmware-dedup", ROBOT + "firmware/protocol.c", "if (seq == motion_last_done || motion_recent(seq)) {",
+             "if (0) {",
              ("tests/test_robot_firmware.py",)),
-    Mutation("simulator-dedup", ROBOT + "sim/device.py", "if seq == self.last_done:", "if False:",
+    Mutation("simulator-dedup", ROBOT + "sim/device.py", "if seq == self.last_done or seq in self.recent:",
+             "if False:",
              ("tests/test_robot_protocol.py",)),
-    Mutation("resume-ignores-last", ROBOT + "runner.py", 'and st.last == j.inflight.get("seq"):', "and False:",
+    Mutation("firmware-ignores-prev", ROBOT + "firmware/protocol.c", "if (prev && prev != motion_last_accepted) {",
+             "if (0) {", ("tests/test_robot_firmware.py",)),
+    Mutation("simulator-ignores-prev", ROBOT + "sim/device.py", "if prev and prev != self.last_accepted:",
+             "if False:", ("tests/test_robot_sim.py::test_exactly_once_under_faults",)),
+    Mutation("soft-start-harsh", ROBOT + "firmware/main.c", "SOFT_PWM(80, 450);", "SOFT_PWM(250, 250);",
+             ("tests/test_robot_firmware.py",)),
+    Mutation("resume-ignores-last", ROBOT + "runner.py", "and st.last in seqs:", "and False:",
              ("tests/test_robot_sim.py::test_resume_trusts_the_boards_last_move_after_a_lost_ack",)),
     Mutation("wrong-pot", ROBOT + "compiler.py", "p = np.asarray(c.pots[pot], dtype=np.float64)",
              "p = np.asarray(c.pots[(pot + 1) % len(c.pots)], dtype=np.float64)",
