@@ -334,3 +334,26 @@ def test_host_caps_speeds_and_makes_the_first_move_slowly() -> None:
     assert fw.skew - t0 == pytest.approx(60.0 / link_mod.MAX_DEG_S, abs=0.021)
     link.ser.close()
     protocol_sim.forget("caps")
+
+
+def test_dry_run_preview_paints_what_this_arm_would(env: Path, tmp_path: Path) -> None:
+    """--dry-run --preview: the planned painting on a simulated arm built from the calibration; with
+    the arm error model the same uncalibrated arm visibly misses (brush above the paper)."""
+    import cv2
+
+    scores = {}
+    for errors in (None, "typical"):
+        png = tmp_path / f"preview-{errors}.png"
+        args = ["robot", "run", str(env), "--dry-run", "--preview", str(png)]
+        r = CliRunner().invoke(_app(), args + (["--sim-errors", errors] if errors else []))
+        assert r.exit_code == 0, r.output
+        assert "nothing moved" in r.output
+        img = cv2.cvtColor(cv2.imread(str(png)), cv2.COLOR_BGR2RGB)
+        ref = render_painting(strokes_file.load(env), 400)
+        img = cv2.resize(img, (400, 400), interpolation=cv2.INTER_NEAREST)  # the sheet as built may differ a little
+        a, b = img.min(axis=2) < 250, ref.min(axis=2) < 250
+        scores[errors] = float((a & b).sum() / (a | b).sum())
+    print("preview IoU", scores)
+    assert scores[None] >= 0.95 and scores["typical"] < 0.8, scores
+    with pytest.raises(JobError):
+        reopen()  # a preview is no job: nothing to resume

@@ -253,6 +253,10 @@ def run_cmd(
     group: int = typer.Option(1, "--group", help="Reorder by colour within windows of N strokes."),
     budget: float | None = typer.Option(None, "--budget", help="Paint budget in mm between dips."),
     dry_run: bool = typer.Option(False, "--dry-run", help="Compile and show the preflight; move nothing."),
+    preview: Path | None = typer.Option(None, "--preview", help="With --dry-run: paint on a simulated arm "
+                                        "built from the calibration and write the sheet to this PNG."),
+    sim_errors: str | None = typer.Option(None, "--sim-errors", help="The preview arm's errors: 'typical' "
+                                          "or simulator options like 'gain=1,1.05,0.95,1&tool_err=20'."),
 ) -> None:
     """Paint a plan: preflight, mixing prompts, progress; Ctrl-C pauses at the next brush-up."""
     if port is None and not dry_run:
@@ -261,8 +265,14 @@ def run_cmd(
     _preflight(job, port or "-")
     console.print(_estimate_table(job))
     if dry_run:
+        if preview is not None:
+            from brushbot.robot.sim.preview import preview as paint_preview
+
+            console.print(f"preview: {paint_preview(job, preview, sim_errors)} (what this arm would paint)")
         console.print("dry run: nothing moved")
         return
+    if preview is not None:
+        raise typer.BadParameter("--preview needs --dry-run", param_hint="--preview")
     if not job.calibrated and Path(port).exists():  # a real port (a missing one fails below, exit 4)
         try:
             ok = typer.confirm("No calibration is saved: paint with the built-in defaults "

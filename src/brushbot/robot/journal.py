@@ -64,12 +64,13 @@ class Journal:
     path: str = ""
 
     def save(self) -> None:
+        if self.path == os.devnull:  # a scratch journal (estimate, preview)
+            return
         self.updated = time.time()
         doc = {"format": FORMAT, "version": VERSION, **{k: v for k, v in asdict(self).items() if k != "path"}}
         write_text(self.path, json.dumps(doc, indent=1) + "\n")
-        if self.path != os.devnull:
-            with open(self.log_path, "wb"):  # the saved journal now holds everything logged
-                pass
+        with open(self.log_path, "wb"):  # the saved journal now holds everything logged
+            pass
 
     @property
     def log_path(self) -> str:
