@@ -98,3 +98,15 @@ def test_calibrate_cli_ctrl_c_parks_and_exits_130(tmp_path: Path, monkeypatch: p
     assert np.linalg.norm(_tip(link, calib.Calibration()) - np.asarray(calib.Calibration().park)) < 0.5
     link.ser.close()
     protocol_sim.forget("cc")
+
+
+def test_settings_are_editable_in_the_calibrator() -> None:
+    protocol_sim.register("edit", World())
+    link = connect("sim://edit")
+    c = Calibrator(calib.Calibration(), link)
+    assert c.edit("brush_mm 8") == "brush_mm = 8" and c.cal.brush_mm == 8.0
+    assert c.edit("tool_mm 162.5") == "tool_mm = 162.5" and c.cal.arm.tool_mm == 162.5
+    assert "between" in c.edit("press_mm 40") and c.cal.press_mm == 1.0
+    assert c.edit("colour red").startswith("set one of")
+    link.ser.close()
+    protocol_sim.forget("edit")

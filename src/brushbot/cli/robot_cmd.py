@@ -340,7 +340,8 @@ def calibrate_cmd(
         console.print(HELP)
         console.print(c.where())
         while not c.done:
-            console.print(c.key(_read_key()))
+            k = _read_key()
+            console.print(c.edit(typer.prompt("setting and value")) if k == "E" else c.key(k))
             if c.pattern:
                 c.pattern = False
                 try:

@@ -27,8 +27,13 @@ JOG = {"w": (1, 0, 0), "s": (-1, 0, 0), "a": (0, 1, 0), "d": (0, -1, 0), "r": (0
 STEPS_MM = (0.1, 0.5, 1.0, 5.0, 20.0)
 HELP = ("w/s ±x  a/d ±y  r/f up/down  [ ] step size  g/G gripper  |  touch the sheet's marks: t top-left  "
         "y top-right  b bottom-left  n bottom-right  c centre  e next edge middle, then F fits  |  "
-        "k press depth (below the last touch)  |  1–9 pot  W water  T towel  P park  |  x test pattern  "
-        "q save+quit  Q quit")
+        "k press depth (below the last touch)  E edit a setting  |  1–9 pot  W water  T towel  P park  |  "
+        "x test pattern  q save+quit  Q quit")
+#: Settings key E can change, with their allowed range.
+EDITABLE = {"brush_mm": (0.5, 50.0), "tool_mm": (30.0, 300.0), "press_mm": (0.0, 10.0),
+            "rim_mm": (0.0, 150.0), "clearance_mm": (2.0, 100.0), "max_tilt_deg": (0.0, 60.0),
+            "paint_budget_mm": (10.0, 5000.0), "wrist_rot_deg": (0.0, 180.0),
+            "travel_deg_s": (5.0, 120.0), "paint_deg_s": (5.0, 120.0), "vertical_deg_s": (5.0, 120.0)}
 #: Sheet marks as fractions of its width and height (u toward top-right, v toward bottom-left).
 MARKS = {"t": (0.0, 0.0), "y": (1.0, 0.0), "b": (0.0, 1.0), "n": (1.0, 1.0), "c": (0.5, 0.5)}
 EDGE_MIDDLES = ((0.5, 0.0), (1.0, 0.5), (0.5, 1.0), (0.0, 0.5))
@@ -97,6 +102,24 @@ class Calibrator:
             return f"the arm refused: {r.text}"
         self.tip = np.asarray(target, dtype=np.float64)
         return self.where()
+
+    def edit(self, text: str) -> str:
+        """``name value`` for one of EDITABLE (the CLI asks for the line after key E)."""
+        parts = text.split()
+        if len(parts) != 2 or parts[0] not in EDITABLE:
+            return "set one of: " + ", ".join(EDITABLE) + " (e.g. brush_mm 8)"
+        name, (lo, hi) = parts[0], EDITABLE[parts[0]]
+        try:
+            v = float(parts[1])
+        except ValueError:
+            return f"{name} needs a number"
+        if not lo <= v <= hi:
+            return f"{name} must be between {lo:g} and {hi:g}"
+        if name == "tool_mm":
+            self.cal = replace(self.cal, arm=replace(self.cal.arm, tool_mm=v))
+        else:
+            self.cal = replace(self.cal, **{name: v})
+        return f"{name} = {v:g}"
 
     def touch(self, k: str) -> str:
         """The tip touches a sheet mark now: keep its servo angles for the fit (the three corner
