@@ -9,10 +9,10 @@ from types import FrameType
 
 import numpy as np
 import typer
-from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
+from brushbot.cli.robot_console import ConsoleUI, console, fmt_time, swatch
 from brushbot.robot import brush_check
 from brushbot.robot import calibration as calib
 from brushbot.robot.compiler import CompileOptions
@@ -23,22 +23,12 @@ from brushbot.robot.runner import Paused, Runner
 
 robot_app = typer.Typer(help="Paint with a TinkerKit Braccio robot arm (or the simulator: --port sim://).",
                         no_args_is_help=True)
-console = Console(highlight=False)
 RESUME_HINT = "resume with: brushbot robot resume"
 EXIT_INTERRUPTED = 130
 
 
 def register(app: typer.Typer) -> None:
     app.add_typer(robot_app, name="robot")
-
-
-def _fmt_time(s: float) -> str:
-    s = int(round(s))
-    return f"{s // 3600}h{s // 60 % 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
-
-
-def _swatch(hex_color: str) -> str:
-    return f"[on {hex_color}]      [/]"
 
 
 # --- ports ---------------------------------------------------------------------------------------
@@ -87,7 +77,7 @@ def _estimate_table(job: Job) -> Table:
     t = Table("colour", "", "share", "paint", "strokes", "dips", "cleans", title="per colour")
     for c in sorted(e.strokes_per_color):
         ml = paint_ml(e.paint_mm_per_color.get(c, 0.0), e.dips.get(c, 0), job.cal.brush_mm)
-        t.add_row(plan.colors[c], _swatch(plan.colors[c]), f"{plan.shares[c]:.0%}", f"{ml:.0f} ml",
+        t.add_row(plan.colors[c], swatch(plan.colors[c]), f"{plan.shares[c]:.0%}", f"{ml:.0f} ml",
                   str(e.strokes_per_color[c]), str(e.dips.get(c, 0)), str(e.cleans.get(c, 0)))
     return t
 
@@ -106,7 +96,7 @@ def _preflight(job: Job, port: str) -> None:
     t.add_row("brush", f"{cal.brush_mm:g} mm calibrated; the plan's strokes: {brush_check.describe(p)}")
     t.add_row("dips / cleans", f"{sum(e.dips.values())} / {sum(e.cleans.values())}")
     pace = e.strokes / max(e.total_s / 60, 1e-9)
-    t.add_row("estimated time", f"{_fmt_time(e.total_s)} ({pace:.1f} strokes/min)")
+    t.add_row("estimated time", f"{fmt_time(e.total_s)} ({pace:.1f} strokes/min)")
     t.add_row("port", port)
     t.add_row("calibration", str(calib.default_path()) if job.calibrated else
               "[yellow]built-in defaults (run `brushbot robot calibrate`)[/]")
@@ -132,75 +122,12 @@ def estimate_cmd(
 
 
 # --- run / resume ------------------------------------------------------------------------------
-class ConsoleUI:
-    """Prompts, progress and the Ctrl-C pause menu on the terminal."""
-
-    def __init__(self, job: Job, link_serial: object, progress: Progress, task: int) -> None:
-        self.job, self.bar, self.task = job, progress, task
-        self.fill = getattr(link_serial, "fill_pot", None)  # the simulator's "human" fills pots
-        self.interrupted = False
-        self.at_prompt = False  # Ctrl-C at a prompt stops at once (the arm is parked there)
-
-    def _prompt(self, text: str, default: str) -> str:
-        self.at_prompt = True
-        try:
-            return str(typer.prompt(text, default=default, show_default=bool(default), prompt_suffix=" "))
-        except typer.Abort:  # click turns Ctrl-C / end of input into Abort
-            raise KeyboardInterrupt from None
-        finally:
-            self.at_prompt = False
-
-    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
-                previous: str | None = None) -> None:
-        self.bar.stop()
-        console.print(f"\n{_swatch(hex_color)}  colour {color + 1}: [bold]{hex_color}[/] "
-                      f"({share:.0%} of the painting" + (f", about {ml:.0f} ml" if ml else "") + ")")
-        if previous is not None:
-            console.print(f"  first empty and rinse pot {pot + 1} (it holds {previous}, not needed any more)")
-        self._prompt(f"Mix this paint and put it in pot {pot + 1}, then press Enter", "")
-        if self.fill is not None:
-            self.fill(pot, hex_color)
-        self.bar.start()
-
-    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
-        self.bar.stop()
-        console.print("\nbefore going on, check the pots (stir or top up paint that dried):")
-        for pot, color, hex_color in pots:
-            console.print(f"  pot {pot + 1}: {_swatch(hex_color)} colour {color + 1} [bold]{hex_color}[/]")
-        self._prompt("Each pot holds the paint shown? Press Enter", "")
-        if self.fill is not None:
-            for pot, _, hex_color in pots:
-                self.fill(pot, hex_color)
-        self.bar.start()
-
-    def progress(self, done: int, total: int, strokes_done: int, strokes_total: int, eta_s: float) -> None:
-        self.bar.update(self.task, completed=strokes_done, total=strokes_total,
-                             eta=_fmt_time(eta_s))
-
-    def pause_requested(self) -> bool:
-        return self.interrupted
-
-    def pause_menu(self) -> str:
-        self.interrupted = False
-        self.bar.stop()
-        console.print("\n[bold]paused[/] (brush up)")
-        choice = ""
-        while choice not in ("c", "r", "s", "p"):
-            choice = self._prompt("[c]ontinue, [r]e-dip, [s]kip next stroke, [p]ark and quit",
-                                  "c").strip().lower()[:1]
-        self.bar.start()
-        return {"c": "continue", "r": "redip", "s": "skip", "p": "park"}[choice]
-
-    def note(self, text: str) -> None:
-        console.print(text)
-
-
 def _execute(job: Job, port: str, resume: bool) -> None:
     link = connect(port)
     progress = Progress(TextColumn("painting"), BarColumn(), MofNCompleteColumn(),
                         TextColumn("strokes · ETA {task.fields[eta]}"), console=console,
                         transient=False)
-    task = progress.add_task("paint", total=job.est.strokes, eta=_fmt_time(job.est.total_s))
+    task = progress.add_task("paint", total=job.est.strokes, eta=fmt_time(job.est.total_s))
     ui = ConsoleUI(job, link.ser, progress, task)
 
     def on_sigint(signum: int, frame: FrameType | None) -> None:
