@@ -357,3 +357,15 @@ def test_dry_run_preview_paints_what_this_arm_would(env: Path, tmp_path: Path) -
     assert scores[None] >= 0.95 and scores["typical"] < 0.8, scores
     with pytest.raises(JobError):
         reopen()  # a preview is no job: nothing to resume
+
+
+def test_ctrl_c_while_connecting_pauses_the_job(env: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from brushbot.cli import robot_cmd
+
+    def interrupted(port: str) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(robot_cmd, "connect", interrupted)
+    r = CliRunner().invoke(_app(), ["robot", "run", str(env), "--port", "sim://never"])
+    assert r.exit_code == 130 and "resume with: brushbot robot resume" in r.output
+    assert reopen().journal.state == "paused"

@@ -122,8 +122,22 @@ def estimate_cmd(
 
 
 # --- run / resume ------------------------------------------------------------------------------
+def _stopped(job: Job, done: int) -> typer.Exit:
+    """Ctrl-C: the journal says paused, the user is told how to go on, exit 130."""
+    if job.journal.state != "paused":  # interrupted before the runner took over
+        job.journal.state = "paused"
+        job.journal.save()
+    console.print(f"\nstopped by Ctrl-C; progress saved ({done} of {job.est.strokes} strokes)")
+    console.print(RESUME_HINT, soft_wrap=True)
+    return typer.Exit(EXIT_INTERRUPTED)
+
+
 def _execute(job: Job, port: str, resume: bool) -> None:
-    link = connect(port)
+    try:
+        link = connect(port)  # an Uno resets on open: up to 9 s of waiting for its banner
+    except KeyboardInterrupt:
+        raise _stopped(job, sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= job.journal.done)) \
+            from None
     progress = Progress(TextColumn("painting"), BarColumn(), MofNCompleteColumn(),
                         TextColumn("strokes · ETA {task.fields[eta]}"), console=console,
                         transient=False)
@@ -148,13 +162,7 @@ def _execute(job: Job, port: str, resume: bool) -> None:
         raise DeviceError(f"{exc}; progress saved ({runner._strokes_done()} of {job.est.strokes} "
                           f"strokes) — fix it, then {RESUME_HINT}") from None
     except KeyboardInterrupt:
-        if job.journal.state != "paused":  # interrupted before the runner took over
-            job.journal.state = "paused"
-            job.journal.save()
-        console.print(f"\nstopped by Ctrl-C; progress saved ({runner._strokes_done()} of "
-                      f"{job.est.strokes} strokes)")
-        console.print(RESUME_HINT, soft_wrap=True)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
+        raise _stopped(job, runner._strokes_done()) from None
     finally:
         if old is not None:
             signal.signal(signal.SIGINT, old)

@@ -122,7 +122,7 @@ class Link:
                     continue
                 if msg.seq == seq:
                     return msg
-                if msg.seq in self._outstanding:
+                if msg.seq in self._outstanding and msg.ok:  # a queued move finished meanwhile
                     self._early[msg.seq] = msg
         raise LinkLost(f"no reply from the arm on {self.port} after {self.retries + 1} tries")
 
