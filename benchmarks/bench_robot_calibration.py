@@ -1,0 +1,90 @@
+"""How well touch calibration lands the brush on a simulated Braccio built with errors.
+
+    python benchmarks/bench_robot_calibration.py [--backlash 0.5]
+
+The arm: 5 % gain error on shoulder and elbow, horns 1–2° off, the brush 20 mm longer than the
+calibration believes, 0.5° of play (ArmErrors.typical). A simulated human jogs the tip onto each
+mark until it is within 0.2 mm (fitting after the first five marks, and again after all nine);
+then the calibration sends the tip to a 9 × 9 grid over a 190 mm canvas (serpentine, so the play
+reverses) and the real tip's worst height and in-plane errors are printed: for the three corners
+alone (offsets only), and for 5 and 9 marks with the fit.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+
+import numpy as np
+
+from brushbot.core.brush import Canvas
+from brushbot.robot import calibration as calib
+from brushbot.robot import kinematics
+from brushbot.robot.backlash import Compensator
+from brushbot.robot.calibrate import EDGE_MIDDLES, MARKS, Calibrator
+from brushbot.robot.job import connect
+from brushbot.robot.placement import place
+from brushbot.robot.sim import protocol_sim
+from brushbot.robot.sim.arm_errors import ArmErrors
+from brushbot.robot.sim.touch import touch_mark
+from brushbot.robot.sim.world import World
+
+#: The default sheet 10 mm farther out: the longer real brush cannot reach its near edge middle.
+PAPER = calib.Paper((330.0, 100.0, 0.0), (330.0, -100.0, 0.0), (130.0, 100.0, 0.0))
+
+
+def landing(world: World, link: object, cal: calib.Calibration, side: float = 190.0) -> tuple[float, float]:
+    pl, comp = place(cal, Canvas(side, 1.0)), Compensator(cal)
+    margin = (world.paper.width_mm - side) / 2
+    us = np.linspace(3, side - 3, 9)
+    grid = [(u, v) for j, v in enumerate(us) for u in (us if j % 2 == 0 else us[::-1])]
+    pts = [(side / 2 + 20, side / 2 - 20), *grid]  # a lead-in: the host learns each joint's direction
+    dz, dxy = [], []
+    for i, uv in enumerate(pts):
+        ik = kinematics.inverse(cal, pl.to_robot(np.array(uv))[None])
+        if not ik.ok[0]:
+            continue
+        link.move(comp.command(ik.servo[0]), 20.0, 1.0)  # type: ignore[attr-defined]
+        if i:
+            dz.append(abs(float(world.sheet.height_above(world.last_tip))))
+            dxy.append(float(np.linalg.norm(world.sheet.to_canvas(world.last_tip) - np.add(uv, margin))))
+    return max(dz), max(dxy)
+
+
+def run(keys: str, errors: ArmErrors) -> str:
+    nominal = calib.Calibration(paper=PAPER)
+    world = World(cal=nominal, errors=errors, true_paper=PAPER)
+    protocol_sim.register("bench", world)
+    link = connect("sim://bench")
+    c = Calibrator(nominal, link)
+    w, h = c.sheet_mm
+    msg = "three corners, offsets only"
+    for k in keys:
+        if k == "F":  # fit now: the marks after it are jogged to with the better model
+            msg = c.key("F")
+            continue
+        frac = MARKS[k] if k != "e" else EDGE_MIDDLES[c.edge_i % 4]
+        try:
+            touch_mark(c, world, (frac[0] * w, frac[1] * h))
+        except RuntimeError:  # out of this arm's reach: a user skips that mark too
+            c.edge_i += k == "e"
+            continue
+        c.key(k)
+    dz, dxy = landing(world, link, c.cal)
+    link.ser.close()  # type: ignore[attr-defined]
+    protocol_sim.forget("bench")
+    return f"{len(c.touches)} marks: height error max {dz:.2f} mm, in plane max {dxy:.2f} mm  ({msg})"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--backlash", type=float, default=0.5)
+    args = ap.parse_args()
+    errors = replace(ArmErrors.typical(), backlash_deg=args.backlash)
+    print(run("tyb", errors))
+    print(run("tybncF", errors))
+    print(run("tybncFeeeeF", errors))
+
+
+if __name__ == "__main__":
+    main()
