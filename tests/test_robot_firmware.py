@@ -62,8 +62,8 @@ class Board:
         return self.line()
 
     def banner(self) -> P.Banner:
-        while True:
-            msg = P.decode(self.line().encode())
+        while True:  # after 6 s of soft start in simulated time (slower than real time on a busy host)
+            msg = P.decode(self.line(timeout=120.0).encode())
             if isinstance(msg, P.Banner):
                 return msg
 
@@ -91,7 +91,12 @@ def test_boot_banner_soft_start_version_and_status(board: Board) -> None:
     b = board.banner()
     assert b.protocol == P.PROTOCOL_VERSION
     level, edges = board.ask("!pin12").split()[1:]
-    assert level == "1" and int(edges) > 100  # pin 12 was ramped, then left high
+    assert level == "1" and int(edges) > 100  # pin 12 was pulsed, then left high
+    # As gentle as the official Braccio library: 80/450 us until 2 s, 75/430 us until 6 s.
+    end_us, n1, high1, low1, n2, high2, low2 = (float(v) for v in board.ask("!soft").split()[1:])
+    assert 5.9e6 <= end_us <= 6.1e6
+    assert n1 > 3000 and abs(high1 - 80) <= 4 and abs(low1 - 450) <= 12
+    assert n2 > 6000 and abs(high2 - 75) <= 4 and abs(low2 - 430) <= 12
     assert board.ask("1 V") == f"ok 1 brushbot-braccio fw={b.firmware} proto={P.PROTOCOL_VERSION}"
     st = P.parse_status(P.decode(board.ask("2 ?").encode()))  # type: ignore[arg-type]
     assert st.state == "idle" and st.last == 0
@@ -103,6 +108,8 @@ def test_moves_pulses_dedup_and_errors(board: Board) -> None:
     line = P.encode_move(10, [c / 100 for c in target], 300.0).decode().strip()
     assert board.ask(line) == "ok 10"
     assert board.ask(line) == "ok 10"  # retransmission: acknowledged, not repeated
+    other = P.encode_move(10, [90, 90, 90, 90, 90, 73], 300.0).decode().strip()
+    assert board.ask(other) == "ok 10"  # the number decides: a finished move never runs again
     time.sleep(0.3)  # let a few 20 ms frames pass so the pins carry the new widths
     widths = [int(v) for v in board.ask("!pulses").split()[1:]]
     expected = servo.cdeg_to_ticks(target).tolist()
@@ -159,6 +166,29 @@ def test_watchdog_lifts_and_holds_until_resumed(board: Board) -> None:
     assert board.ask("35 W 0") == "ok 35"
     assert board.ask("36 R") == "ok 36"
     assert board.ask("37 M 90 60 60 60 90 73 300") == "ok 37"
+
+
+def test_queued_moves_follow_each_other_without_a_dwell(board: Board) -> None:
+    """Three moves sent at once: each starts in the frame after the previous one ends, so their
+    acknowledgements are exactly their own durations apart (an unqueued firmware answers busy)."""
+    st = P.parse_status(P.decode(board.ask("40 ?").encode()))  # type: ignore[arg-type]
+    a = list(st.angles)
+    lines, frames = [], []
+    for seq, step in ((41, 6.0), (42, 6.0), (43, 3.0)):  # 30 °/s: 0.6° a frame
+        a[1] = round(a[1] + step, 2)
+        lines.append(P.encode_move(seq, a, 30.0).decode().strip())
+        frames.append(int(round(step / 0.6)))
+    board.send("!stamps")
+    board.send("\n".join(lines))
+    got = [board.line().split() for _ in range(3)]
+    board.send("!stamps")
+    assert [g[1:] for g in got] == [["ok", "41"], ["ok", "42"], ["ok", "43"]]
+    t = [int(g[0][1:]) for g in got]
+    for k in (1, 2):  # a dwell would add a whole 20 ms frame; frames run 11 us long (the ISR's edges)
+        assert abs((t[k] - t[k - 1]) - frames[k] * 20000) <= 1000, (t, frames)
+    # a move queued behind one the board never got is refused, so a lost line cannot reorder moves
+    assert board.ask(P.encode_move(45, a, 30.0, prev=44).decode().strip()) == f"err 45 {P.ERR_ORDER} out of order"
+    assert board.ask(P.encode_move(46, a, 30.0, prev=43).decode().strip()) == "ok 46"
 
 
 def test_reset_sends_the_banner_again(board: Board) -> None:

@@ -55,9 +55,15 @@ class AutoUI:
         self.ser, self.asked, self.units = ser, [], 0
         self.pause_at, self.choices = pause_at, list(choices)
 
-    def ask_mix(self, color: int, hex_color: str, share: float, pot: int) -> None:
-        self.asked.append((color, pot))
+    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
+                previous: str | None = None) -> None:
+        self.asked.append((color, pot, ml, previous))
         self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
+
+    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
+        self.confirmed = pots
+        for pot, _, hex_color in pots:
+            self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
 
     def progress(self, *a: object) -> None:
         self.units += 1
@@ -72,9 +78,11 @@ class AutoUI:
         pass
 
 
-def run_until_done(strokes: Path, name: str, max_runs: int = 20) -> tuple[int, object]:
-    """Start a job, then resume after every fault, as a user following the printed hint would."""
-    job = prepare(strokes, None, f"sim://{name}", CompileOptions())
+def run_until_done(strokes: Path, name: str, max_runs: int = 20, cal: Path | None = None,
+                   forget_pots: bool = False) -> tuple[int, object]:
+    """Start a job, then resume after every fault, as a user following the printed hint would
+    (``forget_pots``: the simulated pots are emptied at each fault, as a restarted simulator's)."""
+    job = prepare(strokes, cal, f"sim://{name}", CompileOptions())
     job.journal.save()
     runs = 0
     while True:
@@ -89,6 +97,8 @@ def run_until_done(strokes: Path, name: str, max_runs: int = 20) -> tuple[int, o
             return runs, job
         except DeviceError as exc:
             assert "reset" in str(exc) or "connection" in str(exc) or "no reply" in str(exc)
+            if forget_pots:
+                protocol_sim.entry(name)["world"].pot_colors[:] = ["#000000"] * 10
         finally:
             link.ser.close()
 
@@ -101,14 +111,16 @@ def iou(world: World, painting: Painting) -> float:
 
 
 def paint_counts(world: World, job: object) -> np.ndarray:
-    """For each planned painting segment, how often the sim completed exactly that movement."""
+    """For each planned painting segment, how often the sim completed exactly that movement; every
+    completed movement must be a planned one, painted in its stroke's colour."""
     plan = job.plan  # type: ignore[attr-defined]
-    segs = []
+    segs, colors = [], []
     for u in plan.units:
         if u.kind == "stroke":
             for k in range(u.start, u.end):
                 if plan.steps[k].kind == "paint":
                     segs.append((plan.steps[k - 1].tip, plan.steps[k].tip))
+                    colors.append(plan.colors[u.color])
     a = world.sheet.to_canvas(np.array([s[0] for s in segs]))
     b = world.sheet.to_canvas(np.array([s[1] for s in segs]))
     done = [m for m in world.moves if m.complete]
@@ -117,6 +129,9 @@ def paint_counts(world: World, job: object) -> np.ndarray:
     hit = ((np.linalg.norm(a[:, None] - ms[None], axis=-1) < 0.5)
            & (np.linalg.norm(b[:, None] - me[None], axis=-1) < 0.5))
     assert hit.any(axis=0).all(), "the arm completed a painting move that is not in the plan"
+    wrong = [(int(s), colors[s], done[m].color) for s, m in zip(*np.nonzero(hit), strict=True)
+             if done[m].color != colors[s]]
+    assert not wrong, f"{len(wrong)} segments painted in the wrong colour, e.g. {wrong[:3]}"
     return hit.sum(axis=1)
 
 
@@ -131,6 +146,9 @@ def test_simulated_painting_matches_the_planned_render(env: Path) -> None:
     assert world.events["dry_mm"] == 0 and world.events["smears"] == 0
     assert world.events["dips"] == sum(job.plan.stats["dips"].values())
     assert world.events["dunks"] == world.events["wipes"] == sum(job.plan.stats["cleans"].values())
+    arm_s = protocol_sim.entry("clean")["fw"].skew  # the simulated arm's own clock
+    print(f"estimate {job.est.total_s:.1f} s, simulated arm clock {arm_s:.1f} s")
+    assert abs(job.est.total_s - arm_s) <= 0.10 * arm_s, (job.est.total_s, arm_s)
     protocol_sim.forget("clean")
 
 
@@ -160,6 +178,26 @@ def test_exactly_once_under_faults(env: Path, name: str, faults: dict, reset_on_
     assert runs == expected_runs
     assert reopen().journal.state == "done"
     protocol_sim.forget(name)
+
+
+def _move_number(plan: object, step: int) -> int:
+    """The simulator's move count at which a fault-free first run sends plan step ``step``."""
+    return sum(1 for s in plan.steps[: step + 1] if s.kind != "prompt")  # type: ignore[attr-defined]
+
+
+def test_resume_trusts_the_boards_last_move_after_a_lost_ack(env: Path) -> None:
+    """The cable is pulled right after painting moves, their acks lost; the board kept running, so
+    its ``last`` says they were done: no segment may be painted twice."""
+    job = prepare(env, None, "sim://x", CompileOptions())
+    paint = [k for k, s in enumerate(job.plan.steps) if s.kind == "paint"]
+    cuts = {_move_number(job.plan, paint[i]) for i in (len(paint) // 5, len(paint) // 2, 4 * len(paint) // 5)}
+    world = World(px_per_mm=2.0)
+    protocol_sim.register("last", world, Faults(disconnect=cuts), reset_on_open=False)
+    runs, job = run_until_done(env, "last")
+    assert runs == 1 + len(cuts)
+    counts = paint_counts(world, job)
+    assert (counts == 1).all(), f"segments painted {counts.max()} times"
+    protocol_sim.forget("last")
 
 
 def test_resume_refuses_changed_strokes_or_calibration(env: Path) -> None:
@@ -253,8 +291,8 @@ def test_clear_errors_for_ports(monkeypatch: pytest.MonkeyPatch) -> None:
         "/dev/ttyACM0", serial.SerialException("Could not exclusively lock port /dev/ttyACM0"))
     with pytest.raises(DeviceError, match="no handshake from loop://"):
         Link(open_port("loop://")).handshake(boot_timeout_s=0.3)  # echoes our lines: nobody answers
-    monkeypatch.setattr(device, "PROTOCOL_VERSION", 2)
-    with pytest.raises(DeviceError, match="wrong firmware on sim://old: it speaks protocol 2"):
+    monkeypatch.setattr(device, "PROTOCOL_VERSION", 3)
+    with pytest.raises(DeviceError, match="wrong firmware on sim://old: it speaks protocol 3"):
         connect("sim://old")
     protocol_sim.forget("old")
 
@@ -267,3 +305,67 @@ def test_guarded_cli_prints_one_line_and_exit_codes(env: Path, capsys: pytest.Ca
     err = capsys.readouterr().err
     assert err == ("brushbot: error: no such port: /dev/ttyNOPE "
                    "(run `brushbot robot ports` to list connected boards)\n")
+
+
+def test_cli_ctrl_c_at_a_prompt_pauses_with_exit_130(env: Path) -> None:
+    """Ctrl-C (or the end of input) at the mixing prompt: exit 130, journal paused, hint printed."""
+    protocol_sim.register("ctrlc", World())
+    r = CliRunner().invoke(_app(), ["robot", "run", str(env), "--port", "sim://ctrlc"], input="\n")
+    assert r.exit_code == 130, r.output
+    assert "resume with: brushbot robot resume" in r.output
+    assert reopen().journal.state == "paused"
+    r = CliRunner().invoke(_app(), ["robot", "resume"], input="\n" * 20)
+    assert r.exit_code == 0, r.output
+    protocol_sim.forget("ctrlc")
+
+
+def test_host_caps_speeds_and_makes_the_first_move_slowly() -> None:
+    """From a pose the host did not choose, the first move is slow; no move is faster than the cap."""
+    from brushbot.robot import link as link_mod
+
+    protocol_sim.register("caps", World())
+    link = connect("sim://caps")
+    fw = protocol_sim.entry("caps")["fw"]
+    t0 = fw.skew
+    assert link.move((90, 60, 90, 90, 90, 73), 300.0, 0.1).ok  # 30° at the first-move speed
+    assert fw.skew - t0 == pytest.approx(30.0 / link_mod.FIRST_DEG_S, abs=0.021)
+    t0 = fw.skew
+    assert link.move((90, 120, 90, 90, 90, 73), 300.0, 0.1).ok  # 60° at the cap, not at 300 °/s
+    assert fw.skew - t0 == pytest.approx(60.0 / link_mod.MAX_DEG_S, abs=0.021)
+    link.ser.close()
+    protocol_sim.forget("caps")
+
+
+def test_dry_run_preview_paints_what_this_arm_would(env: Path, tmp_path: Path) -> None:
+    """--dry-run --preview: the planned painting on a simulated arm built from the calibration; with
+    the arm error model the same uncalibrated arm visibly misses (brush above the paper)."""
+    import cv2
+
+    scores = {}
+    for errors in (None, "typical"):
+        png = tmp_path / f"preview-{errors}.png"
+        args = ["robot", "run", str(env), "--dry-run", "--preview", str(png)]
+        r = CliRunner().invoke(_app(), args + (["--sim-errors", errors] if errors else []))
+        assert r.exit_code == 0, r.output
+        assert "nothing moved" in r.output
+        img = cv2.cvtColor(cv2.imread(str(png)), cv2.COLOR_BGR2RGB)
+        ref = render_painting(strokes_file.load(env), 400)
+        img = cv2.resize(img, (400, 400), interpolation=cv2.INTER_NEAREST)  # the sheet as built may differ a little
+        a, b = img.min(axis=2) < 250, ref.min(axis=2) < 250
+        scores[errors] = float((a & b).sum() / (a | b).sum())
+    print("preview IoU", scores)
+    assert scores[None] >= 0.95 and scores["typical"] < 0.8, scores
+    with pytest.raises(JobError):
+        reopen()  # a preview is no job: nothing to resume
+
+
+def test_ctrl_c_while_connecting_pauses_the_job(env: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from brushbot.cli import robot_cmd
+
+    def interrupted(port: str) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(robot_cmd, "connect", interrupted)
+    r = CliRunner().invoke(_app(), ["robot", "run", str(env), "--port", "sim://never"])
+    assert r.exit_code == 130 and "resume with: brushbot robot resume" in r.output
+    assert reopen().journal.state == "paused"

@@ -9,33 +9,26 @@ from types import FrameType
 
 import numpy as np
 import typer
-from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
+from brushbot.cli.robot_console import ConsoleUI, console, fmt_time, swatch
+from brushbot.robot import brush_check
 from brushbot.robot import calibration as calib
 from brushbot.robot.compiler import CompileOptions
 from brushbot.robot.errors import DeviceError, UnreachableError
+from brushbot.robot.estimate import paint_ml
 from brushbot.robot.job import Job, connect, prepare, reopen
 from brushbot.robot.runner import Paused, Runner
 
 robot_app = typer.Typer(help="Paint with a TinkerKit Braccio robot arm (or the simulator: --port sim://).",
                         no_args_is_help=True)
-console = Console(highlight=False)
 RESUME_HINT = "resume with: brushbot robot resume"
+EXIT_INTERRUPTED = 130
 
 
 def register(app: typer.Typer) -> None:
     app.add_typer(robot_app, name="robot")
-
-
-def _fmt_time(s: float) -> str:
-    s = int(round(s))
-    return f"{s // 3600}h{s // 60 % 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
-
-
-def _swatch(hex_color: str) -> str:
-    return f"[on {hex_color}]      [/]"
 
 
 # --- ports ---------------------------------------------------------------------------------------
@@ -54,6 +47,24 @@ def ports_cmd() -> None:
     console.print(t)
 
 
+# --- flash ---------------------------------------------------------------------------------------
+@robot_app.command("flash")
+def flash_cmd(
+    port: str = typer.Option(..., "--port", help="The Uno's serial port (see `brushbot robot ports`)."),
+    hex_file: Path | None = typer.Option(None, "--hex", help="Firmware to write (default: the bundled one)."),
+    print_only: bool = typer.Option(False, "--print", help="Print the avrdude command; write nothing."),
+) -> None:
+    """Write the brushbot firmware to the Uno with avrdude (the prebuilt .hex in the package)."""
+    from brushbot.robot import flash
+
+    path = hex_file or flash.firmware_hex()
+    if print_only:
+        console.print(" ".join(flash.avrdude_command(port, path)), soft_wrap=True)
+        return
+    flash.flash(port, path)
+    console.print(f"flashed {path.name} to {port}; check it with `brushbot robot calibrate --port {port}`")
+
+
 # --- estimate ----------------------------------------------------------------------------------
 def _options(group: int, budget: float | None) -> CompileOptions:
     if group < 1:
@@ -63,9 +74,10 @@ def _options(group: int, budget: float | None) -> CompileOptions:
 
 def _estimate_table(job: Job) -> Table:
     e, plan = job.est, job.plan
-    t = Table("colour", "", "share", "strokes", "dips", "cleans", title="per colour")
+    t = Table("colour", "", "share", "paint", "strokes", "dips", "cleans", title="per colour")
     for c in sorted(e.strokes_per_color):
-        t.add_row(plan.colors[c], _swatch(plan.colors[c]), f"{plan.shares[c]:.0%}",
+        ml = paint_ml(e.paint_mm_per_color.get(c, 0.0), e.dips.get(c, 0), job.cal.brush_mm)
+        t.add_row(plan.colors[c], swatch(plan.colors[c]), f"{plan.shares[c]:.0%}", f"{ml:.0f} ml",
                   str(e.strokes_per_color[c]), str(e.dips.get(c, 0)), str(e.cleans.get(c, 0)))
     return t
 
@@ -76,10 +88,15 @@ def _preflight(job: Job, port: str) -> None:
     t.add_row("strokes", f"{e.strokes} ({e.paint_mm / 1000:.1f} m of paint)")
     t.add_row("canvas", f"{p.canvas.width_mm:.0f} × {p.canvas.height_mm:.0f} mm on a "
               f"{cal.paper.width_mm:.0f} × {cal.paper.height_mm:.0f} mm sheet")
-    t.add_row("colours / pots", f"{len(e.strokes_per_color)} / {len(cal.pots)}")
+    n_col = len(e.strokes_per_color)
+    t.add_row("colours / pots", f"{n_col} / {len(cal.pots)}")
+    refills = e.prompts - min(n_col, len(cal.pots))
+    t.add_row("mixing prompts", f"{e.prompts}" + (f" ({refills} refills: more colours than pots; you will be "
+                                                  "asked to empty and rinse a pot before each)" if refills > 0 else ""))
+    t.add_row("brush", f"{cal.brush_mm:g} mm calibrated; the plan's strokes: {brush_check.describe(p)}")
     t.add_row("dips / cleans", f"{sum(e.dips.values())} / {sum(e.cleans.values())}")
     pace = e.strokes / max(e.total_s / 60, 1e-9)
-    t.add_row("estimated time", f"{_fmt_time(e.total_s)} ({pace:.1f} strokes/min)")
+    t.add_row("estimated time", f"{fmt_time(e.total_s)} ({pace:.1f} strokes/min)")
     t.add_row("port", port)
     t.add_row("calibration", str(calib.default_path()) if job.calibrated else
               "[yellow]built-in defaults (run `brushbot robot calibrate`)[/]")
@@ -95,62 +112,40 @@ def estimate_cmd(
     budget: float | None = typer.Option(None, "--budget", help="Paint budget in mm between dips."),
 ) -> None:
     """Time, dips and cleans per colour for a plan, without touching the arm."""
-    job = prepare(strokes, calibration, "-", _options(group, budget), journal_path="/dev/null")
+    job = prepare(strokes, calibration, "-", _options(group, budget), journal_path="/dev/null", brush=False)
     _preflight(job, "-")
     console.print(_estimate_table(job))
+    try:
+        brush_check.check_brush(job.painting, job.cal)
+    except UnreachableError as exc:
+        console.print(f"[yellow]warning: {exc}[/]", soft_wrap=True)
 
 
 # --- run / resume ------------------------------------------------------------------------------
-class ConsoleUI:
-    """Prompts, progress and the Ctrl-C pause menu on the terminal."""
-
-    def __init__(self, job: Job, link_serial: object, progress: Progress, task: int) -> None:
-        self.job, self.bar, self.task = job, progress, task
-        self.fill = getattr(link_serial, "fill_pot", None)  # the simulator's "human" fills pots
-        self.interrupted = False
-
-    def ask_mix(self, color: int, hex_color: str, share: float, pot: int) -> None:
-        self.bar.stop()
-        console.print(f"\n{_swatch(hex_color)}  colour {color + 1}: [bold]{hex_color}[/] "
-                      f"({share:.0%} of the painting)")
-        typer.prompt(f"Mix this paint and put it in pot {pot + 1}, then press Enter",
-                     default="", show_default=False, prompt_suffix=" ")
-        if self.fill is not None:
-            self.fill(pot, hex_color)
-        self.bar.start()
-
-    def progress(self, done: int, total: int, strokes_done: int, strokes_total: int, eta_s: float) -> None:
-        self.bar.update(self.task, completed=strokes_done, total=strokes_total,
-                             eta=_fmt_time(eta_s))
-
-    def pause_requested(self) -> bool:
-        return self.interrupted
-
-    def pause_menu(self) -> str:
-        self.interrupted = False
-        self.bar.stop()
-        console.print("\n[bold]paused[/] (brush up)")
-        choice = ""
-        while choice not in ("c", "r", "s", "p"):
-            choice = typer.prompt("[c]ontinue, [r]e-dip, [s]kip next stroke, [p]ark and quit",
-                                  default="c").strip().lower()[:1]
-        self.bar.start()
-        return {"c": "continue", "r": "redip", "s": "skip", "p": "park"}[choice]
-
-    def note(self, text: str) -> None:
-        console.print(text)
+def _stopped(job: Job, done: int) -> typer.Exit:
+    """Ctrl-C: the journal says paused, the user is told how to go on, exit 130."""
+    if job.journal.state != "paused":  # interrupted before the runner took over
+        job.journal.state = "paused"
+        job.journal.save()
+    console.print(f"\nstopped by Ctrl-C; progress saved ({done} of {job.est.strokes} strokes)")
+    console.print(RESUME_HINT, soft_wrap=True)
+    return typer.Exit(EXIT_INTERRUPTED)
 
 
 def _execute(job: Job, port: str, resume: bool) -> None:
-    link = connect(port)
+    try:
+        link = connect(port)  # an Uno resets on open: up to 9 s of waiting for its banner
+    except KeyboardInterrupt:
+        raise _stopped(job, sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= job.journal.done)) \
+            from None
     progress = Progress(TextColumn("painting"), BarColumn(), MofNCompleteColumn(),
                         TextColumn("strokes · ETA {task.fields[eta]}"), console=console,
                         transient=False)
-    task = progress.add_task("paint", total=job.est.strokes, eta=_fmt_time(job.est.total_s))
+    task = progress.add_task("paint", total=job.est.strokes, eta=fmt_time(job.est.total_s))
     ui = ConsoleUI(job, link.ser, progress, task)
 
     def on_sigint(signum: int, frame: FrameType | None) -> None:
-        if ui.interrupted:  # second Ctrl-C: stop now (the journal is saved on the way out)
+        if ui.interrupted or ui.at_prompt:  # stop now (the runner saves the journal, paused)
             raise KeyboardInterrupt
         ui.interrupted = True
 
@@ -167,9 +162,7 @@ def _execute(job: Job, port: str, resume: bool) -> None:
         raise DeviceError(f"{exc}; progress saved ({runner._strokes_done()} of {job.est.strokes} "
                           f"strokes) — fix it, then {RESUME_HINT}") from None
     except KeyboardInterrupt:
-        job.journal.state = "paused"
-        job.journal.save()
-        raise DeviceError(f"stopped by Ctrl-C; progress saved — {RESUME_HINT}") from None
+        raise _stopped(job, runner._strokes_done()) from None
     finally:
         if old is not None:
             signal.signal(signal.SIGINT, old)
@@ -195,6 +188,10 @@ def run_cmd(
     group: int = typer.Option(1, "--group", help="Reorder by colour within windows of N strokes."),
     budget: float | None = typer.Option(None, "--budget", help="Paint budget in mm between dips."),
     dry_run: bool = typer.Option(False, "--dry-run", help="Compile and show the preflight; move nothing."),
+    preview: Path | None = typer.Option(None, "--preview", help="With --dry-run: paint on a simulated arm "
+                                        "built from the calibration and write the sheet to this PNG."),
+    sim_errors: str | None = typer.Option(None, "--sim-errors", help="The preview arm's errors: 'typical' "
+                                          "or simulator options like 'gain=1,1.05,0.95,1&tool_err=20'."),
 ) -> None:
     """Paint a plan: preflight, mixing prompts, progress; Ctrl-C pauses at the next brush-up."""
     if port is None and not dry_run:
@@ -203,8 +200,23 @@ def run_cmd(
     _preflight(job, port or "-")
     console.print(_estimate_table(job))
     if dry_run:
+        if preview is not None:
+            from brushbot.robot.sim.preview import preview as paint_preview
+
+            console.print(f"preview: {paint_preview(job, preview, sim_errors)} (what this arm would paint)")
         console.print("dry run: nothing moved")
         return
+    if preview is not None:
+        raise typer.BadParameter("--preview needs --dry-run", param_hint="--preview")
+    if not job.calibrated and Path(port).exists():  # a real port (a missing one fails below, exit 4)
+        try:
+            ok = typer.confirm("No calibration is saved: paint with the built-in defaults "
+                               "(the brush may miss the paper or press into it)?", default=False)
+        except typer.Abort:
+            ok = False
+        if not ok:
+            console.print("nothing moved: run `brushbot robot calibrate --port PORT` first")
+            raise typer.Exit(2)
     job.journal.save()
     _execute(job, port, resume=False)
 
@@ -225,23 +237,46 @@ def resume_cmd(
 
 
 # --- calibrate ---------------------------------------------------------------------------------
+def _sheet_size(text: str | None) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    try:
+        w, h = (float(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise typer.BadParameter("--sheet must look like 297x210 (mm)") from None
+    if not (20 <= w <= 1000 and 20 <= h <= 1000):
+        raise typer.BadParameter("--sheet sides must be 20..1000 mm")
+    return (w, h)
+
+
+def _read_key() -> str:
+    """One key press (a line's first character when stdin is not a terminal)."""
+    return typer.getchar() if sys.stdin.isatty() else (sys.stdin.read(1) or "Q")
+
+
 @robot_app.command("calibrate")
 def calibrate_cmd(
     port: str = typer.Option(..., "--port", help="Serial port or URL of the arm."),
     calibration: Path | None = typer.Option(None, "--calibration", help="File to update (default: saved)."),
+    sheet: str | None = typer.Option(None, "--sheet", help="Sheet size WxH in mm, for the touched marks "
+                                     "(default: the calibrated sheet's)."),
 ) -> None:
-    """Jog the brush with keys and mark paper corners, pots, water, towel and park position."""
+    """Jog the brush with keys, touch marks on the sheet (then F fits tool, joints and heights),
+    mark pots, water, towel and park. Ctrl-C parks the arm and quits without saving (exit 130)."""
     from brushbot.robot.calibrate import HELP, Calibrator, pattern_strokes
 
+    sheet_mm = _sheet_size(sheet)
     cal = calib.load(calibration)
     link = connect(port)
+    c: Calibrator | None = None
+    interrupted = False
     try:
-        c = Calibrator(cal, link)
+        c = Calibrator(cal, link, sheet_mm)
         console.print(HELP)
         console.print(c.where())
         while not c.done:
-            key = typer.getchar() if sys.stdin.isatty() else (sys.stdin.read(1) or "Q")
-            console.print(c.key(key))
+            k = _read_key()
+            console.print(c.edit(typer.prompt("setting and value")) if k == "E" else c.key(k))
             if c.pattern:
                 c.pattern = False
                 try:
@@ -249,9 +284,18 @@ def calibrate_cmd(
                 except UnreachableError as exc:  # keep the marks made so far
                     console.print(f"[red]{exc}[/]")
                 c.goto(c.tip)
+    except KeyboardInterrupt:
+        interrupted = True
     finally:
-        link.ser.close()
-    if c.save:
+        try:
+            if c is not None:
+                console.print(c.finish())
+        finally:
+            link.ser.close()
+    if interrupted:
+        console.print("stopped by Ctrl-C: calibration not saved")
+        raise typer.Exit(EXIT_INTERRUPTED)
+    if c is not None and c.save:
         console.print(f"saved {calib.save(c.cal, calibration)}")
 
 

@@ -15,14 +15,16 @@ import numpy as np
 
 from brushbot.core.painting import Painting
 from brushbot.robot import kinematics
+from brushbot.robot.backlash import Compensator
 from brushbot.robot.calibration import Calibration
 from brushbot.robot.compiler import CompileOptions, _Builder
 from brushbot.robot.errors import DeviceError
+from brushbot.robot.estimate import paint_ml
 from brushbot.robot.journal import Journal
 from brushbot.robot.link import Link
 from brushbot.robot.placement import place
 from brushbot.robot.plan import Plan
-from brushbot.robot.protocol import ERR_HELD
+from brushbot.robot.protocol import ERR_HELD, QUEUE, next_seq
 
 #: Save the journal at least this often inside a unit (and always at unit ends and on faults).
 SAVE_EVERY_S = 0.5
@@ -31,7 +33,9 @@ LIFT_MM = 30.0
 
 
 class RunnerUI(Protocol):
-    def ask_mix(self, color: int, hex_color: str, share: float, pot: int) -> None: ...
+    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
+                previous: str | None = None) -> None: ...  # previous: the paint to empty out first
+    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None: ...  # (pot, colour, hex)
     def progress(self, done: int, total: int, strokes_done: int, strokes_total: int,
                  eta_s: float) -> None: ...
     def pause_requested(self) -> bool: ...
@@ -56,9 +60,10 @@ class Runner:
         self.plan, self.painting, self.cal, self.opts = plan, painting, cal, opts
         self.link, self.journal, self.ui, self.step_s = link, journal, ui, step_s
         self.placement = place(cal, painting.canvas)
+        self.play = Compensator(cal)  # backlash: overshoot by the play in the direction of motion
         self.recoveries = 0
         self._saved_at = 0.0
-        self._t0 = time.monotonic()
+        self._arm_s = 0.0  # wall time spent in planned moves (prompts and pauses not counted)
         self._est0 = float(step_s[: journal.done].sum())
 
     # --- setup ---------------------------------------------------------------------------------
@@ -79,6 +84,7 @@ class Runner:
             self._settle_inflight()
             k = j.done
             if resume or k > 0:
+                self._confirm_pots(k)
                 k = self._recover(k)
             k = self._loop(k)
         except DeviceError as exc:
@@ -86,13 +92,32 @@ class Runner:
             j.faults += 1
             j.save()
             raise
+        except KeyboardInterrupt:  # Ctrl-C at a prompt or a second one mid-move: resumable
+            j.state, j.message = "paused", "stopped by Ctrl-C"
+            j.save()
+            raise
         j.state = "done"
         j.save()
         return RunResult(self._strokes_done(), self.link.retransmits, self.recoveries)
 
+    def _feed(self, k: int, sent: list[tuple[int, int]]) -> list[tuple[int, int]]:
+        """Send step ``k`` (unless already sent) and, inside a stroke, the painting steps after it,
+        keeping up to QUEUE moves on the board so the brush never waits between waypoints."""
+        plan, j = self.plan, self.journal
+        nxt = sent[-1][0] + 1 if sent else k
+        while nxt == k or (nxt < len(plan.steps) and len(sent) < QUEUE
+                           and plan.steps[nxt].kind == "paint" and plan.steps[nxt].unit == plan.steps[k].unit):
+            j.log_send(nxt, next_seq(self.link.seq))  # did it finish? after a fault, ask the board
+            st = plan.steps[nxt]
+            seq = self.link.send_move(self.play.command(plan.servo[nxt]), st.speed, float(self.step_s[nxt]))
+            sent.append((nxt, seq))
+            nxt += 1
+        return sent
+
     def _loop(self, k: int) -> int:
         plan, j = self.plan, self.journal
         n = len(plan.steps)
+        sent: list[tuple[int, int]] = []  # (step, seq) sent ahead and not yet acknowledged
         while k < n:
             st = plan.steps[k]
             u = plan.units[st.unit]
@@ -100,20 +125,24 @@ class Runner:
                 k = self._commit(u.end, force=True)
                 continue
             if st.kind == "prompt":
-                self.ui.ask_mix(u.color, plan.colors[u.color], plan.shares[u.color], u.pot)
+                before = [v for v in plan.units[: st.unit] if v.kind == "prompt" and v.pot == u.pot]
+                self.ui.ask_mix(u.color, plan.colors[u.color], plan.shares[u.color], u.pot,
+                                self.amount(u.color), plan.colors[before[-1].color] if before else None)
                 k = self._commit(k + 1, force=True)
                 k = self._ready(k)
                 continue
-            try:
-                reply = self.link.move(tuple(plan.servo[k]), st.speed, float(self.step_s[k]))
-            except DeviceError:
-                j.inflight = {"seq": self.link.seq, "step": k}  # did it finish? ask the board later
-                raise
+            t0 = time.monotonic()
+            sent = self._feed(k, sent)
+            reply = self.link.await_move(sent.pop(0)[1])
+            self._arm_s += time.monotonic() - t0
             if not reply.ok:
+                sent = []  # the link dropped what was queued behind the refused move
+                j.inflight = None
                 if reply.code == ERR_HELD:  # the watchdog lifted the brush: come back properly
                     k = self._ready(k, force=True)
                     continue
                 raise DeviceError(f"the arm refused step {k} ({st.kind}): {reply.text}")
+            j.log_ack(k)
             self._account(k)
             k = self._commit(k + 1, force=k + 1 == u.end)
             if k == u.end:
@@ -122,14 +151,38 @@ class Runner:
                     k = self._pause(k)
         return k
 
+    def amount(self, color: int) -> float:
+        """Paint to mix for a colour (ml), from its painted length and dips."""
+        length = sum(u.length_mm for u in self.plan.units if u.kind == "stroke" and u.color == color)
+        return paint_ml(length, self.plan.stats["dips"].get(color, 0), self.cal.brush_mm)
+
+    def pots_at(self, k: int) -> list[tuple[int, int, str]]:
+        """What each pot holds when step ``k`` runs, for the pots the rest of the job dips into."""
+        held: dict[int, int] = {}
+        for u in self.plan.units:
+            if u.kind == "prompt" and u.start < k:
+                held[u.pot] = u.color
+        needed = {u.pot for u in self.plan.units if u.kind == "dip" and u.end > k}
+        return [(pot, c, self.plan.colors[c]) for pot, c in sorted(held.items()) if pot in needed]
+
+    def _confirm_pots(self, k: int) -> None:
+        """After a break the paint may have dried or been moved: the human checks every pot."""
+        pots = self.pots_at(k)
+        if pots:
+            self.ui.confirm_pots(pots)
+
     def _settle_inflight(self) -> None:
-        """A move whose reply was lost counts as done if the board (not reset since) says so."""
+        """Moves whose replies were lost count as done as far as the board (not reset since) says:
+        they finish in the order sent, and ``last`` is the number of the last one finished."""
         j, st = self.journal, self.link.boot_status
-        if j.inflight and st is not None and j.inflight.get("step") == j.done \
-                and st.last == j.inflight.get("seq"):
-            self._account(j.done)
-            j.done += 1
+        sent = j.inflight or []
+        seqs = [e["seq"] for e in sent]
+        if sent and st is not None and sent[0]["step"] == j.done and st.last in seqs:
+            for e in sent[: seqs.index(st.last) + 1]:
+                self._account(e["step"])
+                j.done = e["step"] + 1
         j.inflight = None
+        j.save()  # settled: a second interruption must not ask the board about these moves again
 
     def _commit(self, done: int, force: bool = False) -> int:
         self.journal.done = done
@@ -157,10 +210,12 @@ class Runner:
         return sum(1 for u in self.plan.units if u.kind == "stroke" and u.end <= d)
 
     def _progress(self, k: int) -> None:
+        """ETA from the estimate, scaled by how the arm's own time compared so far (a human at a
+        prompt or the pause menu does not slow the painting down)."""
         est_done = float(self.step_s[:k].sum()) - self._est0
         rest = float(self.step_s[k:].sum())
-        elapsed = time.monotonic() - self._t0
-        ratio = elapsed / est_done if est_done > 5.0 else 1.0
+        real = self.link.time_scale > 0 and est_done > 5.0
+        ratio = min(2.0, max(0.5, self._arm_s / est_done)) if real else 1.0
         total = sum(1 for u in self.plan.units if u.kind == "stroke")
         self.ui.progress(k, len(self.plan.steps), self._strokes_done(), total, rest * ratio)
 
@@ -228,7 +283,7 @@ class Runner:
             if not ok:
                 continue  # a lift leg from an odd pose; the next reachable leg takes over
             expected = 2.0 if prev is None else float(np.max(np.abs(ang - prev))) / max(s.speed, 1.0)
-            r = self.link.move(tuple(ang), s.speed, expected + 0.1)
+            r = self.link.move(self.play.command(ang), s.speed, expected + 0.1)
             if not r.ok:
                 raise DeviceError(f"the arm refused a recovery move: {r.text}")
             prev = ang

@@ -3,7 +3,10 @@
 Register with ``brushbot.robot.sim.protocol_sim.install()`` (the transport does it). Options:
 ``png=PATH`` (where the sheet is saved on close; an existing PNG is painted on),
 ``pots=#hex,#hex…`` (paint in each pot), ``px_per_mm``, ``brush_mm``, ``reset_on_open=0|1``
-(an Uno resets when the port opens; default 1), and the fault options of :class:`Faults`.
+(an Uno resets when the port opens; default 1), the fault options of :class:`Faults`, and the
+arm's build: ``cal=PATH`` (default: the user's saved calibration, so the simulated sheet and
+pots are where the user marked them) and the error model of :class:`ArmErrors` (``errors=typical``,
+``gain=``, ``offset=``, ``tool_err=``, ``backlash=``).
 Worlds live per name for the life of the process, so a test can reconnect to the same sheet.
 """
 
@@ -15,6 +18,7 @@ import urllib.parse
 import serial
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
+from brushbot.robot.sim.arm_errors import ArmErrors
 from brushbot.robot.sim.device import Firmware
 from brushbot.robot.sim.faults import Faults
 from brushbot.robot.sim.world import World
@@ -43,7 +47,10 @@ def forget(name: str) -> None:
 
 
 def _world_from_query(q: dict[str, list[str]]) -> World:
-    kw: dict = {}
+    from brushbot.robot import calibration as calib
+
+    cal = calib.load(q["cal"][0] if "cal" in q else None)
+    kw: dict = {"cal": cal, "errors": ArmErrors.from_query(q), "brush_mm": cal.brush_mm}
     if "png" in q:
         kw["png"] = q["png"][0]
     if "pots" in q:
@@ -78,6 +85,7 @@ class Serial(SerialBase):
         self._out = bytearray()
         self._pending: list[tuple[float, bytes]] = []
         self._dead = False
+        self._deaf = False
         fw: Firmware | None = self.entry["fw"]
         if fw is None:
             self.entry["fw"] = Firmware(self.entry["world"], self._emit)
@@ -123,7 +131,7 @@ class Serial(SerialBase):
     def _before_line(self, line: bytes) -> bool:
         """Decide the fate of one command line before the firmware sees it."""
         f: Faults = self.entry["faults"]
-        if f.hit(f.drop_cmd):
+        if self._deaf or f.hit(f.drop_cmd):
             return False
         parts = line.split()
         fw: Firmware = self.entry["fw"]
@@ -137,6 +145,9 @@ class Serial(SerialBase):
                 except ValueError:
                     pass
                 fw.reset()
+                # Lines the host sent ahead reached the board before it reset and died with it;
+                # nothing more arrives until the host has heard the banner (virtual time).
+                self._deaf = True
                 return False
             if n in f.disconnect:
                 fw.line(line.rstrip(b"\r"))
@@ -174,6 +185,7 @@ class Serial(SerialBase):
 
     def read(self, size: int = 1) -> bytes:
         self._check()
+        self._deaf = False
         deadline = time.monotonic() + (self._timeout if self._timeout is not None else 3600.0)
         while True:
             self._release()
