@@ -185,7 +185,7 @@ def _bad_inputs(tmp: Path) -> list[list[str]]:
         ["palette", str(bad_json)],
         ["palette", str(a_file)],
         ["palette", photo, "-k", "0"],
-        ["mask", photo],
+        ["mask", photo, "--width", "3"],
         ["mask", str(a_file), "-o", str(tmp / "m.png")],
         ["nosuchcommand"],
     ]
