@@ -165,8 +165,8 @@ def test_a_refined_actor_starts_neutral_and_its_head_learns():
 
 def test_model_card_measures_as_trained_and_as_painted(tmp_path):
     """The card's two rows: the trained bundles throughout, and as `brushbot paint` paints
-    (bigger bundles from stroke 30 on, the exact fine round from stroke 50); the first 30
-    strokes are the same painting."""
+    (bigger bundles from stroke 30 on, the exact fine round from the first stroke): two
+    different paintings from the start, measured at the same checkpoints."""
     from pathlib import Path
 
     from brushbot.core.image_io import save_png
@@ -181,7 +181,7 @@ def test_model_card_measures_as_trained_and_as_painted(tmp_path):
         save_png(tmp_path / f"face{i}.png", img)
     (trained, _), (painted, _) = measure(policy, tmp_path, 2, (False, True))
     assert sorted(trained) == sorted(painted) == sorted(STROKES)
-    assert all(trained[n] == painted[n] for n in STROKES if n <= 30)
+    assert trained[STROKES[0]] != painted[STROKES[0]]  # the exact round already picks the first strokes
     assert trained[200] != painted[200]
 
 
