@@ -82,7 +82,7 @@ class World:
             if old is not None and old.shape == self.image.shape:
                 self.image = cv2.cvtColor(old, cv2.COLOR_BGR2RGB)
             pots = self._pots_path()
-            if pots.exists():  # the paint left in the pots, from the session that painted this sheet
+            if pots.exists():  # the paint left in the pots, from the run that painted this sheet
                 self.pot_colors = list(json.loads(pots.read_text())["pot_colors"])
         self.paint: str | None = None  # colour on the brush
         self.left_mm = 0.0  # paint left on the brush
