@@ -74,3 +74,18 @@ def test_a_zero_mask_region_still_gets_painted(planner):
     plan = make_planner(planner, reward="cm-l1", search=search).plan(target, 200, Brush(), masks=mask)
     left = (plan.canvas - target)[..., :32].pow(2).mean()
     assert float(left) < 0.5 * (1.0 - 0.1) ** 2  # white paper there would be 0.81
+
+
+def test_with_a_palette_every_stroke_is_painted_in_one_of_its_paints():
+    """Planned in the paints: the strokes' colours are palette colours, and the planner's own
+    canvas is the one those colours paint (later strokes answered it)."""
+    from brushbot.evaluate.replay import paint_in_place
+    from brushbot.render.raster import blank
+
+    target = example()
+    palette = torch.tensor([[0.9, 0.8, 0.7], [0.2, 0.2, 0.3], [0.8, 0.3, 0.2], [0.4, 0.5, 0.8]])
+    plan = make_planner("greedy", reward="l2").plan(target, 30, Brush(), palette=palette)
+    dist = (plan.rgb.reshape(-1, 1, 3) - palette[None]).abs().amax(-1).min(1).values
+    assert float(dist.max()) < 1e-6
+    replay = paint_in_place(blank(1, 64, 64).contiguous(), plan.ctrl, plan.rgb, Brush())
+    assert float((replay - plan.canvas).abs().mean()) < 0.01

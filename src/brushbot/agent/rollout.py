@@ -91,12 +91,18 @@ def finishing(step, spec: EnvSpec):
     return step >= spec.max_steps // 2
 
 
+def nearest_paint(colour: torch.Tensor, palette: torch.Tensor) -> torch.Tensor:
+    """Each colour ``(..., 3)`` replaced by the nearest of ``palette`` ``(K, 3)`` in RGB."""
+    pal = palette.to(colour.dtype)
+    return pal[(colour.reshape(-1, 1, 3) - pal[None]).pow(2).sum(-1).argmin(1)].view_as(colour)
+
+
 @torch.no_grad()
 def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str, steps: int | None = None,
             canvas: torch.Tensor | None = None, on_step=None, seed: int = 0,
             masks: torch.Tensor | None = None, samples: int = 1, select_loss: str = "l2",
-            finish: float | None = None, sizes: list[int] | None = None, exact_from: int | None = None
-            ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+            finish: float | None = None, sizes: list[int] | None = None, exact_from: int | None = None,
+            palette: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Paint ``targets`` ``(B, 3, H, W)`` (square) for ``steps`` bundles, or bundles of ``sizes``
     (:func:`bundle_sizes`; the actor is told the step a painting of trained bundles would be at).
 
@@ -114,6 +120,10 @@ def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str
     ``exact_from``: from this many strokes on, a refined placement's last local round scores its
     best variants exactly on the canvas, by the per-pixel loss :func:`scoring_loss` gives
     ``reward`` (None: never; :func:`exact_start` gives what ``brushbot paint`` uses).
+
+    ``palette`` ``(K, 3)``: the strokes the exact round picks are painted with the paint nearest
+    their fitted colour (for an opaque stroke the paint with the least squared error), so later
+    strokes answer the canvas as it will be painted; the others keep their fitted colour.
     """
     gen = torch.Generator(device=targets.device).manual_seed(seed)
     was_training = actor.training
@@ -154,7 +164,8 @@ def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str
         done += size
         if chosen is not None:  # painted from the coverage the exact round measured
             ctrl = chosen.ctrl()
-            canvas, rgb = paint_pixels(now, chosen.pixel, chosen.alpha, chosen.colour), chosen.colour
+            rgb = chosen.colour if palette is None else nearest_paint(chosen.colour, palette)
+            canvas = paint_pixels(now, chosen.pixel, chosen.alpha, rgb)
         else:
             ctrl = decode(action, spec.brush)
             canvas, rgb = composite_fitted(now, ctrl, ys, spec.brush)

@@ -45,9 +45,11 @@ def selection_loss(reward: str, masks: torch.Tensor | None) -> str:
 
 def plan_bundles(painter: Actor | GreedyPainter, spec: EnvSpec, reward: str, settings: BundleSettings,
                  targets: torch.Tensor, strokes: int, *, masks: torch.Tensor | None = None,
-                 canvas: torch.Tensor | None = None, progress: Progress | None = None) -> Plan:
+                 canvas: torch.Tensor | None = None, progress: Progress | None = None,
+                 palette: torch.Tensor | None = None) -> Plan:
     """Paint a batch (e.g. all tiles at once). Non-square targets are padded square with white
-    paper; strokes that land only on the padding are dropped."""
+    paper; strokes that land only on the padding are dropped. ``palette`` ``(K, 3)``: strokes the
+    exact round picks are painted, in the loop, with the paint nearest their fitted colour."""
     if spec.use_mask and masks is None:
         from brushbot.perception.content_mask import content_masks
 
@@ -74,7 +76,7 @@ def plan_bundles(painter: Actor | GreedyPainter, spec: EnvSpec, reward: str, set
     with torch.inference_mode():
         ctrl, rgb, final = rollout(painter, targets, spec, reward=reward, canvas=start, on_step=on_step, masks=masks,
                                    seed=settings.seed, samples=settings.samples,
-                                   select_loss=selection_loss(reward, masks), **schedule)
+                                   select_loss=selection_loss(reward, masks), palette=palette, **schedule)
     ctrl, rgb = ctrl[:, :strokes], rgb[:, :strokes]
     scale = side / w  # painter canvas units → this canvas's units (width = 1)
     ctrl = ctrl * scale

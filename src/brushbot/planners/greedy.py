@@ -37,8 +37,7 @@ class GreedyPlanner:
     def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
              masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
              progress: Progress | None = None, palette: torch.Tensor | None = None) -> Plan:
-        """``palette`` is not used in the loop (each stroke's colour is fitted in closed form): the
-        caller gives the strokes their paints afterwards."""
+        """With ``palette`` every stroke is painted, as it is planned, in one of its paints."""
         spec = greedy_spec(brush, self.uses_mask)
         return plan_bundles(GreedyPainter(spec.strokes_per_step, brush), spec, self.reward, self.settings, targets,
-                            strokes, masks=masks, canvas=canvas, progress=progress)
+                            strokes, masks=masks, canvas=canvas, progress=progress, palette=palette)
