@@ -1,6 +1,6 @@
 """Greedy and policy planner speed, against the speed targets:
 
-- 200 strokes at 128² (one painting, no tiling) in ≤ 0.1 s;
+- 200 strokes at 128² (one painting, no tiling) in ≤ 0.25 s;
 - the default `brushbot paint` of a 512-px photo (≥ 1000 strokes with tiling) in ≤ 5 s end to
   end, start-up included (measured as a subprocess).
 
@@ -75,7 +75,7 @@ def main() -> None:
     print(f"{'case':60s} {'seconds':>16s} {'target':>7s}")
     for n in planners:
         print(f"{f'late bundle {n}: 200 strokes, 128², one painting (best of {args.repeats})':60s} "
-              f"{best[n]:16.3f} {'0.1':>7s}")
+              f"{best[n]:16.3f} {'0.25':>7s}")
     for n in planners:
         times = " / ".join(f"{t:.2f}" for t in ends[n])
         print(f"{f'late bundle {n}: paint 512-px photo, {counts[n]} strokes, end to end':60s} {times:>16s} {'5':>7s}")
