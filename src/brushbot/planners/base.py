@@ -39,3 +39,13 @@ class Planner(Protocol):
         """Paint ``targets`` ``(B, 3, H, W)`` (width = 1 canvas unit) with ``strokes`` strokes each,
         starting from ``canvas`` (white when None); with ``palette`` ``(K, 3)``, in those paints."""
         ...
+
+
+def require_pixel_loss(planner: str, loss: str) -> None:
+    """Pixel planners score strokes by a pixel loss; the gan reward needs its discriminator."""
+    from brushbot.core.errors import InputError
+    from brushbot.objectives.losses import PIXEL_LOSSES
+
+    if loss not in PIXEL_LOSSES:
+        raise InputError(f"the {planner} planner scores strokes by a pixel loss ({', '.join(PIXEL_LOSSES)}); "
+                         f"{loss!r} is not one (gan needs its discriminator: use --planner policy --policy gan)")

@@ -10,9 +10,8 @@ import torch
 
 from brushbot.agent.greedy import GreedyPainter, greedy_spec
 from brushbot.core.brush import Brush
-from brushbot.core.errors import InputError
-from brushbot.objectives.losses import PIXEL_LOSSES, scoring_loss, uses_mask
-from brushbot.planners.base import Plan, Progress
+from brushbot.objectives.losses import scoring_loss, uses_mask
+from brushbot.planners.base import Plan, Progress, require_pixel_loss
 from brushbot.planners.bundles import BundleSettings, plan_bundles
 
 
@@ -25,10 +24,7 @@ class GreedyPlanner:
     name: str = "greedy"
 
     def __post_init__(self) -> None:
-        if self.reward not in PIXEL_LOSSES:
-            raise InputError(f"the greedy planner scores strokes by a pixel loss ({', '.join(PIXEL_LOSSES)}); "
-                             f"{self.reward!r} is not one (gan needs its discriminator: use --planner policy "
-                             "--policy gan)")
+        require_pixel_loss("greedy", self.reward)
 
     @property
     def uses_mask(self) -> bool:

@@ -14,10 +14,9 @@ from dataclasses import dataclass
 import torch
 
 from brushbot.core.brush import Brush
-from brushbot.core.errors import InputError
-from brushbot.objectives.losses import PIXEL_LOSSES, paint_weight, pixel_error, uses_mask
+from brushbot.objectives.losses import paint_weight, pixel_error, uses_mask
 from brushbot.perception.structure import isophote_angles
-from brushbot.planners.base import Plan, Progress
+from brushbot.planners.base import Plan, Progress, require_pixel_loss
 from brushbot.planners.scoring import stroke_gains
 from brushbot.render.raster import SEGMENTS, blank
 
@@ -40,10 +39,7 @@ class SearchPlanner:
     name: str = "search"
 
     def __post_init__(self) -> None:
-        if self.loss not in PIXEL_LOSSES:
-            raise InputError(f"the search planner scores strokes by a pixel loss ({', '.join(PIXEL_LOSSES)}); "
-                             f"{self.loss!r} is not one (gan needs its discriminator: use --planner policy "
-                             "--policy gan)")
+        require_pixel_loss("search", self.loss)
 
     @property
     def reward(self) -> str:
