@@ -56,7 +56,8 @@ class PolicyPlanner:
              masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
              progress: Progress | None = None, palette: torch.Tensor | None = None) -> Plan:
         """Paint with the policy's own brush and schedule (``brush`` is the one it was trained
-        with: the paper's). ``palette`` is not used in the loop (the rollout fits each stroke's
-        colour itself): the caller gives the strokes their paints afterwards."""
+        with: the paper's). With ``palette``, strokes the exact round picks (refined placement) are
+        painted in the loop in one of its paints; the others keep their fitted colour and the caller
+        gives them their paints afterwards."""
         return plan_bundles(self.policy.actor, self.policy.spec, self.reward, self.settings, targets, strokes,
-                            masks=masks, canvas=canvas, progress=progress)
+                            masks=masks, canvas=canvas, progress=progress, palette=palette)
