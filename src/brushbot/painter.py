@@ -64,7 +64,8 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
         mask = photo_mask(target)
     canvas = Canvas(width_mm=opts.width_mm, aspect=h / w)
     # The paints come first: a planner that can use them plans every stroke in one of them
-    # (snapping a continuous plan afterwards measured 1.40x its MSE, planning in them 1.16x).
+    # (astronaut 128², search, 10 paints: snapping a continuous plan afterwards 1.40x its MSE,
+    # planning in them 1.14x).
     palette = photo_paints(target, opts.colors, seed=opts.seed) if opts.colors > 0 else []
     paints = np.array([p.rgb for p in palette]) if palette else None
     # A user's mask weights the effort: tiles wholly outside its white part get no finer pass.
