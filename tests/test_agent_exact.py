@@ -78,6 +78,32 @@ def test_exact_gains_are_those_of_the_stroke_painted_alone(seed, k, m, loss):
             assert torch.allclose(got[:, i, j], want, rtol=1e-4, atol=1e-3)
 
 
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 4), st.integers(1, 5), st.sampled_from(["l2", "cm-l1"]))
+def test_with_a_palette_each_stroke_is_scored_in_the_paint_nearest_its_fitted_colour(seed, k, m, loss):
+    """Scored as it will be painted: the colour kept is a paint (the one nearest the fitted
+    colour) and the gain is that of painting the stroke in it."""
+    from brushbot.objectives.losses import pixel_error
+    from brushbot.render.straight import paint_pixels
+
+    torch.manual_seed(seed)
+    canvas, target, weight = torch.rand(1, 3, SIZE, SIZE), torch.rand(1, 3, SIZE, SIZE), torch.rand(1, 1, SIZE, SIZE)
+    palette = torch.rand(5, 3)
+    start, end = _variants(seed, k, m, 0.08)
+    radius = Brush().radius * SIZE
+    fitted = straight_gains(canvas, target, weight, start, end, radius, loss=loss, keep=True)[1]
+    got, scored = straight_gains(canvas, target, weight, start, end, radius, loss=loss, keep=True, palette=palette)
+    for j in range(m):
+        choice = torch.full((1, k), j)
+        pixel, alpha, colour = scored.chosen(choice)
+        nearest = palette[(fitted.chosen(choice)[2][..., None, :] - palette).pow(2).sum(-1).argmin(-1)]
+        assert torch.equal(colour, nearest)
+        for i in range(k):
+            painted = paint_pixels(canvas, pixel[:, i:i + 1], alpha[:, i:i + 1], colour[:, i:i + 1])
+            want = (weight * (pixel_error(loss, canvas, target) - pixel_error(loss, painted, target))).sum()
+            assert torch.allclose(got[0, i, j], want, rtol=1e-4, atol=1e-3)
+
 def test_the_exact_fine_round_never_keeps_a_worse_stroke_than_the_closed_form_one():
     """The exact round chooses among the closed form's best-rated variants, its own choice among
     them, so each pick's stroke gains, exactly, at least as much; on this target most gain more."""

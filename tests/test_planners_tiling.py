@@ -62,3 +62,21 @@ def test_tiled_plan_maps_every_tile_stroke_to_its_tile_and_uses_a_finer_brush():
         centre = stroke[1]
         assert centre[0] == pytest.approx(tile.x + tile.side / 2)
         assert centre[1] == pytest.approx(tile.y + tile.side / 2)
+
+
+class RecordsPaints(MarkCentre):
+    """MarkCentre that notes, per pass, whether it was handed paints to plan in."""
+
+    def __init__(self) -> None:
+        self.given: list[bool] = []
+
+    def plan(self, targets, strokes, brush, *, masks=None, canvas=None, progress=None, palette=None):
+        self.given.append(palette is not None)
+        return super().plan(targets, strokes, brush, masks=masks, canvas=canvas, progress=progress)
+
+
+def test_the_whole_pass_is_planned_in_the_paints_and_the_tiles_in_continuous_colour():
+    img = np.random.default_rng(0).random((64, 64, 3)).astype(np.float32)
+    planner = RecordsPaints()
+    plan_tiled(planner, img, Brush(), whole_strokes=2, tile_strokes=1, tiles=2, palette=np.eye(3))
+    assert planner.given == [True, False]

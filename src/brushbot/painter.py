@@ -1,8 +1,9 @@
 """The paint job: photo → strokes plan, independent of any user interface.
 
 Sizes the photo, chooses the k paints from it (what a person can actually mix), runs a planner
-over the whole canvas and its tiles with those paints, refits each paint's mix to the finished
-plan, and returns a :class:`Painting` with the provenance the strokes.json format records.
+over the whole canvas in those paints and over its tiles, gives every stroke the paint nearest
+what it shows and refits each paint's mix to the finished plan, and returns a :class:`Painting`
+with the provenance the strokes.json format records.
 """
 
 from __future__ import annotations
@@ -63,9 +64,10 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
     if mask is None and planner.uses_mask:
         mask = photo_mask(target)
     canvas = Canvas(width_mm=opts.width_mm, aspect=h / w)
-    # The paints come first: a planner that can use them plans every stroke in one of them
-    # (astronaut 128², search, 10 paints: snapping a continuous plan afterwards 1.40x its MSE,
-    # planning in them 1.14x).
+    # The paints come first: a planner that can use them plans the whole pass in them (astronaut
+    # 128², search, 10 paints: snapping a continuous plan afterwards 1.40x its MSE, planning in
+    # them 1.14x); the tiles' fine strokes are planned in continuous colour and given paints by
+    # what they show (planners/tiling.py).
     palette = photo_paints(target, opts.colors, seed=opts.seed) if opts.colors > 0 else []
     paints = np.array([p.rgb for p in palette]) if palette else None
     # A user's mask weights the effort: tiles wholly outside its white part get no finer pass.

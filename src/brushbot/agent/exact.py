@@ -84,12 +84,14 @@ class ChosenStrokes:
 
 def straight_gains(canvas: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, start: torch.Tensor,
                    end: torch.Tensor, radius_px: float, loss: str = "l2",
-                   keep: bool = False) -> torch.Tensor | tuple[torch.Tensor, Scored]:
+                   keep: bool = False, palette: torch.Tensor | None = None
+                   ) -> torch.Tensor | tuple[torch.Tensor, Scored]:
     """Weighted gains ``(B, k, m)`` of painting, alone on ``canvas`` ``(B, 3, H, W)``, each of
     ``m`` straight strokes per pick ``start``–``end`` ``(B, k, m, 2)`` (pixels), in the colour
     :func:`~brushbot.render.fitted.composite_fitted` gives it (the mean target under its
-    coverage): Σ w·(err(canvas) − err(painted)) over pixels and channels, with ``weight``
-    ``(B, 1, H, W)`` and err the per-pixel error of ``loss``
+    coverage) or, with ``palette`` ``(K, 3)``, in the paint nearest that colour (a stroke is
+    judged in the paint it will be painted in): Σ w·(err(canvas) − err(painted)) over pixels and
+    channels, with ``weight`` ``(B, 1, H, W)`` and err the per-pixel error of ``loss``
     (:func:`~brushbot.objectives.losses.pixel_error`; the mask, for a cm- loss, is ``weight``).
     L2 is computed from a few sums per stroke, any other loss pixel by pixel. With ``keep``, also
     what was found to paint them with (:class:`Scored`)."""
@@ -102,19 +104,21 @@ def straight_gains(canvas: torch.Tensor, target: torch.Tensor, weight: torch.Ten
     start, end = start.reshape(1, b * k, m, 2), end.reshape(1, b * k, m, 2)
     groups = min(GROUPS, b * k // GROUP_PICKS)
     if groups < 2:
-        gains, found = _gains(planes, start, end, offset, radius_px, h, w, loss)
+        gains, found = _gains(planes, start, end, offset, radius_px, h, w, loss, palette)
         return (gains.view(b, k, m), Scored([(None, *found)])) if keep else gains.view(b, k, m)
     extent = (torch.maximum(start, end).amax(2) - torch.minimum(start, end).amin(2)).amax(-1)[0]  # (B·k,)
     gains = start.new_empty(b * k, m)
     parts = []
     for part in extent.argsort().chunk(groups):
-        gains[part], found = _gains(planes, start[:, part], end[:, part], offset[part], radius_px, h, w, loss)
+        gains[part], found = _gains(planes, start[:, part], end[:, part], offset[part], radius_px, h, w, loss,
+                                    palette)
         parts.append((part, *found))
     return (gains.view(b, k, m), Scored(parts)) if keep else gains.view(b, k, m)
 
 
 def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset: torch.Tensor, radius_px: float,
-           h: int, w: int, loss: str) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
+           h: int, w: int, loss: str, palette: torch.Tensor | None
+           ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
     """:func:`straight_gains` ``(K, m)`` of picks ``(1, K, m, 2)`` whose paintings' pixels start at
     ``offset`` ``(K,)`` in ``planes`` ``(1, 7, ·)`` (canvas, target, weight), and the pixels
     ``(K, n)``, coverage ``(K, m, n)`` and colours ``(K, m, 3)`` behind them."""
@@ -134,6 +138,9 @@ def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset:
     # the rest on a few numbers per stroke, in numpy (each operation a fraction of a torch one's cost)
     s1, s2 = s1.cpu().numpy(), s2.cpu().numpy()
     colour = np.clip(s1[..., 0:3] / np.maximum(s1[..., 3:4], np.float32(1e-6)), 0.0, 1.0)  # (k, m, 3)
+    if palette is not None:  # the paint nearest the fitted colour: for an opaque stroke, the least squared error
+        paints = palette.cpu().numpy().astype(np.float32)
+        colour = paints[((colour[..., None, :] - paints) ** 2).sum(-1).argmin(-1)]
     # Σ w[e² − (e + α(c − o))²] = −Σ w[2αe(c − o) + α²(c − o)²], expanded in the sums above
     lin = np.float32(2.0) * ((colour * s1[..., 4:7]).sum(-1) - s1[..., 7])
     quad = (colour * colour).sum(-1) * s2[..., 0] - np.float32(2.0) * (colour * s2[..., 1:4]).sum(-1) + s2[..., 4]

@@ -91,12 +91,6 @@ def finishing(step, spec: EnvSpec):
     return step >= spec.max_steps // 2
 
 
-def nearest_paint(colour: torch.Tensor, palette: torch.Tensor) -> torch.Tensor:
-    """Each colour ``(..., 3)`` replaced by the nearest of ``palette`` ``(K, 3)`` in RGB."""
-    pal = palette.to(colour.dtype)
-    return pal[(colour.reshape(-1, 1, 3) - pal[None]).pow(2).sum(-1).argmin(1)].view_as(colour)
-
-
 @torch.no_grad()
 def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str, steps: int | None = None,
             canvas: torch.Tensor | None = None, on_step=None, seed: int = 0,
@@ -121,9 +115,12 @@ def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str
     best variants exactly on the canvas, by the per-pixel loss :func:`scoring_loss` gives
     ``reward`` (None: never; :func:`exact_start` gives what ``brushbot paint`` uses).
 
-    ``palette`` ``(K, 3)``: the strokes the exact round picks are painted with the paint nearest
-    their fitted colour (for an opaque stroke the paint with the least squared error), so later
-    strokes answer the canvas as it will be painted; the others keep their fitted colour.
+    ``palette`` ``(K, 3)``: the exact round scores every candidate in the paint nearest its fitted
+    colour (for an opaque stroke the paint with the least squared error) and paints the one it
+    picks in it, so strokes are chosen as they will look and later ones answer the canvas as it
+    will be painted; strokes before the exact round keep their fitted colour. Measured (the two
+    examples and BSDS 100075, 100080 at 128², one pass, 10 paints): MSE 1.7–5.2 % lower than
+    scoring in the fitted colour and painting the nearest paint.
     """
     gen = torch.Generator(device=targets.device).manual_seed(seed)
     was_training = actor.training
@@ -144,7 +141,8 @@ def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str
         later_ways = torch.arange(len(ys), device=targets.device) % samples != 0
         explore = later_ways.to(targets.dtype)[:, None] * SAMPLE_EXPLORE
     score = scoring_loss(reward)
-    begun = actor.placement.begin(ys, static.target, weights if uses_mask(score) else None, spec.obs_size, score)
+    begun = actor.placement.begin(ys, static.target, weights if uses_mask(score) else None, spec.obs_size, score,
+                                  palette)
     obs = None
     reads = None
     done = 0
@@ -164,7 +162,7 @@ def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str
         done += size
         if chosen is not None:  # painted from the coverage the exact round measured
             ctrl = chosen.ctrl()
-            rgb = chosen.colour if palette is None else nearest_paint(chosen.colour, palette)
+            rgb = chosen.colour
             canvas = paint_pixels(now, chosen.pixel, chosen.alpha, rgb)
         else:
             ctrl = decode(action, spec.brush)

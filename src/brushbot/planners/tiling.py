@@ -107,9 +107,13 @@ def plan_tiled(
 
     ``mask`` (an ``(H, W)`` content mask of the whole photo in [0, 1]) is resampled and cropped
     exactly like the photo for the whole pass and for every tile. ``palette`` ``(K, 3)``: the paints
-    every stroke must be planned with (handed to the planner). ``skip_tiles_below``: tiles where the
-    mask nowhere reaches this weight get no finer pass (outside a user's mask the paper is painted
-    by the whole pass only: coarsely).
+    the whole pass is planned in (handed to the planner); the tiles are planned in continuous
+    colour, their strokes given paints afterwards by what they show (``render/palette_fit.py``):
+    on a 512-px paint (the two examples, BSDS 100075 and 100080; 10 paints) MSE 8–35 % lower
+    than planning the tiles in the paints too, which keeps each fine stroke to the paint nearest
+    the colour it was fitted to before later strokes covered any of it.
+    ``skip_tiles_below``: tiles where the mask nowhere reaches this weight get no finer pass
+    (outside a user's mask the paper is painted by the whole pass only: coarsely).
     """
     h, w = image.shape[:2]
     aspect = h / w
@@ -156,7 +160,7 @@ def plan_tiled(
             user = [crop(msrc, t, tile_px) for t in grid]
         plan = planner.plan(targets, tile_strokes, brush, canvas=starts,
                             masks=_mask_batch(user),
-                            progress=tick(whole_strokes, len(grid)), **paints)
+                            progress=tick(whole_strokes, len(grid)))
         ctrl = plan.ctrl.numpy().astype(np.float64)  # (T, N, 3, 2) tile units
         glob = np.stack([t.to_canvas(ctrl[i]) for i, t in enumerate(grid)])
         # Interleave tiles stroke by stroke, so the painting sharpens everywhere at once.

@@ -55,8 +55,9 @@ class Placement(nn.Module):
     exact_round: bool = False
 
     def begin(self, targets: torch.Tensor, obs_targets: torch.Tensor, weight: torch.Tensor | None,
-              obs_size: int, score_loss: str) -> Any:
-        """What a painting of ``targets`` (full size) computes once: handed to :meth:`view`."""
+              obs_size: int, score_loss: str, palette: torch.Tensor | None = None) -> Any:
+        """What a painting of ``targets`` (full size) computes once: handed to :meth:`view`;
+        ``palette`` ``(K, 3)``: the paints a placement that scores strokes exactly scores them in."""
         return None
 
     def view(self, begun: Any, canvas: torch.Tensor, exact: bool) -> Any:

@@ -42,9 +42,9 @@ class RefinedPlacement(Placement):
         self.max_length = max_length
         self.propose = GainMap(grid, max_length, brush_width)
 
-    def begin(self, targets, obs_targets, weight, obs_size, score_loss) -> TargetFeatures:
+    def begin(self, targets, obs_targets, weight, obs_size, score_loss, palette=None) -> TargetFeatures:
         """The painting's target-only features at full resolution."""
-        return TargetFeatures(targets, weight, obs_size, score_loss)
+        return TargetFeatures(targets, weight, obs_size, score_loss, palette)
 
     def view(self, begun: TargetFeatures, canvas: torch.Tensor, exact: bool) -> CanvasView:
         return begun.at(canvas, exact)

@@ -85,7 +85,7 @@ class StructurePlacement(Placement):
         super().__init__()
         self.max_length = max_length
 
-    def begin(self, targets, obs_targets, weight, obs_size, score_loss):
+    def begin(self, targets, obs_targets, weight, obs_size, score_loss, palette=None):
         """The isophote turns of the observed targets (its view at every bundle)."""
         return isophote_turns(obs_targets)
 

@@ -152,7 +152,8 @@ def best_exact(cand: torch.Tensor, view: CanvasView, max_length: float,
     start, chord = chord_on_paper(cand[..., :2].clamp(0.0, 1.0), unit, cand[..., 3:] * (max_length / 2))
     end = torch.addcmul(start, chord, unit)
     gain, scored = straight_gains(view.canvas, features.target, features.weight, start * size, end * size,
-                                  brush_width / 2 * size, loss=features.score_loss, keep=True)
+                                  brush_width / 2 * size, loss=features.score_loss, keep=True,
+                                  palette=features.palette)
     choice = gain.argmax(-1)  # (B, k)
     won = torch.cat([start, end, cand[..., 2:3].remainder(1.0), chord], -1)
     won = won.gather(2, choice[..., None, None].expand(b, k, 1, 6))[:, :, 0]

@@ -28,10 +28,13 @@ class TargetFeatures:
     """What stays the same while a batch of paintings ``target`` ``(B, 3, H, W)`` is painted: the
     target-only closed-form sums at ``size``², with ``weight`` ``(B, 1, H, W)`` (None: 1), and the
     per-pixel loss ``score_loss`` the exact round ranks strokes by
-    (:func:`~brushbot.objectives.losses.scoring_loss` of the reward)."""
+    (:func:`~brushbot.objectives.losses.scoring_loss` of the reward); ``palette`` ``(K, 3)``: the
+    paints every stroke the exact round picks is scored and painted in (None: its fitted colour)."""
 
-    def __init__(self, target: torch.Tensor, weight: torch.Tensor | None, size: int, score_loss: str) -> None:
+    def __init__(self, target: torch.Tensor, weight: torch.Tensor | None, size: int, score_loss: str,
+                 palette: torch.Tensor | None = None) -> None:
         self.target, self.size, self.score_loss = target, size, score_loss
+        self.palette = None if palette is None else palette.to(target.dtype)
         self.weight = torch.ones_like(target[:, :1]) if weight is None else weight.to(target.dtype)
         self.band = box_blur(size, str(target.device))
         self.static = self.blur(target_sums(target, self.weight))
