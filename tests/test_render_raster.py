@@ -188,3 +188,26 @@ def test_straight_strokes_are_painted_as_their_polylines(seed, k, crowded, weigh
     slow, rgb_slow = composite_fitted(start, ctrl.clone().requires_grad_(True), target, Brush(), weight=weight)
     assert torch.allclose(rgb_fast, rgb_slow.detach(), atol=1e-5)
     assert torch.allclose(fast, slow.detach(), atol=1e-5)
+
+
+def test_straight_strokes_cover_their_exact_area_at_export_size():
+    """Straight strokes are drawn as one rectangle and two round ends: the ink equals the capsule's
+    area (2r·length + πr²), and a stroke bent by a hair (drawn sample by sample) inks alike."""
+    from brushbot.render.export import draw_strokes
+
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        a = rng.random(2) * 0.4 + 0.3
+        theta, length = rng.random() * 6.28, rng.random() * 0.19 + 0.01
+        b = a + length * np.array([np.cos(theta), np.sin(theta)])
+        straight = np.stack([a, (a + b) / 2, b])[None]
+        bent = straight.copy()
+        bent[0, 1] += 1e-4 * np.array([-np.sin(theta), np.cos(theta)])
+        inks = []
+        for ctrl in (straight, bent):
+            canvas = np.zeros((1024, 1024, 3), np.uint8)
+            draw_strokes(canvas, ctrl, np.ones((1, 3)), 0.025, 1024)
+            inks.append(canvas[..., 0].astype(float).sum() / 255 / 1024**2)
+        exact = 2 * 0.025 * length + np.pi * 0.025**2
+        assert abs(inks[0] / exact - 1) < 0.01
+        assert abs(inks[0] / inks[1] - 1) < 0.005

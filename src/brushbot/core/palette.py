@@ -1,7 +1,7 @@
 """Palettes: the paints chosen from a photo (k-means) and CIEDE2000 mapping of colours to them.
 
 A palette colour's ``share`` is the part of the paint laid that it is, i.e. how much of that
-paint to mix. OpenCV does the clustering (``cv2.kmeans``, k-means++ seeding, best of 4 runs) and
+paint to mix. OpenCV does the clustering (``cv2.kmeans``, k-means++ seeding, best of 2 runs) and
 scikit-image the colour science. (scikit-learn's KMeans found palettes as compact — same Lab
 inertia within 0.1 % on the examples, lower in two cases — but its import alone took ~0.9 s of
 every ``brushbot paint``, a fifth of the 5-s budget; OpenCV is loaded anyway.)
@@ -15,10 +15,13 @@ from skimage.color import deltaE_ciede2000, lab2rgb, rgb2lab
 
 from brushbot.core.painting import PaletteColor
 
-#: Pixels sampled for clustering; plenty for 10 colours and keeps k-means well under a second.
-SAMPLE_PIXELS = 20_000
-#: k-means restarts (the most compact one is kept) and the iteration limit of each.
-ATTEMPTS, MAX_ITER = 4, 300
+#: Pixels sampled for clustering, and k-means restarts (the most compact one is kept) with the
+#: iteration limit of each. 8,000 pixels and 2 runs choose the example's 10 paints in 0.10 s
+#: against 0.50 s for 20,000 and 4; the default 512-px paints of the two examples and BSDS 100075,
+#: 100080 end at MSE 0.00536 / 0.00485 / 0.00365 / 0.00131 against 0.00534 / 0.00501 / 0.00365 /
+#: 0.00130.
+SAMPLE_PIXELS = 8_000
+ATTEMPTS, MAX_ITER = 2, 300
 
 
 def kmeans(points: np.ndarray, k: int, seed: int = 0,

@@ -85,11 +85,19 @@ def _draw(
                            pts[:, 1:-1] - nrm[:, :-1], pts[:, 1:-1] - nrm[:, 1:]], axis=2)
     joint_rect = np.round(joint_rect * _ONE).astype(np.int32)
     sharp = turn > SHARP_TURN
+    # A straight stroke's quads tile one rectangle: drawn as that, one call instead of one per
+    # sample (the planners' strokes are mostly straight; a 1024-px render of the example's 3,325
+    # strokes 0.61 → 0.17 s).
+    straight = ~(turn > 1e-6).any(1)
+    body = np.stack([quads[:, 0, 0], quads[:, -1, 1], quads[:, -1, 2], quads[:, 0, 3]], axis=1)
     for i in range(len(ctrl)):
         color = tuple(int(c) for c in colors[i])
         rf = int(r_fixed[i])
         for j in (0, n_samples):  # round ends
             cv2.circle(canvas, (int(fixed[i, j, 0]), int(fixed[i, j, 1])), rf, color, -1, line_type, SHIFT)
+        if straight[i]:
+            cv2.fillConvexPoly(canvas, body[i], color, line_type, SHIFT)
+            continue
         for j in range(n_samples):
             cv2.fillConvexPoly(canvas, quads[i, j], color, line_type, SHIFT)
         for j in np.flatnonzero(turn[i] > 1e-6):
