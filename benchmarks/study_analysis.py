@@ -34,8 +34,16 @@ def mcnemar(a: np.ndarray, b: np.ndarray) -> float:
     return 1.0 if n01 + n10 == 0 else float(stats.binomtest(n01, n01 + n10, 0.5).pvalue)
 
 
-def analyse(path: Path, plot: Path | None = None) -> str:
-    r = dict(np.load(path))
+def load_parts(paths: list[Path]) -> dict[str, np.ndarray]:
+    """The results of one set painted in parts (``--start``), joined along the image axis; the
+    maps are those every part has."""
+    parts = [dict(np.load(p)) for p in paths]
+    keys = [k for k in parts[0] if all(k in q for q in parts)]
+    return {k: parts[0][k] if k.endswith(".steps") else np.concatenate([q[k] for q in parts]) for k in keys}
+
+
+def analyse(paths: list[Path], plot: Path | None = None) -> str:
+    r = load_parts(paths)
     maps = [k.removesuffix(".found") for k in r if k.endswith(".found")]
     steps = r[f"{maps[0]}.steps"]
     first = {m: first_detection(r[f"{m}.found"], steps) for m in maps}
@@ -86,9 +94,37 @@ def analyse(path: Path, plot: Path | None = None) -> str:
             ax.plot(steps, r[f"{m}.found"].mean(0), label=m)
         ax.set_xlabel("strokes")
         ax.set_ylabel("face found within N strokes")
-        ax.set_title(f"{path.stem}: n = {n}")
+        ax.set_title(f"{paths[0].stem.split('-')[0]}: n = {n}")
         ax.grid(alpha=0.3)
         ax.legend()
         fig.tight_layout()
         fig.savefig(plot)
+    return text
+
+
+def compare(default: list[Path], search: list[Path], name: str = "l2", at: tuple[int, ...] = (10, 30, 50, 100, 200)
+            ) -> str:
+    """The default planner against the search planner on the images both painted (the search's
+    are the first of the default's), with the weight map ``name``: MSE after ``at`` strokes, the
+    paired ratio default / search (mean over images, bootstrap 95 % interval) and the strokes to
+    the first MTCNN detection."""
+    d, s = load_parts(default), load_parts(search)
+    n = len(s[f"{name}.mse"])
+    steps = list(d[f"{name}.steps"])
+    lines = [f"n = {n} paintings, map {name}", "",
+             "| strokes | default MSE | search MSE | default / search [95 % CI] |", "|---|---|---|---|"]
+    for k in at:
+        i = steps.index(k)
+        a, b = d[f"{name}.mse"][:n, i], s[f"{name}.mse"][:, i]
+        ratio = a / b
+        lo, hi = boot_ci(ratio, np.mean)
+        lines.append(f"| {k} | {a.mean():.5f} | {b.mean():.5f} | {ratio.mean():.2f} [{lo:.2f}, {hi:.2f}] |")
+    fd = first_detection(d[f"{name}.found"][:n], d[f"{name}.steps"])
+    fs = first_detection(s[f"{name}.found"], s[f"{name}.steps"])
+    p = stats.wilcoxon(fd, fs).pvalue if np.any(fd != fs) else 1.0
+    lines += ["", f"median strokes to the first detection: default {np.median(fd):.0f} [{boot_ci(fd)[0]:.0f}, "
+              f"{boot_ci(fd)[1]:.0f}], search {np.median(fs):.0f} [{boot_ci(fs)[0]:.0f}, {boot_ci(fs)[1]:.0f}] "
+              f"(Wilcoxon p = {p:.2g})"]
+    text = "\n".join(lines)
+    print(text)
     return text

@@ -4,6 +4,11 @@
         --images 1000 --maps none,imagenet,hed,oracle,placebo --hed FILE -o study/default.npz
     python benchmarks/study_content_mask.py analyse study/default.npz [--plot study/default.png]
 
+``compare --default … --search …`` sets the two planners side by side (MSE after 10 … 200
+strokes, first detection) on the images both painted. ``--start`` paints a part of the set
+(``--start 200 --images 200``: images 200–399) into its own file, so a long run keeps what it has
+done; ``analyse`` joins the parts given in order.
+
 Weight maps (128², per target): ``none`` (all ones: the planner's plain loss), ``imagenet`` (the
 bundled mask), ``hed`` (HED's edge-tuned VGG-16, zero-padded, from ``--hed``), ``oracle`` (MTCNN's
 box and landmarks of the target), ``placebo`` (the ImageNet mask of another image of the set);
@@ -125,7 +130,7 @@ def score(planner, targets: torch.Tensor, masks: torch.Tensor, boxes: np.ndarray
 
 def paint(args: argparse.Namespace) -> None:
     torch.manual_seed(0)
-    paths = list_images(args.faces, args.images)
+    paths = list_images(args.faces, args.start + args.images)[args.start:]
     targets = load_targets(paths, 128)
     faces = MTCNN().detect(targets)
     boxes = np.zeros((len(targets), 128, 128), bool)
@@ -157,16 +162,25 @@ def main() -> None:
     p.add_argument("--planner", choices=("default", "search"), default="default")
     p.add_argument("--faces", type=Path, required=True)
     p.add_argument("--images", type=int, default=1000)
+    p.add_argument("--start", type=int, default=0, help="skip this many images (paint a set in parts)")
     p.add_argument("--maps", default="none,imagenet,hed,oracle,placebo")
     p.add_argument("--hed", type=Path, default=None)
     p.add_argument("--batch", type=int, default=50)
     p.add_argument("-o", "--out", type=Path, required=True)
     a = sub.add_parser("analyse")
-    a.add_argument("results", type=Path)
+    a.add_argument("results", type=Path, nargs="+", help="one file, or the parts of one set in order")
     a.add_argument("--plot", type=Path, default=None)
+    c = sub.add_parser("compare", help="the default planner against the search planner, MSE and detection")
+    c.add_argument("--default", type=Path, nargs="+", required=True, help="the default planner's parts, in order")
+    c.add_argument("--search", type=Path, nargs="+", required=True, help="the search planner's parts, in order")
+    c.add_argument("--map", default="l2")
     args = ap.parse_args()
     if args.cmd == "paint":
         paint(args)
+    elif args.cmd == "compare":
+        from study_analysis import compare
+
+        compare(args.default, args.search, args.map)
     else:
         from study_analysis import analyse
 
