@@ -5,15 +5,18 @@
   end, start-up included (measured as a subprocess).
 
 Run: `python benchmarks/bench_policy.py [--planner greedy | --planner policy --policy l2]
-[--late-bundle 20 5 --rounds 3]`
+[--late-bundle 20 5 --rounds 3] [--against CHECKOUT ...]`
 (``--late-bundle 5``: the trained bundle size from stroke 80 on; the middle bundles of 10 from
-stroke 30 stay as `brushbot paint` has them).
+stroke 30 stay as `brushbot paint` has them). ``--against`` paints the same photo end to end with
+other checkouts of brushbot (their ``src/`` first on the path, their own defaults), alternating
+with this one in every round: the machine's speed drifts, so only such side-by-side ratios count.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -41,6 +44,8 @@ def main() -> None:
                     help="strokes per bundle late in the horizon (from stroke 80 of 200); several values are "
                          "measured in alternation (the machine's timing drifts)")
     ap.add_argument("--rounds", type=int, default=1, help="end-to-end paints per value, alternated")
+    ap.add_argument("--against", type=Path, nargs="*", default=[],
+                    help="other brushbot checkouts whose default paint is timed alongside, alternating")
     args = ap.parse_args()
     target = torch.from_numpy(resize_to_width(load_image(EXAMPLE), 128)).permute(2, 0, 1)[None]
     policy = args.policy if args.planner == "policy" else None
@@ -58,6 +63,8 @@ def main() -> None:
     photo = resize_to_width(load_image(EXAMPLE), 512)
     ends: dict[int, list[float]] = {n: [] for n in planners}
     counts = {}
+    others: dict[Path, list[float]] = {c: [] for c in args.against}
+    other_counts: dict[Path, int] = {}
     with tempfile.TemporaryDirectory() as tmp:
         from brushbot.core.image_io import save_png
 
@@ -71,6 +78,14 @@ def main() -> None:
                 subprocess.run(cmd, check=True, capture_output=True)
                 ends[n].append(time.perf_counter() - t)
                 counts[n] = len(json.loads((Path(tmp) / "out" / "strokes.json").read_text())["strokes"])
+            for i, checkout in enumerate(args.against):
+                out = Path(tmp) / f"against{i}"
+                env = {**os.environ, "PYTHONPATH": str(checkout.resolve() / "src")}
+                t = time.perf_counter()
+                subprocess.run([sys.executable, "-m", "brushbot", "paint", str(src), "-o", str(out)], check=True,
+                               capture_output=True, env=env)
+                others[checkout].append(time.perf_counter() - t)
+                other_counts[checkout] = len(json.loads((out / "strokes.json").read_text())["strokes"])
     print(f"torch threads: {torch.get_num_threads()}   planner: {args.planner} {policy or ''}")
     print(f"{'case':60s} {'seconds':>16s} {'target':>7s}")
     for n in planners:
@@ -79,6 +94,10 @@ def main() -> None:
     for n in planners:
         times = " / ".join(f"{t:.2f}" for t in ends[n])
         print(f"{f'late bundle {n}: paint 512-px photo, {counts[n]} strokes, end to end':60s} {times:>16s} {'5':>7s}")
+    for checkout, runs in others.items():
+        times = " / ".join(f"{t:.2f}" for t in runs)
+        label = f"{checkout.name}: paint 512-px photo, {other_counts[checkout]} strokes, end to end"
+        print(f"{label:60s} {times:>16s} {'5':>7s}")
 
 
 if __name__ == "__main__":
