@@ -1,9 +1,9 @@
 """The paint job: photo → strokes plan, independent of any user interface.
 
 Sizes the photo, chooses the k paints from it (what a person can actually mix), runs a planner
-over the whole canvas in those paints and over its tiles, gives every stroke the paint nearest
-what it shows and refits each paint's mix to the finished plan, and returns a :class:`Painting`
-with the provenance the strokes.json format records.
+over the whole canvas in those paints and over its tiles, gives strokes planned in continuous
+colour (the tiles') the paint nearest what they show, refits each paint's mix to the finished
+plan, and returns a :class:`Painting` with the provenance the strokes.json format records.
 """
 
 from __future__ import annotations
