@@ -99,3 +99,40 @@ class RunConfig:
     resume: bool = option(False, "Continue the run in --output.")
     init: Path | None = option(None, "Start from this policy or checkpoint (fine-tuning).")
     limit: int | None = option(None, "Use only the first N training images.", min=1)
+
+
+@dataclass
+class ImitationConfig:
+    """``brushbot imitate``: the learned placement's ranker trained to paint where the search
+    planner paints (``learning/imitation.py``)."""
+
+    data: Path = required("Folder of training images.")
+    val: Path = required("Folder of validation images.")
+    output: Path = option(Path("runs/imitate"), "Run folder (labels, log, policy).", flags=("-o",))
+    reward: str = option("cm-l1", "The reward the search planner labels for and the policy paints for: l2, l1, "
+                                  "cm-l2 or cm-l1.")
+    rounds: int = option(2, "Rounds of painting, labelling and training: the first paints with the greedy "
+                            "planner, each later one with the ranker trained so far (DAgger).", min=1)
+    paintings: int = option(128, "Training images painted and labelled per round (each its own images).", min=1)
+    labels: int = option(5, "Search strokes labelled per bundle: the first of it, which the search rates best.",
+                         min=1)
+    epochs: int = option(12, "Passes over all labelled states after each round.", min=1)
+    lr: float = option(1e-3, "Learning rate (halved for the last 40 % of each round's epochs).", min=0.0)
+    batch: int = option(64, "Minibatch size.", min=1)
+    val_images: int = option(32, "Validation images (painted at 128², 200 strokes) after each round.", min=1)
+    seed: int = option(0, "Seeds the images' order, the search and the minibatches.")
+    brush: Brush = field(default_factory=Brush, metadata={"cli": False})
+
+    def __post_init__(self) -> None:
+        from brushbot.objectives.losses import PIXEL_LOSSES
+
+        if self.reward not in PIXEL_LOSSES:
+            raise InputError(f"--reward {self.reward!r}: the search planner labels pixel losses only "
+                             f"({', '.join(PIXEL_LOSSES)})")
+
+    @property
+    def spec(self) -> EnvSpec:
+        from brushbot.agent.greedy import greedy_spec
+        from brushbot.objectives.losses import uses_mask
+
+        return greedy_spec(self.brush, uses_mask(self.reward))

@@ -40,3 +40,17 @@ def bin_table(device: str) -> torch.Tensor:
 def bin_turn_length(bins: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Direction (fraction of a full turn) and length fraction ``(..., 1)`` of proposal bins."""
     return bin_table(str(bins.device))[bins].split(1, -1)
+
+
+def nearest_proposals(ctrl: torch.Tensor, grid: int, max_length: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """The map proposal nearest each stroke ``(…, 3, 2)`` (control points, canvas units): the flat
+    cell ``(…,)`` of its chord's middle and the bin ``(…,)`` of its chord's direction and length
+    (``max_length``: the brush's limit, canvas units)."""
+    start, end = ctrl[..., 0, :], ctrl[..., 2, :]
+    mid, chord = (start + end) / 2, end - start
+    cx, cy = (mid * grid).long().clamp(0, grid - 1).unbind(-1)
+    half_turns = torch.atan2(chord[..., 1], chord[..., 0]).remainder(torch.pi) / torch.pi
+    angle = (half_turns * ANGLES).round().long() % ANGLES
+    lengths = torch.tensor(LENGTHS, dtype=ctrl.dtype, device=ctrl.device)
+    length = (chord.norm(dim=-1, keepdim=True) / max_length - lengths).abs().argmin(-1)
+    return cy * grid + cx, angle * len(LENGTHS) + length

@@ -1,0 +1,208 @@
+"""What bounds the greedy planner: it, variants that each lift one of its limits, and the search
+planner, on the same faces (128², one pass, continuous colour, reward l2, 200 strokes).
+
+    python benchmarks/greedy_headroom.py --faces ../shared/data/faces/val --images 16
+
+Each variant changes one thing and is a measurement only (it patches the planner for the run):
+
+- ``one stroke a bundle``: every bundle is one stroke (no bundling, no overlap rule in play);
+- ``exact round of 81``: the exact round scores all 81 fine variants of a pick, not the best 9;
+- ``exact gain map``: every cell × bin stroke of the map scored exactly on the canvas (the
+  renderer's coverage, fitted colour) instead of in closed form: the best a learned map that
+  predicts exact gains could rank;
+- ``+ exact mutation rounds``: after the exact round, 3 rounds of 16 random variants of each pick
+  (shift, turn, length; halving in size), scored exactly, as the search refines its best;
+- ``picks where the search paints``: each bundle's cells and bins are those of the search
+  planner's next strokes, refined as the greedy planner refines its own: the best a network
+  imitating where the search paints could hand the greedy planner's rounds;
+- ``search, straight``: the search planner with every candidate straight (no bends).
+
+Prints MSE after 30/50/100/200 strokes (mean over the faces), the paired ratio of MSE@200 to the
+search planner's with a bootstrap 95 % interval, and seconds per painting (batched).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from brushbot.agent.actions import chord_on_paper
+from brushbot.agent.cells import cell_centres
+from brushbot.agent.exact import straight_gains
+from brushbot.agent.placement.base import Picks
+from brushbot.agent.placement.refined import RefinedPlacement
+from brushbot.agent.proposals import gain_map
+from brushbot.agent.proposals.bins import BINS, bin_table, nearest_proposals
+from brushbot.agent.proposals.lines import unit_vectors
+from brushbot.core.brush import Brush
+from brushbot.evaluate.images import list_images, load_targets
+from brushbot.planners.bundles import BundleSettings
+from brushbot.planners.greedy import GreedyPlanner
+from brushbot.planners.search import SearchPlanner
+from brushbot.render.raster import blank, composite
+
+AT = (30, 50, 100, 200)
+
+
+@contextlib.contextmanager
+def patched(owner: object, name: str, value: object) -> Iterator[None]:
+    old = getattr(owner, name)
+    setattr(owner, name, value)
+    try:
+        yield
+    finally:
+        setattr(owner, name, old)
+
+
+def exact_map_rate(closed_rate: Callable) -> Callable:
+    """``GainMap.rate`` whose paint-time map is every cell × bin stroke's exact gain."""
+
+    def rate(self, phi: torch.Tensor, view=None) -> torch.Tensor:
+        if view is None:
+            return closed_rate(self, phi, view)
+        g, dev = self.grid, str(phi.device)
+        b, size = view.canvas.shape[0], view.canvas.shape[-1]
+        mid = cell_centres(g, dev)[:, None].expand(g * g, BINS, 2)
+        turn, length = bin_table(dev)[None].expand(g * g, BINS, 2).split(1, -1)
+        unit = unit_vectors(turn)
+        start, chord = chord_on_paper(mid, unit, length * (self.max_length / 2))
+        end = start + chord * unit
+        f = view.features
+        gain = straight_gains(view.canvas, f.target, f.weight, start[None].expand(b, -1, -1, -1) * size,
+                              end[None].expand(b, -1, -1, -1) * size, self.brush_width / 2 * size,
+                              loss=f.score_loss, palette=f.palette)  # (B, g², BINS)
+        return gain.permute(0, 2, 1).reshape(b, BINS, g, g)
+
+    return rate
+
+
+def mutation_rounds(best_exact: Callable, rounds: int = 3, children: int = 16) -> Callable:
+    """``best_exact`` followed by exact rounds of random variants around each pick's winner."""
+    gen = torch.Generator().manual_seed(0)
+    scale0 = torch.tensor([0.02, 0.02, 0.02, 0.08])  # middle x, y (canvas units), turn, length fraction
+
+    def refine(cand, view, max_length, brush_width):
+        best, chosen = best_exact(cand, view, max_length, brush_width)
+        for r in range(rounds):
+            b, k, _ = best.shape
+            kids = best[:, :, None] + torch.randn(b, k, children, 4, generator=gen) * (scale0 * 0.5**r)
+            kids[..., :2].clamp_(0.0, 1.0)
+            kids[..., 3].clamp_(0.02, 1.0)
+            best, chosen = best_exact(torch.cat([best[:, :, None], kids], 2), view, max_length, brush_width)
+        return best, chosen
+
+    return refine
+
+
+def search_picks(self: RefinedPlacement, obs: torch.Tensor, k: int, view, **_) -> Picks:
+    """The refined placement's ``pick`` with each bundle's cells and bins taken from the search
+    planner's next ``k`` strokes on the canvas now (their middles' cells, nearest direction and
+    length bins), then refined as the greedy planner refines its own: what a network that learned
+    exactly where the search paints would hand the local rounds."""
+    ctrl = SearchPlanner(loss="l2").plan(view.features.target, k, Brush(), canvas=view.canvas).ctrl
+    cells, bins = nearest_proposals(ctrl, obs.shape[-1] // 4, self.max_length)
+    centre, turn, length, chosen = self.propose.refine(self.propose.pixel_features(obs, view), cells, bins, view)
+    return Picks(cells, centre, [], turn=turn, length=length, chosen=chosen)
+
+
+class StraightSearch(SearchPlanner):
+    """The search planner with every candidate and mutation straight."""
+
+    @staticmethod
+    def _straighten(ctrl: torch.Tensor) -> torch.Tensor:
+        return torch.stack([ctrl[..., 0, :], (ctrl[..., 0, :] + ctrl[..., 2, :]) / 2, ctrl[..., 2, :]], -2)
+
+    def _random(self, *args, **kwargs) -> torch.Tensor:
+        return self._straighten(super()._random(*args, **kwargs))
+
+    def _mutate(self, *args, **kwargs) -> torch.Tensor:
+        return self._straighten(super()._mutate(*args, **kwargs))
+
+
+#: Short name → what the table calls it.
+VARIANTS = {
+    "greedy": "greedy",
+    "one-stroke": "greedy, one stroke a bundle",
+    "exact-81": "greedy, exact round of 81",
+    "exact-map": "greedy, exact gain map",
+    "mutations": "greedy + exact mutation rounds",
+    "search-picks": "greedy, picks where the search paints",
+    "search": "search",
+    "search-straight": "search, straight",
+}
+
+
+def patch(name: str) -> contextlib.AbstractContextManager:
+    """What a variant changes for its run."""
+    if name == "exact-81":
+        return patched(gain_map, "EXACT_CANDIDATES", 81)
+    if name == "exact-map":
+        return patched(gain_map.GainMap, "rate", exact_map_rate(gain_map.GainMap.rate))
+    if name == "mutations":
+        return patched(gain_map, "best_exact", mutation_rounds(gain_map.best_exact))
+    if name == "search-picks":
+        return patched(RefinedPlacement, "pick", search_picks)
+    return contextlib.nullcontext()
+
+
+def planner(name: str):
+    if name.startswith("search"):
+        return (StraightSearch if name == "search-straight" else SearchPlanner)(loss="l2")
+    if name == "one-stroke":
+        return GreedyPlanner("l2", BundleSettings(late_bundle=1, middle_bundle=1))
+    return GreedyPlanner("l2")
+
+
+def curve(ctrl: torch.Tensor, rgb: torch.Tensor, targets: torch.Tensor, brush: Brush) -> np.ndarray:
+    """MSE per painting ``(B, len(AT))`` after each of :data:`AT` strokes, replaying the plan."""
+    canvas = blank(*targets.shape[:1], *targets.shape[2:])
+    out, done = [], 0
+    for n in AT:
+        canvas = composite(canvas, ctrl[:, done:n], rgb[:, done:n], brush)
+        done = n
+        out.append(((canvas - targets) ** 2).mean((1, 2, 3)))
+    return torch.stack(out, 1).numpy()
+
+
+def ratio_ci(a: np.ndarray, b: np.ndarray, reps: int = 2000) -> tuple[float, float, float]:
+    rng = np.random.default_rng(0)
+    idx = rng.integers(0, len(a), (reps, len(a)))
+    boot = a[idx].mean(1) / b[idx].mean(1)
+    return float(a.mean() / b.mean()), float(np.percentile(boot, 2.5)), float(np.percentile(boot, 97.5))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--faces", type=Path, required=True, help="folder of face photos (faces/val)")
+    ap.add_argument("--images", type=int, default=16)
+    ap.add_argument("--only", default="", help=f"comma-separated variants to run: {', '.join(VARIANTS)} (default: all)")
+    args = ap.parse_args()
+    targets = load_targets(list_images(args.faces, args.images), 128)
+    brush = Brush()
+    chosen = [v for v in VARIANTS if not args.only or v in args.only.split(",")]
+    results: dict[str, tuple[np.ndarray, float]] = {}
+    for name in chosen:
+        with patch(name):
+            t = time.perf_counter()
+            plan = planner(name).plan(targets, 200, brush)
+            seconds = (time.perf_counter() - t) / len(targets)
+        results[name] = (curve(plan.ctrl, plan.rgb, targets, brush), seconds)
+        print(f"done: {VARIANTS[name]} ({seconds:.2f} s a painting)", flush=True)
+    print(f"\n{len(targets)} faces from {args.faces}, 128², reward l2, torch threads {torch.get_num_threads()}")
+    head = " ".join(f"{f'MSE@{n}':>9s}" for n in AT)
+    print(f"{'planner':38s} {head} {'÷ search @200 [95 % CI]':>26s} {'s/painting':>11s}")
+    ref = results.get("search")
+    for name, (mse, seconds) in results.items():
+        cells = " ".join(f"{m:9.5f}" for m in mse.mean(0))
+        rel = "" if ref is None else "{:.3f} [{:.3f}, {:.3f}]".format(*ratio_ci(mse[:, -1], ref[0][:, -1]))
+        print(f"{VARIANTS[name]:38s} {cells} {rel:>26s} {seconds:11.2f}")
+
+
+if __name__ == "__main__":
+    main()
