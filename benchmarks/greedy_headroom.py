@@ -12,6 +12,9 @@ Each variant changes one thing and is a measurement only (it patches the planner
   predicts exact gains could rank;
 - ``+ exact mutation rounds``: after the exact round, 3 rounds of 16 random variants of each pick
   (shift, turn, length; halving in size), scored exactly, as the search refines its best;
+- ``picks ranked by refined exact gain``: every cell × direction rated by the exact gain it would
+  have once refined by the local rounds and the exact round (the map's best length of that
+  direction): the best a learned ranker of the map's proposals could do;
 - ``picks where the search paints``: each bundle's cells and bins are those of the search
   planner's next strokes, refined as the greedy planner refines its own: the best a network
   imitating where the search paints could hand the greedy planner's rounds;
@@ -38,8 +41,9 @@ from brushbot.agent.exact import straight_gains
 from brushbot.agent.placement.base import Picks
 from brushbot.agent.placement.refined import RefinedPlacement
 from brushbot.agent.proposals import gain_map
-from brushbot.agent.proposals.bins import BINS, bin_table, nearest_proposals
+from brushbot.agent.proposals.bins import ANGLES, BINS, LENGTHS, bin_table, nearest_proposals
 from brushbot.agent.proposals.lines import unit_vectors
+from brushbot.agent.proposals.selection import select_proposals
 from brushbot.core.brush import Brush
 from brushbot.evaluate.images import list_images, load_targets
 from brushbot.planners.bundles import BundleSettings
@@ -100,6 +104,26 @@ def mutation_rounds(best_exact: Callable, rounds: int = 3, children: int = 16) -
     return refine
 
 
+def refined_picks(self: RefinedPlacement, obs: torch.Tensor, k: int, view, **_) -> Picks:
+    """The refined placement's ``pick`` with every cell × direction (at the map's best length of
+    it) rated by the exact gain it would have once refined as painting refines it: what a learned
+    ranker of the map's proposals could at best rank by. About 2,000 refinements a bundle."""
+    phi = self.propose.pixel_features(obs, view)
+    gains = self.propose.rate(phi, view)
+    b, g = gains.shape[0], gains.shape[-1]
+    n_len = len(LENGTHS)
+    best_len = gains.view(b, ANGLES, n_len, g * g).argmax(2)
+    bins = (torch.arange(ANGLES).view(1, ANGLES, 1) * n_len + best_len).reshape(b, -1)
+    cells = torch.arange(g * g).repeat(ANGLES).expand(b, -1)
+    refined = torch.cat([self.propose.refined_gains(phi, c, n, view)
+                         for c, n in zip(cells.split(g * g, 1), bins.split(g * g, 1), strict=True)], 1)
+    score = torch.full((b, BINS, g * g), -1e9)
+    score.scatter_(1, bins.view(b, ANGLES, g * g), refined.view(b, ANGLES, g * g))
+    cells, bins = select_proposals(score.view(b, BINS, g, g), k, max_length=self.max_length)
+    centre, turn, length, chosen = self.propose.refine(phi, cells, bins, view)
+    return Picks(cells, centre, [], turn=turn, length=length, chosen=chosen)
+
+
 def search_picks(self: RefinedPlacement, obs: torch.Tensor, k: int, view, **_) -> Picks:
     """The refined placement's ``pick`` with each bundle's cells and bins taken from the search
     planner's next ``k`` strokes on the canvas now (their middles' cells, nearest direction and
@@ -132,6 +156,7 @@ VARIANTS = {
     "exact-81": "greedy, exact round of 81",
     "exact-map": "greedy, exact gain map",
     "mutations": "greedy + exact mutation rounds",
+    "refined-map": "greedy, picks ranked by refined exact gain",
     "search-picks": "greedy, picks where the search paints",
     "search": "search",
     "search-straight": "search, straight",
@@ -148,6 +173,8 @@ def patch(name: str) -> contextlib.AbstractContextManager:
         return patched(gain_map, "best_exact", mutation_rounds(gain_map.best_exact))
     if name == "search-picks":
         return patched(RefinedPlacement, "pick", search_picks)
+    if name == "refined-map":
+        return patched(RefinedPlacement, "pick", refined_picks)
     return contextlib.nullcontext()
 
 

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from brushbot.agent.actions import chord_on_paper, decode
 from brushbot.agent.actor import Actor
 from brushbot.agent.cells import cell_centres
-from brushbot.agent.proposals.bins import ANGLES, BINS, LENGTHS, bin_turn_length
+from brushbot.agent.proposals.bins import ANGLES, BINS, LENGTHS, bin_turn_length, nearest_proposals
 from brushbot.agent.proposals.gain_map import GainMap
 from brushbot.agent.proposals.selection import select_proposals
 from brushbot.core.brush import Brush
@@ -392,3 +392,52 @@ def test_the_overlap_table_measures_every_offset_as_a_direct_float64_measurement
             want[:] = True
         assert torch.equal(clash[:, :, index], want), index
     assert clash.shape == (BINS, BINS, w * w) and rel[0, grid * grid - 1] == w * w - 1
+
+
+def _proposal_ctrl(cell: int, b: int, max_length: float) -> torch.Tensor:
+    """Control points ``(1, 3, 2)`` of the straight map proposal of bin ``b`` centred on ``cell``."""
+    turn, length = bin_turn_length(torch.tensor([b]))
+    theta = turn * (2 * torch.pi)
+    unit = torch.cat([theta.cos(), theta.sin()], -1)
+    start, chord = chord_on_paper(cell_centres(16, "cpu")[[cell]], unit, length * (max_length / 2))
+    end = start + chord * unit
+    return torch.stack([start, (start + end) / 2, end], -2)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 255), st.integers(0, BINS - 1))
+def test_a_proposal_is_its_own_nearest_proposal(cell, b):
+    """A map proposal well inside the paper (its whole chord drawn) maps back to its cell and bin."""
+    max_length = Brush().max_length
+    cy, cx = divmod(cell, 16)
+    half = LENGTHS[b % len(LENGTHS)] * max_length / 2
+    centre = torch.tensor([(cx + 0.5) / 16, (cy + 0.5) / 16])
+    if ((centre - half) < 0).any() or ((centre + half) > 1).any():
+        return  # clipped at the border: a shorter chord, another length bin
+    cells, bins = nearest_proposals(_proposal_ctrl(cell, b, max_length), 16, max_length)
+    assert (cells.item(), bins.item()) == (cell, b)
+
+
+def test_a_stroke_and_its_reverse_are_the_same_proposal():
+    ctrl = torch.tensor([[[0.2, 0.3], [0.35, 0.4], [0.5, 0.5]]])
+    assert nearest_proposals(ctrl, 16, 0.5) == nearest_proposals(ctrl.flip(-2), 16, 0.5)
+
+
+def test_a_picks_refined_gain_is_what_painting_its_refined_stroke_gains(one_thread):
+    """``refined_gains`` rates a pick by the stroke ``refine`` paints for it, exactly."""
+    from brushbot.agent.proposals.painting import TargetFeatures
+    from brushbot.render.straight import paint_pixels
+
+    g = torch.Generator().manual_seed(4)
+    target = torch.nn.functional.interpolate(torch.rand(1, 3, 4, 4, generator=g), size=64, mode="bilinear")
+    canvas = blank(1, 64, 64)
+    view = TargetFeatures(target, None, 64, "l2").at(canvas, True)
+    prop = GainMap(16, Brush().max_length)
+    phi = prop.pixel_features(None, view)
+    cells, bins = torch.tensor([[17, 100, 200]]), torch.tensor([[0, 9, 30]])
+    refined = prop.refined_gains(phi, cells, bins, view)
+    *_, chosen = prop.refine(phi, cells, bins, view)
+    for i in range(3):
+        painted = paint_pixels(canvas, chosen.pixel[:, i:i + 1], chosen.alpha[:, i:i + 1], chosen.colour[:, i:i + 1])
+        gain = float(((canvas - target) ** 2).sum() - ((painted - target) ** 2).sum())
+        assert math.isclose(float(refined[0, i]), gain, rel_tol=1e-3, abs_tol=1e-4)

@@ -72,7 +72,7 @@ class Actor(nn.Module):
                  placement: str = "refined", max_length: float = 0.5) -> None:
         super().__init__()
         self.strokes, self.obs_size, self.in_ch, self.max_length = strokes, obs_size, in_ch, max_length
-        self.placement = make_placement(placement, GRID, max_length, in_ch)
+        self.placement = make_placement(placement, GRID, max_length)
         self.local = nn.Sequential(
             nn.Conv2d(in_ch, width, 4, stride=2, padding=1), nn.GroupNorm(8, width), nn.LeakyReLU(0.2, inplace=True),
             nn.Conv2d(width, width * 2, 4, stride=2, padding=1), nn.GroupNorm(8, width * 2),

@@ -11,7 +11,6 @@ COMMANDS = {
     "palette": "palette_cmd",
     "render": "render_cmd",
     "train": "train_cmd",
-    "imitate": "imitate_cmd",
     "mask": "mask_cmd",
     "evaluate": "evaluate_cmd",
     "robot": "robot_cmd",

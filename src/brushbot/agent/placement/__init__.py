@@ -4,8 +4,6 @@
   a bundle's cells and base strokes, ``place`` turns the head's six numbers into actions;
 - ``refined.py``: closed-form proposals refined by local rounds (the greedy planner, and the
   bundled cm-l1 and l2 policies);
-- ``learned.py``: the refined placement with its picks chosen by a ranker trained to paint where
-  the search planner paints;
 - ``structure.py``: error-drawn cells, strokes turned relative to the target's isophotes (the
   bundled l1, cm-l2 and gan policies).
 """
@@ -13,20 +11,17 @@
 from __future__ import annotations
 
 from brushbot.agent.placement.base import Placement
-from brushbot.agent.placement.learned import LearnedPlacement
 from brushbot.agent.placement.refined import RefinedPlacement
 from brushbot.agent.placement.structure import StructurePlacement
 
-#: Placement name → how to build it from the grid, the brush's longest stroke and the
-#: observation's channels.
+#: Placement name → how to build it from the grid and the brush's longest stroke.
 PLACEMENTS = {
-    "refined": lambda grid, max_length, in_ch: RefinedPlacement(grid, max_length),
-    "learned": lambda grid, max_length, in_ch: LearnedPlacement(grid, max_length, in_ch),
-    "structure": lambda grid, max_length, in_ch: StructurePlacement(max_length),
+    "refined": lambda grid, max_length: RefinedPlacement(grid, max_length),
+    "structure": lambda grid, max_length: StructurePlacement(max_length),
 }
 
 
-def make_placement(name: str, grid: int, max_length: float, in_ch: int) -> Placement:
+def make_placement(name: str, grid: int, max_length: float) -> Placement:
     if name not in PLACEMENTS:
         raise ValueError(f"unknown placement {name!r}; choose from {', '.join(PLACEMENTS)}")
-    return PLACEMENTS[name](grid, max_length, in_ch)
+    return PLACEMENTS[name](grid, max_length)

@@ -52,16 +52,11 @@ class RefinedPlacement(Placement):
     def reads_observation(self, view: CanvasView | None) -> bool:
         return view is None
 
-    def rank(self, obs: torch.Tensor, gains: torch.Tensor) -> torch.Tensor:
-        """The score a bundle's picks are chosen by ``(B, BINS, g, g)``, from the closed-form map:
-        the map itself (``placement/learned.py`` ranks it with a network)."""
-        return gains
-
     def pick(self, obs, k, view, *, generator, sharpness, explore, neutral) -> Picks:
         g = obs.shape[-1] // 4
         phi = self.propose.pixel_features(obs, view)
-        score = self.rank(obs, self.propose.rate(phi, view).detach())
-        cells, bins = select_proposals(score, k, explore=explore, generator=generator, max_length=self.max_length)
+        gains = self.propose.rate(phi, view).detach()
+        cells, bins = select_proposals(gains, k, explore=explore, generator=generator, max_length=self.max_length)
         base_turn, _ = bin_turn_length(bins)
         centre, turn, length, chosen = self.propose.refine(phi, cells, bins, view)
         inputs = []

@@ -28,11 +28,12 @@ from brushbot.agent.proposals.closed_form import (
 )
 from brushbot.agent.proposals.lines import line_inside, line_mean_matrix
 from brushbot.agent.proposals.local_rounds import (
-    EXACT_CANDIDATES,
     best_exact,
     best_nested,
+    exact_variant_gains,
     local_variants,
     rate_variants,
+    top_variants,
 )
 from brushbot.agent.proposals.painting import CanvasView
 
@@ -82,6 +83,18 @@ class GainMap(nn.Module):
         error = torch.mv(lines, error[0]) if b == 1 else lines @ error.t().contiguous()
         return error.view(-1, BINS, b).add_(static)
 
+    def _variants(self, phi: torch.Tensor, cells: torch.Tensor, bins: torch.Tensor
+                  ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The two local rounds of every pick ``(B, k)``: the finer round's variants ``(B, k, n, 4)``
+        (middle, turn, length fraction) and their closed-form ratings ``(B, k, n)``."""
+        dev = str(phi.device)
+        coarse, fine = local_variants(self.grid, dev)
+        # the closed-form features and a channel of ones, whose line means are the part on the picture
+        phi = torch.cat([phi[:, -CLOSED_FORM:], torch.ones_like(phi[:, :1])], 1)
+        pick = torch.cat([cell_centres(self.grid, dev)[cells], bin_table(dev)[bins]], -1)  # (B, k, 4)
+        best = best_nested(phi, pick, coarse, self.max_length, self.brush_width)
+        return rate_variants(phi, best, fine, self.max_length, self.brush_width)
+
     @torch.no_grad()
     def refine(self, phi: torch.Tensor, cells: torch.Tensor, bins: torch.Tensor, view: CanvasView | None = None
                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, ChosenStrokes | None]:
@@ -90,19 +103,20 @@ class GainMap(nn.Module):
         a turn) and length ``(B, k, 1)`` (fraction of the limit). With a ``view`` that asks for
         it, the finer round's :data:`EXACT_CANDIDATES` best-rated variants are scored exactly on
         its canvas and the best kept; then also the chosen strokes with their coverage (else None)."""
-        dev = str(phi.device)
-        coarse, fine = local_variants(self.grid, dev)
-        # the closed-form features and a channel of ones, whose line means are the part on the picture
-        phi = torch.cat([phi[:, -CLOSED_FORM:], torch.ones_like(phi[:, :1])], 1)
-        pick = torch.cat([cell_centres(self.grid, dev)[cells], bin_table(dev)[bins]], -1)  # (B, k, 4)
-        best = best_nested(phi, pick, coarse, self.max_length, self.brush_width)
-        var, gain = rate_variants(phi, best, fine, self.max_length, self.brush_width)
+        var, gain = self._variants(phi, cells, bins)
         chosen = None
         if view is not None and view.exact:
-            top = gain.topk(min(EXACT_CANDIDATES, gain.shape[-1]), -1).indices  # (B, k, m)
-            cand = var.gather(2, top[..., None].expand(*top.shape, 4))
-            best, chosen = best_exact(cand, view, self.max_length, self.brush_width)
+            best, chosen = best_exact(top_variants(var, gain), view, self.max_length, self.brush_width)
         else:
             best = var.gather(2, gain.argmax(-1)[..., None, None].expand(*gain.shape[:2], 1, 4))[:, :, 0]
         mid, turn, length = best.split((2, 1, 1), -1)
         return mid, turn.remainder(1.0), length, chosen
+
+    @torch.no_grad()
+    def refined_gains(self, phi: torch.Tensor, cells: torch.Tensor, bins: torch.Tensor, view: CanvasView
+                      ) -> torch.Tensor:
+        """What each pick ``(B, k)`` would gain once refined as :meth:`refine` refines it at paint
+        time: the exact gain ``(B, k)`` of its best variant on ``view``'s canvas. Too slow to paint
+        with for every proposal; ``benchmarks/greedy_headroom.py`` measures what ranking by it gives."""
+        var, gain = self._variants(phi, cells, bins)
+        return exact_variant_gains(top_variants(var, gain), view, self.max_length, self.brush_width)[0].amax(-1)

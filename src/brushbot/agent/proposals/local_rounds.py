@@ -14,7 +14,7 @@ from __future__ import annotations
 import torch
 
 from brushbot.agent.actions import chord_on_paper
-from brushbot.agent.exact import ChosenStrokes, straight_gains
+from brushbot.agent.exact import ChosenStrokes, Scored, straight_gains
 from brushbot.agent.proposals.closed_form import closed_form_gain, stroke_area_units
 from brushbot.agent.proposals.lines import LINE_SAMPLES, line_means, sample_lines, unit_vectors
 from brushbot.agent.proposals.painting import CanvasView
@@ -139,13 +139,19 @@ def rate_variants(phi: torch.Tensor, base: torch.Tensor, table: torch.Tensor, ma
     return var.view(b, k, n, 4), gain.view(b, k, n)
 
 
-def best_exact(cand: torch.Tensor, view: CanvasView, max_length: float,
-               brush_width: float) -> tuple[torch.Tensor, ChosenStrokes]:
-    """Of candidate strokes ``(B, k, m, 4)`` (middle, turn, length fraction) the best per pick
-    ``(B, k, 4)`` by their exact gain on ``view``'s canvas, painted as the actor paints them (the
-    part of the chord on the paper), and the chosen strokes with the coverage they were scored by
-    (to paint them with)."""
-    b, k, m, _ = cand.shape
+def top_variants(var: torch.Tensor, gain: torch.Tensor) -> torch.Tensor:
+    """The :data:`EXACT_CANDIDATES` best-rated of each pick's variants ``(B, k, n, 4)`` by their
+    closed-form ``gain`` ``(B, k, n)``: ``(B, k, m, 4)``."""
+    top = gain.topk(min(EXACT_CANDIDATES, gain.shape[-1]), -1).indices
+    return var.gather(2, top[..., None].expand(*top.shape, 4))
+
+
+def exact_variant_gains(cand: torch.Tensor, view: CanvasView, max_length: float, brush_width: float
+                        ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, Scored]:
+    """Exact gains ``(B, k, m)`` on ``view``'s canvas of candidate strokes ``(B, k, m, 4)`` (middle,
+    turn, length fraction), painted as the actor paints them (the part of the chord on the paper),
+    with those strokes' start ``(B, k, m, 2)``, chord ``(B, k, m, 1)`` and what scoring found
+    (:class:`~brushbot.agent.exact.Scored`) to paint one of them with."""
     features = view.features
     size = features.target.shape[-1]
     unit = unit_vectors(cand[..., 2:3])
@@ -154,6 +160,17 @@ def best_exact(cand: torch.Tensor, view: CanvasView, max_length: float,
     gain, scored = straight_gains(view.canvas, features.target, features.weight, start * size, end * size,
                                   brush_width / 2 * size, loss=features.score_loss, keep=True,
                                   palette=features.palette)
+    return gain, start, chord, scored
+
+
+def best_exact(cand: torch.Tensor, view: CanvasView, max_length: float,
+               brush_width: float) -> tuple[torch.Tensor, ChosenStrokes]:
+    """Of candidate strokes ``(B, k, m, 4)`` (middle, turn, length fraction) the best per pick
+    ``(B, k, 4)`` by their exact gain on ``view``'s canvas (:func:`exact_variant_gains`), and the
+    chosen strokes with the coverage they were scored by (to paint them with)."""
+    b, k, m, _ = cand.shape
+    gain, start, chord, scored = exact_variant_gains(cand, view, max_length, brush_width)
+    end = torch.addcmul(start, chord, unit_vectors(cand[..., 2:3]))
     choice = gain.argmax(-1)  # (B, k)
     won = torch.cat([start, end, cand[..., 2:3].remainder(1.0), chord], -1)
     won = won.gather(2, choice[..., None, None].expand(b, k, 1, 6))[:, :, 0]
