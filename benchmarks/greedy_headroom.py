@@ -40,7 +40,7 @@ from brushbot.agent.cells import cell_centres
 from brushbot.agent.exact import straight_gains
 from brushbot.agent.placement.base import Picks
 from brushbot.agent.placement.refined import RefinedPlacement
-from brushbot.agent.proposals import gain_map
+from brushbot.agent.proposals import gain_map, local_rounds
 from brushbot.agent.proposals.bins import ANGLES, BINS, LENGTHS, bin_table, nearest_proposals
 from brushbot.agent.proposals.lines import unit_vectors
 from brushbot.agent.proposals.selection import select_proposals
@@ -166,7 +166,7 @@ VARIANTS = {
 def patch(name: str) -> contextlib.AbstractContextManager:
     """What a variant changes for its run."""
     if name == "exact-81":
-        return patched(gain_map, "EXACT_CANDIDATES", 81)
+        return patched(local_rounds, "EXACT_CANDIDATES", 81)
     if name == "exact-map":
         return patched(gain_map.GainMap, "rate", exact_map_rate(gain_map.GainMap.rate))
     if name == "mutations":
