@@ -119,4 +119,5 @@ class GainMap(nn.Module):
         time: the exact gain ``(B, k)`` of its best variant on ``view``'s canvas. Too slow to paint
         with for every proposal; ``benchmarks/greedy_headroom.py`` measures what ranking by it gives."""
         var, gain = self._variants(phi, cells, bins)
-        return exact_variant_gains(top_variants(var, gain), view, self.max_length, self.brush_width)[0].amax(-1)
+        gains = exact_variant_gains(top_variants(var, gain), view, self.max_length, self.brush_width, keep=False)[0]
+        return gains.amax(-1)

@@ -146,21 +146,22 @@ def top_variants(var: torch.Tensor, gain: torch.Tensor) -> torch.Tensor:
     return var.gather(2, top[..., None].expand(*top.shape, 4))
 
 
-def exact_variant_gains(cand: torch.Tensor, view: CanvasView, max_length: float, brush_width: float
-                        ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, Scored]:
+def exact_variant_gains(cand: torch.Tensor, view: CanvasView, max_length: float, brush_width: float,
+                        keep: bool = True
+                        ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, Scored | None]:
     """Exact gains ``(B, k, m)`` on ``view``'s canvas of candidate strokes ``(B, k, m, 4)`` (middle,
     turn, length fraction), painted as the actor paints them (the part of the chord on the paper),
-    with those strokes' start ``(B, k, m, 2)``, chord ``(B, k, m, 1)`` and what scoring found
-    (:class:`~brushbot.agent.exact.Scored`) to paint one of them with."""
+    with those strokes' start and end ``(B, k, m, 2)`` and chord ``(B, k, m, 1)``, and, with
+    ``keep``, what scoring found (:class:`~brushbot.agent.exact.Scored`) to paint one of them with."""
     features = view.features
     size = features.target.shape[-1]
     unit = unit_vectors(cand[..., 2:3])
     start, chord = chord_on_paper(cand[..., :2].clamp(0.0, 1.0), unit, cand[..., 3:] * (max_length / 2))
     end = torch.addcmul(start, chord, unit)
-    gain, scored = straight_gains(view.canvas, features.target, features.weight, start * size, end * size,
-                                  brush_width / 2 * size, loss=features.score_loss, keep=True,
-                                  palette=features.palette)
-    return gain, start, chord, scored
+    found = straight_gains(view.canvas, features.target, features.weight, start * size, end * size,
+                           brush_width / 2 * size, loss=features.score_loss, keep=keep, palette=features.palette)
+    gain, scored = found if keep else (found, None)
+    return gain, start, end, chord, scored
 
 
 def best_exact(cand: torch.Tensor, view: CanvasView, max_length: float,
@@ -169,8 +170,7 @@ def best_exact(cand: torch.Tensor, view: CanvasView, max_length: float,
     ``(B, k, 4)`` by their exact gain on ``view``'s canvas (:func:`exact_variant_gains`), and the
     chosen strokes with the coverage they were scored by (to paint them with)."""
     b, k, m, _ = cand.shape
-    gain, start, chord, scored = exact_variant_gains(cand, view, max_length, brush_width)
-    end = torch.addcmul(start, chord, unit_vectors(cand[..., 2:3]))
+    gain, start, end, chord, scored = exact_variant_gains(cand, view, max_length, brush_width)
     choice = gain.argmax(-1)  # (B, k)
     won = torch.cat([start, end, cand[..., 2:3].remainder(1.0), chord], -1)
     won = won.gather(2, choice[..., None, None].expand(b, k, 1, 6))[:, :, 0]
