@@ -1,8 +1,9 @@
-"""The learned painter against the search planner, side by side in one run:
-MSE at 200 strokes on 128² validation faces (no tiling) and painting time per image.
+"""The greedy planner and the bundled policies against the search planner, side by side in one
+run: MSE at 200 strokes on 128² validation faces (no tiling) and painting time per image.
 
-Targets: policy MSE ≤ 1.25 × search MSE, and the policy ≥ 100× faster.
-Run: `python benchmarks/bench_policy_vs_search.py --faces ../shared/data/faces/val --images 8`.
+Targets: MSE ≤ 1.10 × the search planner's, and ≥ 50 × faster, one painting at a time.
+Run: `python benchmarks/bench_policy_vs_search.py --faces ../shared/data/faces/val --images 8
+--search-single 4` (`--search-single` times the search one image at a time too).
 `--samples 1 4` adds rows for the policy planner keeping the best of 4 paintings of each bundle;
 `--policies` and `--search` pick the rows (the search planner is run once per reward, all images
 in one batch).
@@ -20,6 +21,7 @@ from brushbot.core.brush import Brush
 from brushbot.learning.data import load_folder
 from brushbot.objectives.losses import mse
 from brushbot.planners.bundles import BundleSettings
+from brushbot.planners.greedy import GreedyPlanner
 from brushbot.planners.policy import BUNDLED, PolicyPlanner
 from brushbot.planners.search import SearchPlanner
 
@@ -30,7 +32,8 @@ def main() -> None:
     ap.add_argument("--images", type=int, default=8)
     ap.add_argument("--strokes", type=int, default=200)
     ap.add_argument("--samples", type=int, nargs="+", default=[1])
-    ap.add_argument("--policies", nargs="+", default=list(BUNDLED))
+    ap.add_argument("--policies", nargs="*", default=list(BUNDLED))
+    ap.add_argument("--greedy", nargs="*", default=["cm-l1", "l2"], help="rewards of greedy planner rows")
     ap.add_argument("--search", nargs="+", default=["l2", "cm-l1"])
     ap.add_argument("--search-single", type=int, default=0, metavar="N",
                     help="also time the first search reward one image at a time on the first N images")
@@ -40,6 +43,15 @@ def main() -> None:
 
     masks = content_masks(targets)
     rows = []
+    for reward in args.greedy:
+        greedy = GreedyPlanner(reward)
+        use = greedy.uses_mask
+        greedy.plan(targets[:1], 10, Brush(), masks=masks[:1] if use else None)  # warm-up, not timed
+        t = time.perf_counter()
+        per = [greedy.plan(targets[i : i + 1], args.strokes, Brush(), masks=masks[i : i + 1] if use else None).canvas
+               for i in range(len(targets))]
+        rows.append((f"greedy {reward}, one image at a time", float(mse(torch.cat(per), targets).mean()),
+                     (time.perf_counter() - t) / len(targets)))
     for name in args.policies:
         for k in args.samples:
             planner = PolicyPlanner.from_name(name, BundleSettings(samples=k))
