@@ -179,10 +179,27 @@ def test_model_card_measures_as_trained_and_as_painted(tmp_path):
     for i in range(2):
         img = (torch.rand(64, 64, 3, generator=gen) * 255).to(torch.uint8).numpy()
         save_png(tmp_path / f"face{i}.png", img)
-    (trained, _), (painted, _) = measure(policy, tmp_path, 2, (False, True))
-    assert sorted(trained) == sorted(painted) == sorted(STROKES)
+    (trained, _), (painted, _), (neutral, _) = measure(policy, tmp_path, 2, ("trained", "painted", "neutral"))
+    assert sorted(trained) == sorted(painted) == sorted(neutral) == sorted(STROKES)
     assert trained[STROKES[0]] != painted[STROKES[0]]  # the exact round already picks the first strokes
     assert trained[200] != painted[200]
+    assert neutral[200] != painted[200]  # l2's head acts: zeroing it paints other strokes
+    with pytest.raises(ValueError, match="unknown"):
+        measure(policy, tmp_path, 2, ("sideways",))
+
+
+def test_the_neutral_actor_outputs_one_half_and_leaves_the_policy_alone():
+    from brushbot.learning.model_card import neutral_actor
+
+    t = make_trainer(tiny_config(reward="l2", placement="structure"))
+    before = [p.clone() for p in t.actor.parameters()]
+    twin = neutral_actor(t.actor)
+    assert not twin.head_acts() and t.actor.head_acts()
+    assert all(torch.equal(a, b) for a, b in zip(before, t.actor.parameters(), strict=True))
+    obs = torch.rand(2, t.spec.actor_channels, 64, 64)
+    with torch.enable_grad():  # the head is computed, not skipped
+        _, logits = twin(obs, with_logits=True)
+    assert torch.all(logits == 0)
 
 
 def test_a_re_measured_card_keeps_everything_but_its_validation():

@@ -1,5 +1,6 @@
-"""Write a policy's model card from measurements: validation MSE at 10/30/100/200 strokes, its
-training run (command, data, steps, wall time, machine) and the data licence.
+"""Write a policy's model card from measurements: validation MSE at 10/30/100/200 strokes, the
+same with the network's output made neutral (the ablation that says whether what it learned
+matters), its training run (command, data, steps, wall time, machine) and the data licence.
 
 Usage: ``python -m brushbot.learning.model_card weights/policies/cm-l1.pt --run RUN_DIR
 --val ../shared/data/faces/val --images 200 --command "..."``
@@ -8,6 +9,7 @@ Usage: ``python -m brushbot.learning.model_card weights/policies/cm-l1.pt --run 
 from __future__ import annotations
 
 import argparse
+import copy
 import csv
 import platform
 import time
@@ -35,12 +37,27 @@ LICENCE = ("Trained on `faces/train` of the developers' data folder: CelebA-deri
            "check the CelebA terms before any other use.")
 
 
+#: The ways :func:`measure` paints: the trained bundles throughout; as ``brushbot paint`` paints
+#: (:func:`~brushbot.agent.rollout.paint_settings`); and so with the head's output neutral.
+WAYS = ("trained", "painted", "neutral")
+
+
+def neutral_actor(actor: torch.nn.Module) -> torch.nn.Module:
+    """A copy of ``actor`` whose head outputs 0.5 whatever it sees (its output layer zeroed): the
+    strokes its placement makes with nothing learned deciding them."""
+    out = copy.deepcopy(actor)
+    with torch.no_grad():
+        out.head[2].weight.zero_()
+        out.head[2].bias.zero_()
+    return out
+
+
 def measure(policy_path: Path, val: Path, images: int,
-            ways: tuple[bool, ...] = (False,)) -> list[tuple[dict[int, float], float]]:
-    """MSE at each checkpoint and the painting time, once per way of painting in ``ways``: as
-    trained (False: the trained bundles throughout) or as ``brushbot paint`` paints (True:
-    :func:`~brushbot.agent.rollout.paint_settings`). The images and their content masks are
-    loaded once for all."""
+            ways: tuple[str, ...] = ("trained",)) -> list[tuple[dict[int, float], float]]:
+    """MSE at each checkpoint and the painting time, once per way of painting in ``ways``
+    (:data:`WAYS`). The images and their content masks are loaded once for all."""
+    if unknown := set(ways) - set(WAYS):
+        raise ValueError(f"unknown ways of painting: {sorted(unknown)}")
     pol = load_policy(policy_path)
     targets = load_folder(val, 128, limit=images).float() / 255
     masks = None
@@ -49,13 +66,14 @@ def measure(policy_path: Path, val: Path, images: int,
 
         masks = content_masks(targets)
     results = []
-    for painted in ways:
+    for way in ways:
         strokes = max(STROKES)
-        settings = (paint_settings(strokes, pol.spec, pol.actor.placement) if painted
+        settings = (paint_settings(strokes, pol.spec, pol.actor.placement) if way != "trained"
                     else {"sizes": bundle_sizes(strokes, pol.spec)})
+        actor = neutral_actor(pol.actor) if way == "neutral" else pol.actor
         start = time.perf_counter()
         with torch.inference_mode():
-            out = mse_curve(pol.actor, targets, pol.spec, STROKES, reward=pol.reward, masks=masks, **settings)
+            out = mse_curve(actor, targets, pol.spec, STROKES, reward=pol.reward, masks=masks, **settings)
         results.append((out, time.perf_counter() - start))
     return results
 
@@ -109,8 +127,9 @@ def main() -> None:
         ap.error("--run is required (or --remeasure an existing card)")
     pol = load_policy(args.policy)
     finish = pol.actor.placement.finish_sharpness(pol.spec.use_mask)
-    runs = measure(args.policy, args.val, args.images, (False, True))
-    (scores, seconds), (painted, painted_seconds) = runs
+    runs = measure(args.policy, args.val, args.images, WAYS)
+    (scores, seconds), (painted, painted_seconds), (neutral, _) = runs
+    change = painted[200] / neutral[200] - 1.0
     horizon = pol.spec.max_steps * pol.spec.strokes_per_step
     s = run_summary(args.run) if args.run else {}
     size_mb = args.policy.stat().st_size / 1e6
@@ -149,6 +168,11 @@ def main() -> None:
         + (f", exact fine round from stroke {exact_start(pol.spec)}" if pol.actor.placement.exact_round else "")
         + (f", cell-choice sharpness {finish:g} in the finishing half" if finish is not None else "") + ") | "
         + " | ".join(f"{painted.get(n, float('nan')):.4f}" for n in STROKES) + " |",
+        "| the same with the network's output neutral (ablation: its output layer zeroed) | "
+        + " | ".join(f"{neutral.get(n, float('nan')):.4f}" for n in STROKES) + " |",
+        "",
+        f"Learning matters? As painted, the trained network's decisions change the MSE at 200 strokes by "
+        f"{change:+.1%} against its neutral output (the target: at least 10 % lower).",
         "",
         f"Painting all {args.images} images to 200 strokes took {seconds:.1f} s in one batch as trained "
         f"({seconds / args.images * 1000:.0f} ms per painting), {painted_seconds:.1f} s as `brushbot paint` paints "
