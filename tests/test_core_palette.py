@@ -1,8 +1,11 @@
+import warnings
+from pathlib import Path
+
 import numpy as np
-from skimage.color import deltaE_ciede2000
+from skimage.color import deltaE_ciede2000, lab2rgb, rgb2lab
 
 from brushbot.core.mixing import BASE_PAINTS, mix, mixing_hints
-from brushbot.core.palette import kmeans, nearest, photo_paints, to_lab
+from brushbot.core.palette import kmeans, nearest, photo_paints, to_lab, to_rgb
 
 
 def two_tone(h=40, w=60):
@@ -35,6 +38,38 @@ def test_nearest_matches_a_plain_loop_over_ciede2000():
     pal_lab = [np.array(p.lab) for p in pal]
     slow = [int(np.argmin([deltaE_ciede2000(to_lab(c), pl) for pl in pal_lab])) for c in cols]
     assert list(fast) == slow
+
+
+def test_lab_conversions_match_scikit_image():
+    rng = np.random.default_rng(3)
+    g = np.linspace(0.0, 1.0, 33)
+    rgb = np.r_[np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3), rng.random((20_000, 3))]
+    lab = to_lab(rgb)
+    assert lab.dtype == np.float64 and lab.shape == rgb.shape
+    assert np.abs(lab - rgb2lab(rgb.reshape(-1, 1, 3)).reshape(-1, 3)).max() < 1e-9
+    assert np.abs(to_rgb(lab) - rgb).max() < 1e-9
+    wild = np.c_[rng.uniform(-10, 110, 20_000), rng.uniform(-150, 150, (20_000, 2))]  # mostly out of gamut
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # skimage warns of the negative Z it clips
+        ref = np.clip(lab2rgb(wild.reshape(-1, 1, 3)).reshape(-1, 3), 0.0, 1.0)
+    assert np.abs(to_rgb(wild) - ref).max() < 1e-9
+    assert to_lab(rgb[7]).shape == (3,) and to_lab(np.zeros((0, 3))).shape == (0, 3)
+
+
+def test_nearest_chooses_as_scikit_image_does_on_the_example_photo():
+    import cv2
+
+    bgr = cv2.imread(str(Path(__file__).parents[1] / "examples" / "astronaut.png"))
+    photo = bgr[..., ::-1].astype(np.float32) / 255
+    rng = np.random.default_rng(4)
+    cols = rng.random((10_000, 3))
+    for k in (5, 10, 16):
+        pal = photo_paints(cv2.resize(photo, (128, 128), interpolation=cv2.INTER_AREA), k, seed=0)
+        lab = rgb2lab(cols.reshape(-1, 1, 3))  # (N, 1, 3)
+        pal_lab = rgb2lab(np.array([p.rgb for p in pal]).reshape(1, -1, 3))  # (1, K, 3)
+        shape = (len(cols), len(pal), 3)
+        ref = deltaE_ciede2000(np.broadcast_to(lab, shape), np.broadcast_to(pal_lab, shape)).argmin(1)
+        assert np.array_equal(nearest(cols, pal), ref)
 
 
 def test_weighted_kmeans_counts_heavy_points_more():

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 from coloraide.interpolate import spectral as _spectral
 from coloraide.spaces.srgb_linear import XYZ_TO_RGB
-from skimage.color import deltaE_ciede2000
 
-from brushbot.core.palette import to_lab
+from brushbot.core.color_difference import delta_e_ciede2000
+from brushbot.core.palette import linear_to_srgb, srgb_to_linear, to_lab
 
 #: A common limited palette: tube name → masstone sRGB (approximate).
 BASE_PAINTS: dict[str, tuple[float, float, float]] = {
@@ -47,15 +47,6 @@ class Recipe:
 
     def __str__(self) -> str:
         return " + ".join(f"{n} {name}" for name, n in self.parts)
-
-
-def _linear(srgb: np.ndarray) -> np.ndarray:
-    return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
-
-
-def _srgb(lin: np.ndarray) -> np.ndarray:
-    lin = np.clip(lin, 0.0, 1.0)
-    return np.where(lin <= 0.0031308, lin * 12.92, 1.055 * lin ** (1 / 2.4) - 0.055)
 
 
 #: ColorAide's reflectance curves of linear red, green, blue ``(3, 38)`` and CIE observer ``(38, 3)``.
@@ -83,7 +74,7 @@ def _recipes(n_base: int) -> tuple[np.ndarray, list[tuple[tuple[int, int], ...]]
 
 def mix(parts: np.ndarray, base_rgb: np.ndarray) -> np.ndarray:
     """sRGB of mixtures ``(R, 3)``: ``parts`` ``(R, B)`` of the base paints ``(B, 3)`` (sRGB)."""
-    lin = np.clip(_linear(np.asarray(base_rgb, dtype=np.float64)), 0.0, 1.0)
+    lin = np.clip(srgb_to_linear(base_rgb), 0.0, 1.0)
     refl = np.clip(lin @ _CURVES, _spectral.EPSILON, 1.0)  # (B, 38)
     lum = np.maximum((refl @ _OBSERVER)[:, 1], _spectral.EPSILON)  # tinting strength
     ks = (1.0 - refl) ** 2 / (2.0 * refl)
@@ -91,7 +82,7 @@ def mix(parts: np.ndarray, base_rgb: np.ndarray) -> np.ndarray:
     conc = conc / conc.sum(1, keepdims=True)
     m = conc @ ks  # (R, 38)
     r = 1.0 + m - np.sqrt(m * m + 2.0 * m)
-    return _srgb((r @ _OBSERVER) @ _TO_RGB.T)
+    return linear_to_srgb((r @ _OBSERVER) @ _TO_RGB.T)
 
 
 @functools.lru_cache(maxsize=4)
@@ -111,7 +102,7 @@ def mixing_hints(colours: np.ndarray, base: dict[str, tuple[float, float, float]
     for c in np.asarray(colours, dtype=np.float64).reshape(-1, 3):
         lab = to_lab(c)
         near = np.argsort(((mixed_lab - lab) ** 2).sum(-1))[:64]  # ΔE76 shortlist, then CIEDE2000
-        de = deltaE_ciede2000(np.broadcast_to(lab, (len(near), 3)), mixed_lab[near])
+        de = delta_e_ciede2000(lab, mixed_lab[near])
         i = int(near[int(np.argmin(de))])
         de = {i: float(de.min())}
         out.append(Recipe(tuple((names[b], int(n)) for b, n in items[i]), tuple(float(v) for v in mixed[i]),

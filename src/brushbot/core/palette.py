@@ -1,18 +1,23 @@
 """Palettes: the paints chosen from a photo (k-means) and CIEDE2000 mapping of colours to them.
 
 A palette colour's ``share`` is the part of the paint laid that it is, i.e. how much of that
-paint to mix. OpenCV does the clustering (``cv2.kmeans``, k-means++ seeding, best of 2 runs) and
-scikit-image the colour science. (scikit-learn's KMeans found palettes as compact — same Lab
-inertia within 0.1 % on the examples, lower in two cases — but its import alone took ~0.9 s of
-every ``brushbot paint``, a fifth of the 5-s budget; OpenCV is loaded anyway.)
+paint to mix. OpenCV does the clustering (``cv2.kmeans``, k-means++ seeding, best of 2 runs);
+numpy the colour science: sRGB ↔ CIE Lab (D65) here, with scikit-image's constants, and CIEDE2000
+in ``color_difference``. Both libraries cost more to import than the work: scikit-learn's KMeans
+(same Lab inertia within 0.1 % on the examples, lower in two cases) ~0.9 s of every ``brushbot
+paint``, ``skimage.color`` (it loads ``scipy.linalg``) ~0.25 s, of a 5-s budget. OpenCV's own Lab
+was measured and not taken: its float sRGB curve (a 1024-entry table) is off scikit-image's by up
+to 0.6 in a* on dark colours, and even fed exact linear RGB its white point (0.950456, 1.088754)
+moves Lab by up to 0.005 and changes 48 of 100,000 ``nearest`` choices (by up to 2.9 ΔE00, as
+CIEDE2000's hue terms jump near grey). These functions match scikit-image to 3e-13.
 """
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
-from skimage.color import deltaE_ciede2000, lab2rgb, rgb2lab
 
+from brushbot.core.color_difference import delta_e_ciede2000
 from brushbot.core.painting import PaletteColor
 
 #: Pixels sampled for clustering, and k-means restarts (the most compact one is kept) with the
@@ -22,6 +27,15 @@ from brushbot.core.painting import PaletteColor
 #: 0.00130.
 SAMPLE_PIXELS = 8_000
 ATTEMPTS, MAX_ITER = 2, 300
+
+#: sRGB primaries → CIE XYZ, the D65 white (2° observer) and the CIE Lab constants, as
+#: scikit-image has them (see the module docstring for why not OpenCV's).
+_XYZ_FROM_RGB = np.array([[0.412453, 0.357580, 0.180423],
+                          [0.212671, 0.715160, 0.072169],
+                          [0.019334, 0.119193, 0.950227]])
+_RGB_FROM_XYZ = np.linalg.inv(_XYZ_FROM_RGB)
+_WHITE = np.array([0.95047, 1.0, 1.08883])
+_EPSILON, _KAPPA, _F_EPSILON = 0.008856, 7.787, 0.2068966
 
 
 def kmeans(points: np.ndarray, k: int, seed: int = 0,
@@ -53,15 +67,33 @@ def kmeans(points: np.ndarray, k: int, seed: int = 0,
     return centres.astype(np.float64), d2.argmin(axis=1)
 
 
+def srgb_to_linear(srgb: np.ndarray) -> np.ndarray:
+    """The sRGB transfer function undone (IEC 61966-2-1)."""
+    srgb = np.asarray(srgb, dtype=np.float64)
+    return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+
+
+def linear_to_srgb(lin: np.ndarray) -> np.ndarray:
+    """Linear RGB → sRGB, clipped to [0, 1]."""
+    lin = np.clip(np.asarray(lin, dtype=np.float64), 0.0, 1.0)
+    return np.clip(np.where(lin <= 0.0031308, lin * 12.92, 1.055 * lin ** (1 / 2.4) - 0.055), 0.0, 1.0)
+
+
 def to_lab(rgb: np.ndarray) -> np.ndarray:
-    """sRGB in [0, 1] ``(..., 3)`` → CIE Lab (D65)."""
-    rgb = np.clip(np.asarray(rgb, dtype=np.float64), 0.0, 1.0)
-    return rgb2lab(rgb.reshape(-1, 1, 3)).reshape(rgb.shape)
+    """sRGB in [0, 1] ``(..., 3)`` → CIE Lab (D65), float64."""
+    xyz = srgb_to_linear(np.clip(np.asarray(rgb, dtype=np.float64), 0.0, 1.0)) @ _XYZ_FROM_RGB.T / _WHITE
+    f = np.where(xyz > _EPSILON, np.cbrt(xyz), _KAPPA * xyz + 16.0 / 116.0)
+    fx, fy, fz = f[..., 0], f[..., 1], f[..., 2]
+    return np.stack([116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)], axis=-1)
 
 
 def to_rgb(lab: np.ndarray) -> np.ndarray:
+    """CIE Lab (D65) ``(..., 3)`` → sRGB in [0, 1], float64 (out-of-gamut colours clipped)."""
     lab = np.asarray(lab, dtype=np.float64)
-    return np.clip(lab2rgb(lab.reshape(-1, 1, 3)).reshape(lab.shape), 0.0, 1.0)
+    fy = (lab[..., 0] + 16.0) / 116.0
+    f = np.stack([fy + lab[..., 1] / 500.0, fy, np.maximum(fy - lab[..., 2] / 200.0, 0.0)], axis=-1)
+    xyz = np.where(f > _F_EPSILON, f**3, (f - 16.0 / 116.0) / _KAPPA) * _WHITE
+    return linear_to_srgb(xyz @ _RGB_FROM_XYZ.T)
 
 
 def photo_paints(image: np.ndarray, k: int = 10, seed: int = 0) -> list[PaletteColor]:
@@ -103,8 +135,7 @@ def nearest(colors_rgb: np.ndarray, palette: list[PaletteColor]) -> np.ndarray:
         return np.zeros(0, dtype=np.int64)
     lab = to_lab(colors_rgb)[:, None, :]  # (N, 1, 3)
     pal = np.array([p.lab if p.lab is not None else to_lab(np.array(p.rgb)) for p in palette])[None]
-    de = deltaE_ciede2000(np.broadcast_to(lab, (lab.shape[0], pal.shape[1], 3)),
-                          np.broadcast_to(pal, (lab.shape[0], pal.shape[1], 3)))
+    de = delta_e_ciede2000(lab, pal)  # (N, K)
     return de.argmin(axis=1).astype(np.int64)
 
 
