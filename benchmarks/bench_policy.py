@@ -6,8 +6,8 @@
 
 Run: `python benchmarks/bench_policy.py [--planner greedy | --planner policy --policy l2]
 [--late-bundle 20 5 --rounds 3] [--against CHECKOUT ...]`
-(``--late-bundle 5``: the trained bundle size from stroke 80 on; the middle bundles of 10 from
-stroke 30 stay as `brushbot paint` has them). ``--against`` paints the same photo end to end with
+(``--late-bundle 5``: the trained bundle size from stroke 80 on; without it the planner's own
+schedule, as `brushbot paint` paints). ``--against`` paints the same photo end to end with
 other checkouts of brushbot (their ``src/`` first on the path, their own defaults), alternating
 with this one in every round: the machine's speed drifts, so only such side-by-side ratios count.
 """
@@ -25,7 +25,6 @@ from pathlib import Path
 
 import torch
 
-from brushbot.agent.rollout import LATE_BUNDLE
 from brushbot.core.brush import Brush
 from brushbot.core.image_io import load_image, resize_to_width
 from brushbot.planners.bundles import BundleSettings
@@ -40,8 +39,9 @@ def main() -> None:
     ap.add_argument("--planner", default="greedy", choices=("greedy", "policy"))
     ap.add_argument("--policy", default="cm-l1", help="with --planner policy")
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--late-bundle", type=int, nargs="+", default=[LATE_BUNDLE],
-                    help="strokes per bundle late in the horizon (from stroke 80 of 200); several values are "
+    ap.add_argument("--late-bundle", type=int, nargs="+", default=[None],
+                    help="strokes per bundle late in the horizon (from stroke 80 of 200; default: the planner's own); "
+                         "several values are "
                          "measured in alternation (the machine's timing drifts)")
     ap.add_argument("--rounds", type=int, default=1, help="end-to-end paints per value, alternated")
     ap.add_argument("--against", type=Path, nargs="*", default=[],
@@ -73,7 +73,8 @@ def main() -> None:
         for _ in range(args.rounds):
             for n in planners:
                 cmd = [sys.executable, "-m", "brushbot", "paint", str(src), "-o", str(Path(tmp) / "out"),
-                       "--planner", args.planner, *(["--policy", policy] if policy else []), "--late-bundle", str(n)]
+                       "--planner", args.planner, *(["--policy", policy] if policy else []),
+                       *(["--late-bundle", str(n)] if n else [])]
                 t = time.perf_counter()
                 subprocess.run(cmd, check=True, capture_output=True)
                 ends[n].append(time.perf_counter() - t)
@@ -87,13 +88,15 @@ def main() -> None:
                 others[checkout].append(time.perf_counter() - t)
                 other_counts[checkout] = len(json.loads((out / "strokes.json").read_text())["strokes"])
     print(f"torch threads: {torch.get_num_threads()}   planner: {args.planner} {policy or ''}")
+    print("late bundle 0: the planner's own schedule")
     print(f"{'case':60s} {'seconds':>16s} {'target':>7s}")
     for n in planners:
-        print(f"{f'late bundle {n}: 200 strokes, 128², one painting (best of {args.repeats})':60s} "
+        print(f"{f'late bundle {n or 0}: 200 strokes, 128², one painting (best of {args.repeats})':60s} "
               f"{best[n]:16.3f} {'0.25':>7s}")
     for n in planners:
         times = " / ".join(f"{t:.2f}" for t in ends[n])
-        print(f"{f'late bundle {n}: paint 512-px photo, {counts[n]} strokes, end to end':60s} {times:>16s} {'5':>7s}")
+        label = f"late bundle {n or 0}: paint 512-px photo, {counts[n]} strokes, end to end"
+        print(f"{label:60s} {times:>16s} {'5':>7s}")
     for checkout, runs in others.items():
         times = " / ".join(f"{t:.2f}" for t in runs)
         label = f"{checkout.name}: paint 512-px photo, {other_counts[checkout]} strokes, end to end"

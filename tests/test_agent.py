@@ -192,6 +192,23 @@ def test_bundle_sizes_paint_exactly_the_strokes_asked_for(strokes, late, middle)
         done += s
 
 
+def test_paint_bundles_are_the_placements_own_and_the_tiles_coarser():
+    """The refined placement (greedy planner, l2 policy) paints in bundles of 5 and 10, the
+    structure placement in 10 and 20, and any pass over a painted canvas (the tiles') in 10 and 20;
+    a value given wins."""
+    from brushbot.agent.rollout import LATE_BUNDLE, MIDDLE_BUNDLE, bundle_sizes, paint_settings
+
+    spec = EnvSpec()
+    refined, structure = (Actor(in_ch=spec.actor_channels, placement=p).placement for p in ("refined", "structure"))
+    assert paint_settings(200, spec, refined)["sizes"] == bundle_sizes(200, spec, late=10, middle=5)
+    assert paint_settings(200, spec, structure)["sizes"] == bundle_sizes(200, spec, late=20, middle=10)
+    tiles = paint_settings(125, spec, refined, over_painted=True)["sizes"]
+    assert tiles == bundle_sizes(125, spec, late=LATE_BUNDLE, middle=MIDDLE_BUNDLE) and len(tiles) < len(
+        paint_settings(125, spec, refined)["sizes"])
+    assert paint_settings(200, spec, refined, late=7, over_painted=True)["sizes"] == bundle_sizes(
+        200, spec, late=7, middle=MIDDLE_BUNDLE)
+
+
 def test_late_bundles_keep_the_strokes_before_them_and_the_trained_slots():
     """Bigger bundles late in the horizon leave the strokes before them as they were; a bundle of
     the trained size is painted exactly as without a schedule."""

@@ -33,10 +33,11 @@ def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
 
 
 def test_middle_bundle_sets_the_middle_of_the_schedule(tmp_path):
-    """``--middle-bundle 5`` keeps the trained bundles until the late ones: the same first 30
-    strokes as the default, different ones from there; the search planner refuses it."""
+    """``--middle-bundle 10`` (the greedy planner's own is 5) keeps the trained bundles until the
+    middle ones: the same first 30 strokes as the default, different ones from there; the search
+    planner refuses it."""
     plans = {}
-    for extra in ([], ["--middle-bundle", "5"]):
+    for extra in ([], ["--middle-bundle", "10"]):
         out = tmp_path / ("m" + "".join(extra))
         r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "-n", "60",
                                       "--tiles", "1", "--size", "128", "--png-width", "128", "-k", "0", *extra])

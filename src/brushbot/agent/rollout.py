@@ -25,19 +25,19 @@ SAMPLE_EXPLORE = 0.1
 
 
 #: Strokes per bundle from :data:`LATE_FROM` of the trained horizon on (80 strokes for the
-#: bundled policies; before it, fewer). The finishing strokes are small and spread out, so
-#: painting 20 at a time costs little: on the first 16 faces/val (128², MSE at 200 strokes, from
-#: stroke 100 on) cm-l1 0.00330 → 0.00332, l2 0.00316 → 0.00324, and l1, cm-l2, gan
-#: 6–11 % better. What ``brushbot paint`` uses; training keeps the trained size.
+#: bundled policies; before it, fewer), for a placement that does not set its own
+#: (:attr:`~brushbot.agent.placement.base.Placement.paint_bundles`) and for a pass over a painted
+#: canvas (the tiles'). The finishing strokes are small and spread out, so painting 20 at a time
+#: costs little: on the first 16 faces/val (128², MSE at 200 strokes, from stroke 100 on) l1,
+#: cm-l2, gan 6–11 % better than 5. What ``brushbot paint`` uses; training keeps the trained size.
 LATE_BUNDLE = 20
 LATE_FROM = 0.4
 
 
 #: Strokes per bundle from :data:`MIDDLE_FROM` of the trained horizon (30 strokes for the bundled
-#: policies) until :data:`LATE_FROM`, where the picture's big shapes are blocked in. With the
-#: exact fine round from stroke 50 (32 faces/val, cm-l1, MSE at 200 strokes): 0.00267 with 5
-#: strokes per bundle until stroke 100 and 20 after (25 bundles), 0.00266 with 10 from stroke 30
-#: and 20 from stroke 80 (17 bundles); bundles of 25 from stroke 50 on measured 0.00303.
+#: policies) until :data:`LATE_FROM`, where the picture's big shapes are blocked in; as
+#: :data:`LATE_BUNDLE`, the default of placements and of passes over a painted canvas. Bundles of
+#: 25 from stroke 50 on measured 0.00303 against 0.00266 (32 faces/val, cm-l1, MSE@200).
 MIDDLE_BUNDLE = 10
 MIDDLE_FROM = 0.15
 
@@ -77,12 +77,24 @@ def exact_start(spec: EnvSpec) -> int:
     return round(spec.max_steps * spec.strokes_per_step * EXACT_FROM)
 
 
-def paint_settings(strokes: int, spec: EnvSpec, placement: Placement, late: int | None = LATE_BUNDLE,
-                   middle: int | None = MIDDLE_BUNDLE, exact: bool = True) -> dict:
+def paint_bundles(placement: Placement, over_painted: bool = False) -> tuple[int, int]:
+    """The (middle, late) bundle sizes ``brushbot paint`` paints with: the placement's own, or
+    over a canvas already painted (the tiles' finer pass, where every stroke is a finishing one)
+    :data:`MIDDLE_BUNDLE` and :data:`LATE_BUNDLE`: on six 512-px paints (the examples and four
+    BSDS photos) the tiles painted in bundles of 5 and 10 ended at the same MSE (0.004902 against
+    0.004898) in ~8 % more time."""
+    return (MIDDLE_BUNDLE, LATE_BUNDLE) if over_painted else placement.paint_bundles
+
+
+def paint_settings(strokes: int, spec: EnvSpec, placement: Placement, late: int | None = None,
+                   middle: int | None = None, exact: bool = True, over_painted: bool = False) -> dict:
     """What ``brushbot paint`` hands :func:`rollout` for a painting of ``strokes`` by an actor of
-    this ``placement``: the bundle sizes, the finishing half's cell-choice sharpness and where the
-    exact fine round starts (the model card measures a policy this way too)."""
-    return {"sizes": bundle_sizes(strokes, spec, late, middle), "finish": placement.finish_sharpness(spec.use_mask),
+    this ``placement``: the bundle sizes (``middle``, ``late``; None: :func:`paint_bundles`), the
+    finishing half's cell-choice sharpness and where the exact fine round starts (the model card
+    measures a policy this way too)."""
+    own_middle, own_late = paint_bundles(placement, over_painted)
+    sizes = bundle_sizes(strokes, spec, own_late if late is None else late, own_middle if middle is None else middle)
+    return {"sizes": sizes, "finish": placement.finish_sharpness(spec.use_mask),
             "exact_from": exact_start(spec) if exact else None}
 
 

@@ -72,10 +72,11 @@ def paint(
                                      "N times the work, usually a little closer (4: 5 of 6 test photos, by "
                                      "0.5-6 %)."),
     late_bundle: int = typer.Option(None, "--late-bundle", min=1, max=40, metavar="N", rich_help_panel=EXPERT,
-                                    show_default="20; the policies were trained with 5",
+                                    show_default="greedy and l2 policy 10, other policies 20; 20 on tiles; "
+                                                 "trained with 5",
                                     help="Strokes placed together per step from stroke 80 of its 200 on."),
     middle_bundle: int = typer.Option(None, "--middle-bundle", min=1, max=40, metavar="N", rich_help_panel=EXPERT,
-                                      show_default="10",
+                                      show_default="greedy and l2 policy 5, other policies 10; 10 on tiles",
                                       help="Strokes placed together per step from stroke 30 until the late bundles."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png into ./<photo name>/."""

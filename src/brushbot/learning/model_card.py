@@ -19,13 +19,12 @@ import torch
 
 from brushbot.agent.policy_file import LoadedPolicy, load_policy
 from brushbot.agent.rollout import (
-    LATE_BUNDLE,
     LATE_FROM,
-    MIDDLE_BUNDLE,
     MIDDLE_FROM,
     bundle_sizes,
     exact_start,
     mse_curve,
+    paint_bundles,
     paint_settings,
 )
 from brushbot.core.atomic import write_text
@@ -131,6 +130,7 @@ def main() -> None:
     (scores, seconds), (painted, painted_seconds), (neutral, _) = runs
     change = painted[200] / neutral[200] - 1.0
     horizon = pol.spec.max_steps * pol.spec.strokes_per_step
+    middle, late = paint_bundles(pol.actor.placement)
     s = run_summary(args.run) if args.run else {}
     size_mb = args.policy.stat().st_size / 1e6
     lines = [
@@ -163,8 +163,8 @@ def main() -> None:
         "| strokes | " + " | ".join(str(n) for n in STROKES) + " |",
         "|---|" + "---|" * len(STROKES),
         "| MSE | " + " | ".join(f"{scores.get(n, float('nan')):.4f}" for n in STROKES) + " |",
-        f"| MSE as `brushbot paint` paints ({MIDDLE_BUNDLE} strokes per bundle from stroke "
-        f"{round(horizon * MIDDLE_FROM)} and {LATE_BUNDLE} from stroke {round(horizon * LATE_FROM)} on"
+        f"| MSE as `brushbot paint` paints ({middle} strokes per bundle from stroke "
+        f"{round(horizon * MIDDLE_FROM)} and {late} from stroke {round(horizon * LATE_FROM)} on"
         + (f", exact fine round from stroke {exact_start(pol.spec)}" if pol.actor.placement.exact_round else "")
         + (f", cell-choice sharpness {finish:g} in the finishing half" if finish is not None else "") + ") | "
         + " | ".join(f"{painted.get(n, float('nan')):.4f}" for n in STROKES) + " |",

@@ -11,7 +11,7 @@ import torch.nn.functional as F
 from brushbot.agent.actor import Actor
 from brushbot.agent.greedy import GreedyPainter
 from brushbot.agent.observation import EnvSpec
-from brushbot.agent.rollout import LATE_BUNDLE, MIDDLE_BUNDLE, paint_settings, rollout
+from brushbot.agent.rollout import paint_settings, rollout
 from brushbot.objectives.losses import PIXEL_LOSSES, uses_mask
 from brushbot.planners.base import Plan, Progress
 from brushbot.render.raster import blank
@@ -25,10 +25,11 @@ class BundleSettings:
     """Paint each bundle this many ways (the choice is randomised) and keep the one that lowers
     the reward's own loss most: ``samples``× the work for a closer painting."""
     seed: int = 0
-    late_bundle: int | None = LATE_BUNDLE
-    """Strokes per bundle from 40 % of the horizon on (None: the trained bundle size)."""
-    middle_bundle: int | None = MIDDLE_BUNDLE
-    """Strokes per bundle before that, from 15 % of the horizon on (None: the trained size)."""
+    late_bundle: int | None = None
+    """Strokes per bundle from 40 % of the horizon on (None: the placement's own, and over a painted
+    canvas the tiles'; ``agent/rollout.paint_bundles``)."""
+    middle_bundle: int | None = None
+    """Strokes per bundle before that, from 15 % of the horizon on (None: as ``late_bundle``)."""
     exact: bool = True
     """Score the refined placement's best variants exactly on the canvas from a quarter of the
     horizon on (``agent/exact.py``): closer paintings, a little slower."""
@@ -66,7 +67,7 @@ def plan_bundles(painter: Actor | GreedyPainter, spec: EnvSpec, reward: str, set
         if masks is not None:
             masks = F.pad(masks, pad, value=0.0)
     schedule = paint_settings(strokes, spec, painter.placement, settings.late_bundle, settings.middle_bundle,
-                              settings.exact)
+                              settings.exact, over_painted=canvas is not None)
     done = torch.tensor(schedule["sizes"]).cumsum(0).tolist()
 
     def on_step(i: int, _canvas: torch.Tensor) -> None:

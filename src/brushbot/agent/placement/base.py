@@ -53,6 +53,9 @@ class Placement(nn.Module):
     neutral_start: bool = False
     #: Whether it scores its candidates exactly on the canvas at paint time (``agent/exact.py``).
     exact_round: bool = False
+    #: Strokes per bundle at paint time in the middle and late parts of the horizon
+    #: (``agent/rollout.py``: from stroke 30 and 80 of 200); the first bundles keep the trained size.
+    paint_bundles: tuple[int, int] = (10, 20)
 
     def begin(self, targets: torch.Tensor, obs_targets: torch.Tensor, weight: torch.Tensor | None,
               obs_size: int, score_loss: str, palette: torch.Tensor | None = None) -> Any:

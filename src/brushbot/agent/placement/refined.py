@@ -36,6 +36,12 @@ class RefinedPlacement(Placement):
     reach_cells = REACH_CELLS
     neutral_start = True
     exact_round = True
+    #: Smaller bundles than the structure placement's: each pick is refined alone, and a bundle's
+    #: picks are chosen at once from one map. 32 faces/val, cm-l1 (l2), against bundles of 10 and 20:
+    #: MSE 9.6 % (9.4 %) lower at 50 strokes, 8.9 % (9.3 %) at 100, 1.3 % (2.2 %) at 200, in 13 %
+    #: more time (0.188 against 0.166 s a painting of 200 strokes at 128², two threads). The
+    #: structure policies paint worse so (cm-l2 +11 %, l1 +6 % at 200).
+    paint_bundles = (5, 10)
 
     def __init__(self, grid: int, max_length: float, brush_width: float = 0.05) -> None:
         super().__init__()
