@@ -179,7 +179,7 @@ def patch(name: str) -> contextlib.AbstractContextManager:
 
 
 def planner(name: str):
-    if name.startswith("search"):
+    if name in ("search", "search-straight"):  # not "search-picks": the greedy planner handed the search's picks
         return (StraightSearch if name == "search-straight" else SearchPlanner)(loss="l2")
     if name == "one-stroke":
         return GreedyPlanner("l2", BundleSettings(late_bundle=1, middle_bundle=1))

@@ -89,3 +89,20 @@ def test_with_a_palette_every_stroke_is_painted_in_one_of_its_paints():
     assert float(dist.max()) < 1e-6
     replay = paint_in_place(blank(1, 64, 64).contiguous(), plan.ctrl, plan.rgb, Brush())
     assert float((replay - plan.canvas).abs().mean()) < 0.01
+
+
+def test_the_headroom_benchmarks_oracle_variants_paint_with_the_greedy_planner():
+    """``benchmarks/greedy_headroom.py``: the variants that hand the greedy planner an oracle's
+    picks must run the greedy planner (patched), not the search planner their names start with."""
+    import importlib.util
+
+    from brushbot.planners.search import SearchPlanner
+
+    path = ROOT / "benchmarks" / "greedy_headroom.py"
+    spec = importlib.util.spec_from_file_location("greedy_headroom", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    for name in ("greedy", "search-picks", "refined-map", "exact-81", "one-stroke"):
+        assert isinstance(bench.planner(name), GreedyPlanner), name
+    assert isinstance(bench.planner("search"), SearchPlanner)
+    assert isinstance(bench.planner("search-straight"), SearchPlanner)
