@@ -31,8 +31,9 @@ class BundleSettings:
     middle_bundle: int | None = None
     """Strokes per bundle before that, from 15 % of the horizon on (None: as ``late_bundle``)."""
     exact: bool = True
-    """Score the refined placement's best variants exactly on the canvas from a quarter of the
-    horizon on (``agent/exact.py``): closer paintings, a little slower."""
+    """Score the refined placement's best variants exactly on the canvas from
+    ``agent/rollout.EXACT_FROM`` of the horizon on, i.e. the first stroke (``agent/exact.py``):
+    closer paintings, a little slower."""
 
 
 def selection_loss(reward: str, masks: torch.Tensor | None) -> str:
