@@ -33,6 +33,26 @@ def test_one_command_imports_only_its_module_and_help_lists_them_all():
     assert out[1] == "['evaluate', 'mask', 'paint', 'palette', 'render', 'train'] ['robot']"
 
 
+def test_the_command_ends_with_its_exit_code_and_all_its_output(tmp_path):
+    """`brushbot` ends without the interpreter's teardown (cli/startup.py): what it printed still
+    arrives whole, outputs are complete, and the exit code is the command's."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # stdout buffered, as usual
+    out = tmp_path / "out"
+    ok = subprocess.run([sys.executable, "-m", "brushbot", "paint", str(EXAMPLES / "astronaut.png"), "-o", str(out),
+                         "-n", "6", "--tiles", "1", "--size", "64", "-k", "3", "--json"],
+                        capture_output=True, text=True, env=env)
+    assert ok.returncode == 0, ok.stderr
+    summary = json.loads(ok.stdout)
+    assert summary["strokes"] == 6 and len(json.loads((out / "strokes.json").read_text())["strokes"]) == 6
+    bad = subprocess.run([sys.executable, "-m", "brushbot", "paint", str(tmp_path / "missing.png")],
+                         capture_output=True, text=True, env=env)
+    assert bad.returncode == 2 and bad.stderr.startswith("brushbot: error:") and len(bad.stderr.splitlines()) == 1
+
+
 def test_paint_with_the_search_planner_writes_every_output(tmp_path):
     out = tmp_path / "out"
     r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "--planner",

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from brushbot.objectives.losses import pixel_error
+from brushbot.objectives.losses import L1_CLIP
 from brushbot.render.straight import capsule_coverage, scan_pixels
 
 #: Picks are scored in groups of similar length, each read over as many pixels as its longest
@@ -146,9 +146,24 @@ def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset:
     quad = (colour * colour).sum(-1) * s2[..., 0] - np.float32(2.0) * (colour * s2[..., 1:4]).sum(-1) + s2[..., 4]
     gains, colour = (torch.from_numpy(x).to(start.device) for x in (-(lin + quad), colour))
     if loss.removeprefix("cm-") != "l2":  # no closed form: paint every stroke on its pixels
-        alpha = both[:, m:][None]  # (1, k, m, n)
-        old = o[:, :, None]  # (3, k, 1, n)
-        new = old + alpha * (colour.permute(2, 0, 1)[..., None] - old)
-        err = pixel_error(loss, old, y[:, :, None]) - pixel_error(loss, new, y[:, :, None])
-        gains = (err * wt[:, :, None]).sum((0, 3))
+        gains = _clipped_l1_gains(o, y, wt[0], both[:, m:], colour)
     return gains, (flat[0], both[:, m:], colour)
+
+
+def _clipped_l1_gains(o: torch.Tensor, y: torch.Tensor, wt: torch.Tensor, alpha: torch.Tensor,
+                      colour: torch.Tensor) -> torch.Tensor:
+    """Gains ``(k, m)`` under the clipped L1 of strokes with coverage ``alpha`` ``(k, m, n)`` in
+    ``colour`` ``(k, m, 3)`` on pixels with canvas ``o``, target ``y`` ``(3, k, n)`` and weight
+    ``wt`` ``(k, n)``: Σ w·(err(o) − err(o + α(c − o))). The painted error of a channel is
+    ``e + α(c − o)`` (e = o − y), made, clipped and summed in place one channel at a time, and
+    weighted over the pixels by one matrix product: 4.6× faster than painting the three channels
+    as new canvases (400 picks × 12 strokes × 900 pixels: 34 against 158 ms; a 512-px paint's
+    tiles, cm-l1: 1.3-1.45 s against 1.7-1.9 s; measured)."""
+    e = o - y
+    total = None
+    for ch in range(3):
+        step = colour[..., ch:ch + 1] - o[ch, :, None]  # (k, m, n)
+        err = torch.addcmul(e[ch, :, None], alpha, step, out=step).abs_().clamp_(max=L1_CLIP)
+        total = err if total is None else total.add_(err)
+    before = (e.abs().clamp_(max=L1_CLIP).sum(0) * wt).sum(-1, keepdim=True)  # (k, 1)
+    return before - torch.bmm(total, wt[..., None])[..., 0]

@@ -12,6 +12,7 @@ import typer
 
 from brushbot import __version__
 from brushbot.cli.errors import run_guarded
+from brushbot.cli.startup import exit_now
 
 app = typer.Typer(
     name="brushbot",
@@ -54,4 +55,4 @@ def get_app(command: str | None = None) -> typer.Typer:
 
 def main() -> None:
     command = next((arg for arg in sys.argv[1:] if not arg.startswith("-")), None)
-    sys.exit(run_guarded(get_app(command)))
+    exit_now(run_guarded(get_app(command)))
