@@ -40,3 +40,21 @@ def test_reassigning_gives_visible_strokes_the_paint_of_the_photo_under_them():
     mixes_only = refine_paints(wrong, target)
     err = [float(((render_painting(p, 256) / 255 - target) ** 2).mean()) for p in (wrong, mixes_only, fixed)]
     assert err[2] < 0.05 * err[0] and err[2] < 0.2 * err[1]
+
+
+def test_on_large_paintings_each_paint_is_the_least_squares_fit_of_the_pixels_it_shows():
+    """The map path's per-paint means are the dense least-squares solve of a one-hot visibility."""
+    from brushbot.render.export import draw_ids
+    from brushbot.render.palette_fit import _fit_from_map, _fit_from_visibility
+
+    p = painting([(0.8, 0.3, 0.2), (0.2, 0.6, 0.3), (0.1, 0.2, 0.7), (1.0, 1.0, 0.0)])
+    rng = np.random.default_rng(2)
+    y = rng.random((256 * 256, 3))
+    owner = draw_ids(p, 256).reshape(-1)
+    old = np.array([c.rgb for c in p.palette])
+    v = np.zeros((len(y), len(old)))
+    v[np.flatnonzero(owner >= 0), p.color[owner[owner >= 0]]] = 1.0
+    used = np.bincount(p.color, minlength=len(old)) > 0
+    dense = _fit_from_visibility(v, y, old, p.canvas.background, used)
+    assert np.allclose(_fit_from_map(p.color, owner, y, old), dense, atol=1e-8)
+    assert not np.allclose(dense[:3], old[:3], atol=0.05)  # the fit moved the paints

@@ -62,22 +62,11 @@ def refine_paints(painting: Painting, target: np.ndarray, reassign: bool = False
     if reassign:
         painting = _reassign(painting, owner, y)
     old = np.array([p.rgb for p in painting.palette])
-    if owner is not None and w >= MAP_FROM_PX:
-        v = np.zeros((len(y), len(old)))
-        shown = owner >= 0
-        v[np.flatnonzero(shown), painting.color[owner[shown]]] = 1.0
-    else:
-        v = visibility(painting, w)
-    paper = 1.0 - v.sum(1, keepdims=True)
-    y = y - paper * np.asarray(painting.canvas.background, dtype=np.float64)
     used = np.bincount(painting.color, minlength=len(old)) > 0
-    fit = used & (v.sum(0) > 1e-6)  # a paint entirely painted over has no say in the picture
-    colours = old.copy()
-    if fit.any():
-        vf = v[:, fit]
-        rest = v[:, ~fit] @ old[~fit] if (~fit).any() else 0.0
-        gram = vf.T @ vf + 1e-9 * np.eye(int(fit.sum()))
-        colours[fit] = np.clip(np.linalg.solve(gram, vf.T @ (y - rest)), 0.0, 1.0)
+    if owner is not None and w >= MAP_FROM_PX:
+        colours = _fit_from_map(painting.color, owner, y, old)
+    else:
+        colours = _fit_from_visibility(visibility(painting, w), y, old, painting.canvas.background, used)
     area = np.bincount(painting.color, weights=stroke_area(painting), minlength=len(old))
     keep = np.flatnonzero(used)[np.argsort(-area[used], kind="stable")]  # most used first
     remap = np.full(len(old), -1, dtype=np.int64)
@@ -87,6 +76,37 @@ def refine_paints(painting: Painting, target: np.ndarray, reassign: bool = False
     palette = [PaletteColor(tuple(float(c) for c in colours[i]), float(s), tuple(float(c) for c in lab[j]))
                for j, (i, s) in enumerate(zip(keep, share, strict=True))]
     return painting.with_palette(palette, remap[painting.color])
+
+
+def _fit_from_visibility(v: np.ndarray, y: np.ndarray, old: np.ndarray, background: tuple[float, float, float],
+                         used: np.ndarray) -> np.ndarray:
+    """The least-squares paints ``(K, 3)`` for visibility ``v`` ``(H·W, K)`` and photo ``y``
+    ``(H·W, 3)``: a ``K × K`` solve."""
+    paper = 1.0 - v.sum(1, keepdims=True)
+    y = y - paper * np.asarray(background, dtype=np.float64)
+    fit = used & (v.sum(0) > 1e-6)  # a paint entirely painted over has no say in the picture
+    colours = old.copy()
+    if fit.any():
+        vf = v[:, fit]
+        rest = v[:, ~fit] @ old[~fit] if (~fit).any() else 0.0
+        gram = vf.T @ vf + 1e-9 * np.eye(int(fit.sum()))
+        colours[fit] = np.clip(np.linalg.solve(gram, vf.T @ (y - rest)), 0.0, 1.0)
+    return colours
+
+
+def _fit_from_map(color: np.ndarray, owner: np.ndarray, y: np.ndarray, old: np.ndarray) -> np.ndarray:
+    """The least-squares paints for a map of which stroke shows at each pixel: each pixel shows
+    one paint wholly, so the solve's matrix is diagonal and each paint is the mean photo colour
+    where it shows (the dense solve on a 512-px paint: the same paints to 1e-13, measured 5x the
+    time). A paint shown nowhere keeps its colour."""
+    shown = owner >= 0
+    paint = color[owner[shown]]
+    counts = np.bincount(paint, minlength=len(old))
+    sums = np.stack([np.bincount(paint, weights=y[shown, c], minlength=len(old)) for c in range(3)], -1)
+    colours = old.copy()
+    seen = counts > 0
+    colours[seen] = np.clip(sums[seen] / counts[seen, None], 0.0, 1.0)
+    return colours
 
 
 def _reassign(painting: Painting, owner: np.ndarray, y: np.ndarray) -> Painting:
