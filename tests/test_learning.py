@@ -37,10 +37,8 @@ def make_trainer(cfg, n=12):
     imgs = (faces(n) * 255).to(torch.uint8)
     val = torch.nn.functional.interpolate(faces(2, seed=9), size=128)
     masks = torch.rand(n, 1, 64, 64) if cfg.spec.use_mask else None
-    t = Trainer(cfg, imgs, masks, val)
-    if cfg.spec.use_mask:
-        t.val_masks = torch.rand(2, 1, 128, 128)
-    return t
+    val_masks = torch.rand(2, 1, 128, 128) if cfg.spec.use_mask else None
+    return Trainer(cfg, imgs, masks, val, val_masks)
 
 
 def test_networks_shapes_and_ranges():

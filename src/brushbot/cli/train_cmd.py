@@ -34,7 +34,9 @@ def train(**options) -> None:
 
     rc, cfg = split_options(options, RunConfig, TrainConfig)
     if cfg.device.startswith("cuda") and not torch.cuda.is_available():
-        raise InputError("--device cuda: no CUDA device is available here")
+        raise InputError(f"--device {cfg.device}: no CUDA device is available here")
+    if cfg.device.startswith("cuda:") and int(cfg.device[5:]) >= torch.cuda.device_count():
+        raise InputError(f"--device {cfg.device}: this machine has {torch.cuda.device_count()} CUDA device(s)")
     minutes, updates, output = rc.minutes, rc.updates, rc.output
     with progress_bar("preparing") as update:
         def status(what: str, i: int, n: int) -> None:

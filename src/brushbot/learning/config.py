@@ -7,6 +7,7 @@ Torch is imported only when a config is checked or used, not to build the comman
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -65,7 +66,8 @@ class TrainConfig:
     val_every: int = option(500, "Updates between validations.", min=1)
     val_images: int = option(64, "Validation images (painted at 128²).", min=1)
     checkpoint_every: int = option(500, "Updates between checkpoints (one is also written at the end).", min=1)
-    device: str = option("cpu", "cpu or cuda.")
+    device: str = option("cpu", "cpu, cuda or cuda:N: where this command trains (a resumed run goes on there; "
+                                "benchmarks/gpu_train_check.sh checks the GPU path).")
     use_mask: bool | None = option(None, "Give actor and critic the content mask [default: for cm rewards].")
     brush: Brush = field(default_factory=Brush, metadata={"cli": False})
 
@@ -77,6 +79,8 @@ class TrainConfig:
             raise InputError(f"unknown reward {self.reward!r}; choose from {', '.join(ALL_LOSSES)}")
         if self.placement not in PLACEMENTS:
             raise InputError(f"unknown placement {self.placement!r}; choose from {', '.join(PLACEMENTS)}")
+        if not re.fullmatch(r"cpu|cuda(:\d+)?", self.device):
+            raise InputError(f"unknown device {self.device!r}; choose cpu, cuda or cuda:N")
 
     @property
     def spec(self) -> EnvSpec:

@@ -4,6 +4,11 @@ The critic estimates the value of what follows a transition, V(c_t, c_{t+1}, y, 
 maximises r(s, a) + V(s, trans(s, a)) with the gradient flowing through the differentiable
 renderer, the reward and the critic. Target networks with soft updates, a bounded replay buffer,
 explicit seeding: given the seed and device a run is reproducible, also across --resume.
+
+Everything a step touches lives on ``cfg.device``: networks, images and masks, the replay buffer,
+the parallel canvases and the one generator every random choice is drawn from (on the CPU the
+same draws as a CPU generator, so CPU runs did not change when the GPU path came). A checkpoint
+holds CPU tensors only, so it resumes on either device.
 """
 
 from __future__ import annotations
@@ -28,6 +33,18 @@ from brushbot.objectives.discriminator import Discriminator, discriminator_step
 from brushbot.render.raster import blank
 
 
+def on_cpu(tree):
+    """``tree`` (dicts, lists, tuples of tensors and other values) with every tensor on the CPU
+    (CPU tensors as they are)."""
+    if isinstance(tree, torch.Tensor):
+        return tree.cpu()
+    if isinstance(tree, dict):
+        return {k: on_cpu(v) for k, v in tree.items()}
+    if isinstance(tree, (list, tuple)):
+        return type(tree)(on_cpu(v) for v in tree)
+    return tree
+
+
 def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
     with torch.no_grad():
         for tp, sp in zip(target.parameters(), source.parameters(), strict=True):
@@ -40,15 +57,16 @@ class Trainer:
     """Holds the whole training state; :meth:`train` runs until a deadline or an update count."""
 
     def __init__(self, cfg: TrainConfig, images: torch.Tensor, masks: torch.Tensor | None,
-                 val_images: torch.Tensor) -> None:
+                 val_images: torch.Tensor, val_masks: torch.Tensor | None = None) -> None:
         self.cfg = cfg
-        dev = torch.device(cfg.device)
+        self.device = dev = torch.device(cfg.device)
         torch.manual_seed(cfg.seed)
-        self.gen = torch.Generator().manual_seed(cfg.seed)
-        self.images = images  # uint8 (N, 3, S, S) at canvas_size
-        self.masks = masks  # float (N, 1, S, S) or None
-        self.val = val_images  # float (V, 3, 128, 128)
-        self.val_masks: torch.Tensor | None = None  # (V, 1, 128, 128) when the policy sees masks
+        self.gen = torch.Generator(device=dev).manual_seed(cfg.seed)
+        self.images = images.to(dev)  # uint8 (N, 3, S, S) at canvas_size
+        self.masks = None if masks is None else masks.to(dev)  # float (N, 1, S, S) or None
+        self.val = val_images.to(dev)  # float (V, 3, 128, 128)
+        # (V, 1, 128, 128) when the policy sees masks
+        self.val_masks = None if val_masks is None else val_masks.to(dev)
         self.spec = cfg.spec
         self.actor = Actor(cfg.strokes_per_step, cfg.width, cfg.obs_size, self.spec.actor_channels,
                            placement=cfg.placement, max_length=cfg.brush.max_length).to(dev)
@@ -61,7 +79,7 @@ class Trainer:
         self.opt_d = (torch.optim.Adam(self.disc.parameters(), lr=3e-4, betas=(0.5, 0.999))
                       if self.disc is not None else None)
         self.objective = Objective(cfg.reward, self.disc)
-        self.buffer = ReplayBuffer(cfg.buffer, cfg.canvas_size, cfg.strokes_per_step, 6)
+        self.buffer = ReplayBuffer(cfg.buffer, cfg.canvas_size, cfg.strokes_per_step, 6, device=dev)
         self.updates = 0
         self.progress_fraction = 0.0  # of the run's budget; drives the learning-rate schedule
         self.env_steps = 0
@@ -72,8 +90,8 @@ class Trainer:
     # --- environment -------------------------------------------------------------------------
     def _reset_envs(self) -> None:
         c = self.cfg
-        self.env_target = torch.randint(len(self.images), (c.envs,), generator=self.gen)
-        self.env_canvas = blank(c.envs, c.canvas_size, c.canvas_size)
+        self.env_target = torch.randint(len(self.images), (c.envs,), generator=self.gen, device=self.device)
+        self.env_canvas = blank(c.envs, c.canvas_size, c.canvas_size, device=self.device)
         self.env_t = 0
 
     def _targets(self, idx: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
@@ -103,12 +121,12 @@ class Trainer:
         """Advance every parallel painting by one bundle with exploration noise."""
         c = self.cfg
         y, m = self._targets(self.env_target)
-        step = torch.full((c.envs,), self.env_t)
+        step = torch.full((c.envs,), self.env_t, device=self.device)
         self.actor.eval()
         a = self.actor(observe(self.env_canvas, y, step, self.spec, m), generator=self.gen,
                        sharpness=self._sharpness(step), explore=c.explore)
         self.actor.train()
-        a = (a + c.noise * torch.randn(a.shape, generator=self.gen)).clamp(0, 1)
+        a = (a + c.noise * torch.randn(a.shape, generator=self.gen, device=a.device)).clamp(0, 1)
         new = transition(self.env_canvas, y, a, self.spec)
         self.buffer.add(self.env_canvas, new, self.env_target, step, a)
         self.env_canvas = new
@@ -218,6 +236,7 @@ class Trainer:
 
     # --- checkpoints -------------------------------------------------------------------------
     def state_dict(self) -> dict:
+        """The whole run, in CPU tensors (``gen_device``: where ``gen``'s state was drawn)."""
         state = {
             "config": {k: v for k, v in asdict(self.cfg).items() if k != "brush"},
             "brush": asdict(self.cfg.brush),
@@ -226,13 +245,14 @@ class Trainer:
             "opt_a": self.opt_a.state_dict(), "opt_c": self.opt_c.state_dict(),
             "buffer": self.buffer.state_dict(), "updates": self.updates, "env_steps": self.env_steps,
             "elapsed": self.elapsed, "history": self.history, "gen": self.gen.get_state(),
+            "gen_device": self.device.type,
             "torch_rng": torch.get_rng_state(), "env_target": self.env_target,
             "env_canvas": self.env_canvas, "env_t": self.env_t,
         }
         if self.disc is not None and self.opt_d is not None:
             state["disc"] = self.disc.state_dict()
             state["opt_d"] = self.opt_d.state_dict()
-        return state
+        return on_cpu(state)
 
     def load_state_dict(self, state: dict, weights_only: bool = False) -> None:
         """Restore a run; ``weights_only`` starts a fresh run (new reward) from its networks."""
@@ -247,9 +267,13 @@ class Trainer:
         self.buffer.load_state_dict(state["buffer"])
         self.updates, self.env_steps = state["updates"], state["env_steps"]
         self.elapsed, self.history = state["elapsed"], list(state["history"])
-        self.gen.set_state(state["gen"])
+        if state.get("gen_device", "cpu") == self.device.type:
+            self.gen.set_state(state["gen"])
+        else:  # a CPU and a CUDA generator's states do not convert: a new stream, seeded by the run's point
+            self.gen.manual_seed(self.cfg.seed + self.updates)
         torch.set_rng_state(state["torch_rng"])
-        self.env_target, self.env_canvas, self.env_t = state["env_target"], state["env_canvas"], state["env_t"]
+        self.env_target, self.env_t = state["env_target"].to(self.device), state["env_t"]
+        self.env_canvas = state["env_canvas"].to(self.device)
         if self.disc is not None and "disc" in state and self.opt_d is not None:
             self.disc.load_state_dict(state["disc"])
             self.opt_d.load_state_dict(state["opt_d"])

@@ -47,6 +47,13 @@ def widen_inputs(state: dict, like: dict) -> dict:
     return out
 
 
+def machine(device: torch.device) -> str:
+    """What trained a policy, for its model card: the GPU's name, or the CPU and its threads."""
+    if device.type == "cuda":
+        return f"{torch.cuda.get_device_name(device)} ({platform.machine()} host)"
+    return f"{platform.machine()} {platform.processor() or 'cpu'}, {torch.get_num_threads()} threads"
+
+
 #: What a run's best policy is chosen by: plain MSE after the longest validated painting.
 BEST_BY = "val_mse_200"
 
@@ -63,7 +70,9 @@ class Run:
             raise InputError(f"nothing to resume: {self.ckpt} does not exist")
         state = torch.load(self.ckpt, map_location="cpu", weights_only=True) if resume else None
         if state is not None:
-            saved = state["config"]  # the run's own settings, not this command's
+            # the run's own settings, not this command's, but for where it runs: a run goes on
+            # on this command's device, whichever it was on before (a checkpoint holds CPU tensors)
+            saved = {**state["config"], "device": cfg.device}
             cfg = TrainConfig(**{k: v for k, v in saved.items() if k in {f.name for f in fields(TrainConfig)}},
                               brush=cfg.brush)
         self.cfg = cfg
@@ -77,11 +86,13 @@ class Run:
         masks = None
         if uses_mask(cfg.reward):
             masks = dataset_masks(images, progress=lambda i, n: say("content masks", i, n))
-        self.trainer = Trainer(cfg, images, masks, val_u8.float() / 255)
-        if self.trainer.spec.use_mask:
+        val = val_u8.float() / 255
+        val_masks = None
+        if cfg.spec.use_mask:  # on the CPU, as the training masks: the trainer moves them to its device
             from brushbot.perception.content_mask import content_masks
 
-            self.trainer.val_masks = content_masks(self.trainer.val)
+            val_masks = content_masks(val)
+        self.trainer = Trainer(cfg, images, masks, val, val_masks)
         if state is not None:
             self.trainer.load_state_dict(state)
         elif init_from is not None:
@@ -130,7 +141,7 @@ class Run:
         t = self.trainer
         last = t.history[-1] if t.history else {}
         meta = {"updates": t.updates, "env_steps": t.env_steps, "train_seconds": round(t.elapsed, 1),
-                "machine": f"{platform.machine()} {platform.processor() or 'cpu'}, {torch.get_num_threads()} threads",
+                "machine": machine(t.device),
                 "brushbot": __version__, "seed": self.cfg.seed,
                 **{k: v for k, v in last.items() if k.startswith("val_mse")}}
         save_policy(path or self.out / "policy.pt", t.actor, t.spec, self.cfg.width, self.cfg.reward, meta)
