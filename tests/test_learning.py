@@ -1,3 +1,5 @@
+import os
+
 import pytest
 import torch
 
@@ -26,9 +28,14 @@ def faces(n=12, size=64, seed=0):
     return torch.stack(out)
 
 
+#: Where the tiny trainers train: the CPU, or a GPU when set (``benchmarks/gpu_train_check.py``).
+TEST_DEVICE = os.environ.get("BRUSHBOT_TEST_DEVICE", "cpu")
+
+
 def tiny_config(**kw):
     base = dict(reward="l2", envs=4, batch=4, warmup=8, buffer=256, max_steps=4, val_every=10**9,
-                val_images=2, checkpoint_every=10**9, critic_warmup=2, width=8, placement="structure")
+                val_images=2, checkpoint_every=10**9, critic_warmup=2, width=8, placement="structure",
+                device=TEST_DEVICE)
     base.update(kw)
     return TrainConfig(**base)
 
@@ -62,7 +69,19 @@ def test_a_tiny_training_run_lowers_the_loss_on_fixed_images():
     assert after < 0.9 * before
 
 
-def test_checkpoint_then_resume_equals_an_uninterrupted_run():
+@pytest.fixture
+def deterministic():
+    """On a GPU, CUDA's own deterministic kernels (its default atomic adds, in gather's backward for
+    one, sum in any order); an operation that has none raises, naming itself. Nothing on the CPU."""
+    if not TEST_DEVICE.startswith("cuda"):
+        yield
+        return
+    torch.use_deterministic_algorithms(True)  # cuBLAS: CUBLAS_WORKSPACE_CONFIG=:4096:8, set before CUDA starts
+    yield
+    torch.use_deterministic_algorithms(False)
+
+
+def test_checkpoint_then_resume_equals_an_uninterrupted_run(deterministic):
     cfg = tiny_config()
     straight = make_trainer(cfg)
     straight.train(max_updates=6)
@@ -194,7 +213,7 @@ def test_the_neutral_actor_outputs_one_half_and_leaves_the_policy_alone():
     twin = neutral_actor(t.actor)
     assert not twin.head_acts() and t.actor.head_acts()
     assert all(torch.equal(a, b) for a, b in zip(before, t.actor.parameters(), strict=True))
-    obs = torch.rand(2, t.spec.actor_channels, 64, 64)
+    obs = torch.rand(2, t.spec.actor_channels, 64, 64, device=t.device)
     with torch.enable_grad():  # the head is computed, not skipped
         _, logits = twin(obs, with_logits=True)
     assert torch.all(logits == 0)

@@ -3,7 +3,8 @@
 The critic estimates the value of what follows a transition, V(c_t, c_{t+1}, y, t+1); the actor
 maximises r(s, a) + V(s, trans(s, a)) with the gradient flowing through the differentiable
 renderer, the reward and the critic. Target networks with soft updates, a bounded replay buffer,
-explicit seeding: given the seed and device a run is reproducible, also across --resume.
+explicit seeding: given the seed and device a run is reproducible, also across --resume (on a GPU
+under ``torch.use_deterministic_algorithms``: CUDA's default atomic adds sum in any order).
 
 Everything a step touches lives on ``cfg.device``: networks, images and masks, the replay buffer,
 the parallel canvases and the one generator every random choice is drawn from (on the CPU the
