@@ -10,6 +10,11 @@
 #
 #   benchmarks/gpu_train_check.sh [--data DIR --val DIR] [--budget SECONDS] [--updates N]
 #   benchmarks/gpu_train_check.sh --cpu-dry-run      # tests this script on a machine with no GPU
+#
+# Data: --data/--val, else .gpu-data/train and .gpu-data/val when there, else synthetic faces. To take
+# real faces along to a machine without the data folder (about 3.5 MB; keep .gpu-data out of git):
+#   mkdir -p .gpu-data/train .gpu-data/val && echo /.gpu-data/ >> .git/info/exclude
+#   cp faces/train/00[0-4]*.jpg .gpu-data/train && cp faces/val/00[0-1]*.jpg .gpu-data/val
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export PYTHONPATH="$PWD/src${PYTHONPATH:+:$PYTHONPATH}" PYTHONUNBUFFERED=1
