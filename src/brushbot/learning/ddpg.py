@@ -7,9 +7,9 @@ explicit seeding: given the seed and device a run is reproducible, also across -
 under ``torch.use_deterministic_algorithms``: CUDA's default atomic adds sum in any order).
 
 Everything a step touches lives on ``cfg.device``: networks, images and masks, the replay buffer,
-the parallel canvases and the one generator every random choice is drawn from (on the CPU the
-same draws as a CPU generator, so CPU runs did not change when the GPU path came). A checkpoint
-holds CPU tensors only, so it resumes on either device.
+the parallel canvases and the one generator every random choice is drawn from (a plain CPU
+generator on the CPU), so no step copies between devices. A checkpoint holds CPU tensors only,
+so it resumes on either device.
 """
 
 from __future__ import annotations
