@@ -98,9 +98,7 @@ _AS_SELF = {T.expand_as, T.view_as, T.reshape_as, T.__deepcopy__, T.copy_, T.dat
 
 
 class FakeCuda(TorchFunctionMode):
-    """The checking mode; ``on_device`` tells where a tensor is."""
-
-    on_device = staticmethod(on_device)
+    """The checking mode (:func:`on_device` tells where a tensor is)."""
 
     def __enter__(self) -> FakeCuda:
         torch.Generator = _Generator  # type: ignore[misc]
