@@ -138,3 +138,15 @@ def test_reflect_padding_keeps_the_border_dark() -> None:
     assert frame_vs_disc(32) < 0.01  # measured ~1e-7
     shipped = content_mask(image, (128, 128))
     assert shipped[:8].mean() < 0.01 * shipped[48:80, 48:80].mean()
+
+
+def test_the_shipped_padding_gives_the_features_of_any_wider_one() -> None:
+    """REFLECT_PAD covers the reach of a pool3 cell's receptive field past the cell: no cell of the
+    photo sees the network's zero padding, so a wider reflect pad changes nothing (a narrower one
+    does: the pad is no larger than it needs to be)."""
+    from brushbot.perception.content_mask import REFLECT_PAD, feature_mean
+
+    x = torch.rand(1, 3, 96, 120, generator=torch.Generator().manual_seed(3))
+    shipped = feature_mean(x, "float32")
+    assert torch.allclose(shipped, feature_mean(x, "float32", pad=REFLECT_PAD + 16), rtol=0, atol=1e-5)
+    assert not torch.allclose(shipped, feature_mean(x, "float32", pad=REFLECT_PAD - 8), atol=1e-3)

@@ -31,8 +31,11 @@ from brushbot.perception.vgg import load_vgg
 Precision = Literal["float32", "bfloat16", "auto"]
 #: The shorter side the network sees, whatever the canvas size.
 WORK_SHORT_SIDE = 224
-#: Reflect padding (px at the working scale) against the border artefact; a multiple of pool3's stride.
-REFLECT_PAD = 32
+#: Reflect padding (px at the working scale) against the border artefact: a multiple of pool3's
+#: stride that covers how far a pool3 cell's receptive field (44 px) reaches past the cell (18 px),
+#: so no cell of the photo sees the network's own zero padding and any larger pad gives the same
+#: features (32 px: identical, 1.2x the convolutions' work).
+REFLECT_PAD = 24
 POOL3_STRIDE = 8
 _EPS = 1e-12
 
