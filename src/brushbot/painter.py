@@ -9,6 +9,7 @@ plan, and returns a :class:`Painting` with the provenance the strokes.json forma
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -61,14 +62,16 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
     own_mask = mask is not None
     target = resize_to_width(image, opts.size)
     h, w = target.shape[:2]
-    if mask is None and planner.uses_mask:
-        mask = photo_mask(target)
     canvas = Canvas(width_mm=opts.width_mm, aspect=h / w)
     # The paints come first: a planner that can use them plans the whole pass in them (astronaut
     # 128², search, 10 paints: snapping a continuous plan afterwards 1.40x its MSE, planning in
     # them 1.14x); the tiles' fine strokes are planned in continuous colour and given paints by
-    # what they show (planners/tiling.py).
-    palette = photo_paints(target, opts.colors, seed=opts.seed) if opts.colors > 0 else []
+    # what they show (planners/tiling.py). They are chosen while the network computes the mask.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        paints = pool.submit(photo_paints, target, opts.colors, seed=opts.seed) if opts.colors > 0 else None
+        if mask is None and planner.uses_mask:
+            mask = photo_mask(target)
+        palette = paints.result() if paints is not None else []
     paints = np.array([p.rgb for p in palette]) if palette else None
     # A user's mask weights the effort: tiles wholly outside its white part get no finer pass.
     skip = 0.05 if own_mask else None
