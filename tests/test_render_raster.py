@@ -211,3 +211,19 @@ def test_straight_strokes_cover_their_exact_area_at_export_size():
         exact = 2 * 0.025 * length + np.pi * 0.025**2
         assert abs(inks[0] / exact - 1) < 0.01
         assert abs(inks[0] / inks[1] - 1) < 0.005
+
+
+def test_a_saved_painting_renders_as_the_painting_it_was_saved_from(tmp_path):
+    """strokes.json keeps 0.1 µm: its straight strokes bend by that much, and must still be drawn
+    as the straight strokes they were (the same pixels as painting.png, not sample by sample)."""
+    from brushbot.core import strokes_file
+
+    rng = np.random.default_rng(5)
+    a = rng.random((300, 2)) * 0.8 + 0.1
+    b = np.clip(a + (rng.random((300, 2)) - 0.5) * 0.4, 0, 1)
+    ctrl = np.stack([a, (a + b) / 2, b], 1)
+    p = Painting.from_arrays(Canvas(width_mm=200.0, aspect=1.0), Brush(), ctrl, rng.random((300, 3)))
+    strokes_file.save(p, tmp_path / "s.json")
+    again = strokes_file.load(tmp_path / "s.json")
+    diff = np.abs(render_painting(p, 1024).astype(int) - render_painting(again, 1024).astype(int))
+    assert (diff > 2).mean() < 1e-4

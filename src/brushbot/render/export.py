@@ -31,6 +31,10 @@ def samples_for(width_px: int, max_length: float) -> int:
 #: with a full disc rather than the thin rectangle that covers gentle turns.
 SHARP_TURN = 0.2
 
+#: A stroke whose middle control point lies within this many pixels of its chord's middle is drawn
+#: as its chord (the curve strays from the chord by at most half of it).
+STRAIGHT_PX = 0.01
+
 #: Below this width the raster is drawn supersampled without anti-aliasing and area-averaged
 #: down: OpenCV's anti-aliased discs are a fraction of a pixel off at small radii.
 SUPERSAMPLE_BELOW_PX = 1024
@@ -87,8 +91,10 @@ def _draw(
     sharp = turn > SHARP_TURN
     # A straight stroke's quads tile one rectangle: drawn as that, one call instead of one per
     # sample (the planners' strokes are mostly straight; a 1024-px render of the example's 3,325
-    # strokes 0.61 → 0.17 s).
-    straight = ~(turn > 1e-6).any(1)
+    # strokes 0.61 → 0.17 s). Straight within a hundredth of a pixel counts: a strokes.json keeps
+    # 0.1 µm, so a file's straight strokes bend by that much (rendering one 0.38 → 0.17 s).
+    bow = np.abs(ctrl[:, 1] - (ctrl[:, 0] + ctrl[:, 2]) / 2.0).max(-1) * width_px  # middle off the chord (px)
+    straight = (bow < STRAIGHT_PX) | ~(turn > 1e-6).any(1)
     body = np.stack([quads[:, 0, 0], quads[:, -1, 1], quads[:, -1, 2], quads[:, 0, 3]], axis=1)
     for i in range(len(ctrl)):
         color = tuple(int(c) for c in colors[i])
