@@ -104,19 +104,26 @@ def mutation_rounds(best_exact: Callable, rounds: int = 3, children: int = 16) -
     return refine
 
 
-def refined_picks(self: RefinedPlacement, obs: torch.Tensor, k: int, view, **_) -> Picks:
+def refined_picks(self: RefinedPlacement, obs: torch.Tensor, k: int, view, top: int | None = None, **_) -> Picks:
     """The refined placement's ``pick`` with every cell × direction (at the map's best length of
     it) rated by the exact gain it would have once refined as painting refines it: what a learned
-    ranker of the map's proposals could at best rank by. About 2,000 refinements a bundle."""
+    ranker of the map's proposals could at best rank by. About 2,000 refinements a bundle. With
+    ``top``, only the map's ``top`` best of them are refined (the rest are not candidates): what
+    refining a short list costs and keeps."""
     phi = self.propose.pixel_features(obs, view)
     gains = self.propose.rate(phi, view)
     b, g = gains.shape[0], gains.shape[-1]
     n_len = len(LENGTHS)
-    best_len = gains.view(b, ANGLES, n_len, g * g).argmax(2)
+    best_gain, best_len = gains.view(b, ANGLES, n_len, g * g).max(2)
     bins = (torch.arange(ANGLES).view(1, ANGLES, 1) * n_len + best_len).reshape(b, -1)
     cells = torch.arange(g * g).repeat(ANGLES).expand(b, -1)
-    refined = torch.cat([self.propose.refined_gains(phi, c, n, view)
-                         for c, n in zip(cells.split(g * g, 1), bins.split(g * g, 1), strict=True)], 1)
+    if top is None:
+        refined = torch.cat([self.propose.refined_gains(phi, c, n, view)
+                             for c, n in zip(cells.split(g * g, 1), bins.split(g * g, 1), strict=True)], 1)
+    else:
+        short = best_gain.reshape(b, -1).topk(top, -1).indices
+        refined = torch.full((b, ANGLES * g * g), -1e9)
+        refined.scatter_(1, short, self.propose.refined_gains(phi, cells.gather(1, short), bins.gather(1, short), view))
     score = torch.full((b, BINS, g * g), -1e9)
     score.scatter_(1, bins.view(b, ANGLES, g * g), refined.view(b, ANGLES, g * g))
     cells, bins = select_proposals(score.view(b, BINS, g, g), k, max_length=self.max_length)
@@ -157,6 +164,10 @@ VARIANTS = {
     "exact-map": "greedy, exact gain map",
     "mutations": "greedy + exact mutation rounds",
     "refined-map": "greedy, picks ranked by refined exact gain",
+    "refined-top64": "greedy, the map's best 64 ranked so",
+    "refined-top256": "greedy, the map's best 256 ranked so",
+    "refined-top128": "greedy, the map's best 128 ranked so",
+    "refined-top512": "greedy, the map's best 512 ranked so",
     "search-picks": "greedy, picks where the search paints",
     "search": "search",
     "search-straight": "search, straight",
@@ -175,6 +186,9 @@ def patch(name: str) -> contextlib.AbstractContextManager:
         return patched(RefinedPlacement, "pick", search_picks)
     if name == "refined-map":
         return patched(RefinedPlacement, "pick", refined_picks)
+    if name.startswith("refined-top"):
+        top = int(name.removeprefix("refined-top"))
+        return patched(RefinedPlacement, "pick", lambda self, obs, k, view, **_: refined_picks(self, obs, k, view, top))
     return contextlib.nullcontext()
 
 
