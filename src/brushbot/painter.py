@@ -68,10 +68,10 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
     # them 1.14x); the tiles' fine strokes are planned in continuous colour and given paints by
     # what they show (planners/tiling.py). They are chosen while the network computes the mask.
     with ThreadPoolExecutor(max_workers=1) as pool:
-        paints = pool.submit(photo_paints, target, opts.colors, seed=opts.seed) if opts.colors > 0 else None
+        choosing = pool.submit(photo_paints, target, opts.colors, seed=opts.seed) if opts.colors > 0 else None
         if mask is None and planner.uses_mask:
             mask = photo_mask(target)
-        palette = paints.result() if paints is not None else []
+        palette = choosing.result() if choosing is not None else []
     paints = np.array([p.rgb for p in palette]) if palette else None
     # A user's mask weights the effort: tiles wholly outside its white part get no finer pass.
     skip = 0.05 if own_mask else None
