@@ -11,6 +11,7 @@ COMMANDS = {
     "palette": "palette_cmd",
     "render": "render_cmd",
     "train": "train_cmd",
+    "distill": "distill_cmd",
     "mask": "mask_cmd",
     "evaluate": "evaluate_cmd",
     "robot": "robot_cmd",

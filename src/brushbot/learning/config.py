@@ -77,6 +77,8 @@ class TrainConfig:
 
         if self.reward not in ALL_LOSSES:
             raise InputError(f"unknown reward {self.reward!r}; choose from {', '.join(ALL_LOSSES)}")
+        if self.placement == "shortlist":
+            raise InputError("the shortlist placement's ranker is trained by `brushbot distill`, not by DDPG")
         if self.placement not in PLACEMENTS:
             raise InputError(f"unknown placement {self.placement!r}; choose from {', '.join(PLACEMENTS)}")
         if not re.fullmatch(r"cpu|cuda(:\d+)?", self.device):
@@ -103,3 +105,35 @@ class RunConfig:
     resume: bool = option(False, "Continue the run in --output.")
     init: Path | None = option(None, "Start from this policy or checkpoint (fine-tuning).")
     limit: int | None = option(None, "Use only the first N training images.", min=1)
+
+
+@dataclass
+class DistillConfig:
+    """How ``brushbot distill`` trains a shortlist policy's ranker (``learning/distill.py``)."""
+
+    reward: str = option("cm-l1", "Loss the labels' exact gains are measured by: l2, l1, cm-l2 or cm-l1.")
+    paintings: int = option(192, "Training images painted (and their states labelled) per round.", min=2)
+    rounds: int = option(1, "Collection rounds: the first paints with the map's own picks (the greedy planner), "
+                            "each further one new images with the ranker trained so far (DAgger).", min=1)
+    epochs: int = option(12, "Passes over the labelled states per training of the ranker.", min=1)
+    lr: float = option(1e-3, "Adam learning rate (0.3 of it for the last 30 % of the epochs).", min=0.0)
+    batch: int = option(64, "States per minibatch.", min=1)
+    hold_every: int = option(10, "Every N-th painting's states are held out to measure the ranking by.", min=2)
+    seed: int = option(0, "Seeds the ranker's initialisation and the minibatches.")
+    brush: Brush = field(default_factory=Brush, metadata={"cli": False})
+
+    def __post_init__(self) -> None:
+        from brushbot.objectives.losses import ALL_LOSSES
+
+        if self.reward not in ALL_LOSSES or self.reward == "gan":
+            choices = ", ".join(r for r in ALL_LOSSES if r != "gan")
+            raise InputError(f"--reward {self.reward!r}: a shortlist ranker is distilled for {choices} "
+                             "(the gan reward has no exact per-stroke gain to label with)")
+
+
+@dataclass
+class DistillRunConfig:
+    """Where ``brushbot distill`` reads images and writes its run."""
+
+    data: Path = required("Folder of training images.")
+    output: Path = option(Path("runs/distill"), "Run folder (labelled states, log, policy).", flags=("-o",))

@@ -42,12 +42,16 @@ WAYS = ("trained", "painted", "neutral")
 
 
 def neutral_actor(actor: torch.nn.Module) -> torch.nn.Module:
-    """A copy of ``actor`` whose head outputs 0.5 whatever it sees (its output layer zeroed): the
-    strokes its placement makes with nothing learned deciding them."""
+    """A copy of ``actor`` whose head outputs 0.5 whatever it sees (its output layer zeroed) and
+    whose ranker, if its placement has one, ranks as the map does: the strokes its placement
+    makes with nothing learned deciding them."""
     out = copy.deepcopy(actor)
     with torch.no_grad():
         out.head[2].weight.zero_()
         out.head[2].bias.zero_()
+    ranker = getattr(out.placement, "ranker", None)
+    if ranker is not None:
+        ranker.make_neutral()
     return out
 
 

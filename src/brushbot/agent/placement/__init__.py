@@ -4,6 +4,8 @@
   a bundle's cells and base strokes, ``place`` turns the head's six numbers into actions;
 - ``refined.py``: closed-form proposals refined by local rounds (the greedy planner, and the
   bundled cm-l1 and l2 policies);
+- ``shortlist.py``: the refined placement's rounds over the proposals a learned ranker
+  shortlists (the bundled cm-l1 policy);
 - ``structure.py``: error-drawn cells, strokes turned relative to the target's isophotes (the
   bundled l1, cm-l2 and gan policies).
 """
@@ -12,11 +14,13 @@ from __future__ import annotations
 
 from brushbot.agent.placement.base import Placement
 from brushbot.agent.placement.refined import RefinedPlacement
+from brushbot.agent.placement.shortlist import ShortlistPlacement
 from brushbot.agent.placement.structure import StructurePlacement
 
 #: Placement name → how to build it from the grid and the brush's longest stroke.
 PLACEMENTS = {
     "refined": lambda grid, max_length: RefinedPlacement(grid, max_length),
+    "shortlist": lambda grid, max_length: ShortlistPlacement(grid, max_length),
     "structure": lambda grid, max_length: StructurePlacement(max_length),
 }
 

@@ -1,0 +1,33 @@
+"""`brushbot distill`: train a shortlist policy's ranker on the search's exact gains."""
+
+from __future__ import annotations
+
+import typer
+
+from brushbot.cli.config_options import options_from, split_options
+from brushbot.cli.ui import console, progress_bar
+from brushbot.learning.config import DistillConfig, DistillRunConfig
+
+
+@options_from(DistillRunConfig, DistillConfig)
+def distill(**options) -> None:
+    """Train the ranker of a shortlist policy: paint training images, label every state's proposals
+    with the exact gain each would have once refined, and learn that ranking. Every option is a
+    field of learning/config.py's DistillRunConfig or DistillConfig, with its default there."""
+    from brushbot.learning.distill_run import run_distill
+
+    rc, cfg = split_options(options, DistillRunConfig, DistillConfig)
+    with progress_bar("preparing") as update:
+        def status(what: str, i: int, n: int) -> None:
+            update(i, n, description=what)
+
+        def on_epoch(row: dict) -> None:
+            console.print(f"epoch {row['epoch']:>3}: training loss {row['train_loss']:.4f}, held-out loss "
+                          f"{row['val_loss']:.4f}, first choice {row['val_top1']:.3f} of the best gain")
+
+        policy = run_distill(cfg, rc.data, rc.output, status=status, on_epoch=on_epoch)
+    console.print(f"[green]saved[/] {policy}; paint with: brushbot paint PHOTO --planner policy --policy {policy}")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("distill")(distill)
