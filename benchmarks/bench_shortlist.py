@@ -78,8 +78,12 @@ def ratio_ci(a: np.ndarray, b: np.ndarray, reps: int = 2000) -> tuple[float, flo
     return float(a.mean() / b.mean()), float(np.percentile(boot, 2.5)), float(np.percentile(boot, 97.5))
 
 
-def analyse(args: argparse.Namespace) -> None:
+def analyse(args: argparse.Namespace) -> list[str]:
+    """The tables, as markdown lines (also printed)."""
     from scipy import stats
+
+    lines: list[str] = []
+    say = lines.append
 
     mine = load_parts(args.results)
     names = list(mine["names"])
@@ -94,7 +98,7 @@ def analyse(args: argparse.Namespace) -> None:
         index = {n: i for i, n in enumerate(theirs["names"])}
         if not all(n in index for n in names):
             keep = [i for i, n in enumerate(names) if n in index]
-            print(f"({label}: {len(keep)} of the {len(names)} images painted; comparing on those)")
+            say(f"({label}: {len(keep)} of the {len(names)} images painted; comparing on those)")
         take = np.array([index.get(n, -1) for n in names])
         ok = take >= 0
         like = next(k.removesuffix(".mse") for k in mine if k.endswith(".mse"))
@@ -106,9 +110,11 @@ def analyse(args: argparse.Namespace) -> None:
         rows[label] = mse, first
         rows[label + ".ok"] = ok, ok
     steps = list(next(v for k, v in mine.items() if k.endswith(".steps")))
-    print(f"n = {len(names)} faces (the search planner: {int(rows.get('search.ok', [np.zeros(0)])[0].sum())})\n")
-    print("| planner | " + " | ".join(f"MSE@{k}" for k in AT) + " | median 1st detection [95 % CI] | s a painting |")
-    print("|---|" + "---|" * (len(AT) + 2))
+    say(f"n = {len(names)} faces (the search planner: {int(rows.get('search.ok', [np.zeros(0)])[0].sum())})")
+    say("")
+    say("| planner | " + " | ".join(f"MSE@{k}" for k in AT)
+        + " | median strokes to 1st MTCNN detection [95 % CI] | s a painting, with replays |")
+    say("|---|" + "---|" * (len(AT) + 2))
     for way in ("policy", "neutral", "greedy", "search"):
         if way not in rows:
             continue
@@ -116,10 +122,11 @@ def analyse(args: argparse.Namespace) -> None:
         ok = rows.get(way + ".ok", (np.ones(len(names), bool),))[0]
         lo, hi = boot_ci(first[ok])
         sec = f"{mine[f'{way}.seconds'][0]:.2f}" if f"{way}.seconds" in mine else "—"
-        print(f"| {way} | " + " | ".join(f"{mse[ok, steps.index(k)].mean():.5f}" for k in AT)
+        say(f"| {way} | " + " | ".join(f"{mse[ok, steps.index(k)].mean():.5f}" for k in AT)
               + f" | {np.median(first[ok]):.0f} [{lo:.0f}, {hi:.0f}] | {sec} |")
-    print("\n| ratio of mean MSE [95 % CI] | " + " | ".join(f"@{k}" for k in AT) + " | 1st detection: Wilcoxon p |")
-    print("|---|" + "---|" * (len(AT) + 1))
+    say("")
+    say("| ratio of mean MSE [95 % CI] | " + " | ".join(f"@{k}" for k in AT) + " | 1st detection: Wilcoxon p |")
+    say("|---|" + "---|" * (len(AT) + 1))
     for a, b in (("policy", "greedy"), ("policy", "search"), ("neutral", "policy")):
         if a not in rows or b not in rows:
             continue
@@ -130,7 +137,68 @@ def analyse(args: argparse.Namespace) -> None:
             cells.append(f"{r:.3f} [{lo:.3f}, {hi:.3f}]")
         fa, fb = rows[a][1][ok], rows[b][1][ok]
         p = stats.wilcoxon(fa, fb).pvalue if np.any(fa != fb) else 1.0
-        print(f"| {a} / {b} (n = {int(ok.sum())}) | " + " | ".join(cells) + f" | {p:.2g} |")
+        say(f"| {a} / {b} (n = {int(ok.sum())}) | " + " | ".join(cells) + f" | {p:.2g} |")
+    print("\n".join(lines))
+    return lines
+
+
+def write_card(args: argparse.Namespace, tables: list[str]) -> None:
+    """The policy's model card: what its network decides, how it was trained, the tables."""
+    from brushbot.agent.placement.shortlist import MAP_UNTIL, SHORTLIST
+    from brushbot.core.atomic import write_text
+    from brushbot.learning.model_card import LICENCE
+
+    pol = load_policy(args.policy)
+    meta, ranker = pol.meta, pol.actor.placement.ranker
+    cfg, history = meta.get("config", {}), meta.get("history", [])
+    last = history[-1] if history else {}
+    first = history[0] if history else {}
+    horizon = pol.spec.max_steps * pol.spec.strokes_per_step
+    size_mb = args.policy.stat().st_size / 1e6
+    card = [
+        f"# Policy `{args.policy.stem}` — reward `{pol.reward}`, shortlist placement",
+        "",
+        f"A learned ranker over the greedy planner's proposals (brushbot {meta.get('brushbot', '?')}; "
+        f"`agent/placement/shortlist.py`, `agent/proposals/ranker.py`). File: {size_mb:.1f} MB.",
+        "",
+        "What the trained network decides: from stroke "
+        f"{round(horizon * MAP_UNTIL)} on, for every bundle, which {SHORTLIST} of the 2,048 cell × direction "
+        "proposals of the closed-form map are refined (the local rounds, then the exact round on the canvas) "
+        "and so can be painted at all; the bundle then takes the best refined ones. Its "
+        f"{ranker.parameter_count():,} parameters are the ranker's: the map's rating, normalised to the "
+        "state's best, times a learned scale, plus a learned convolutional residual. It does not move, turn or "
+        "size a stroke, and before that stroke the map picks as in the greedy planner. The actor's head and "
+        "feature layers around it are untrained and never run (a zero output layer).",
+        "",
+        "## Training",
+        "",
+        f"- command: `{args.train_command}`",
+        f"- data: first {cfg.get('paintings', '?')} × {cfg.get('rounds', '?')} images of `faces/train` "
+        f"({LICENCE})",
+        f"- states: {meta.get('states', 0):,} canvases before a bundle (from stroke {round(horizon * MAP_UNTIL)}), "
+        "every proposal labelled with its exact gain once refined, under the reward's own loss",
+        f"- {cfg.get('epochs', '?')} epochs per round, Adam lr {cfg.get('lr', '?')}, batch {cfg.get('batch', '?')}, "
+        f"listwise cross-entropy at temperature 0.05; every {cfg.get('hold_every', '?')}th painting held out",
+        f"- held-out first choice: {first.get('val_top1', float('nan')):.3f} of the best refined gain after the "
+        f"first epoch, {last.get('val_top1', float('nan')):.3f} at the end (first five: "
+        f"{last.get('val_top5', float('nan')):.3f})",
+        f"- wall time: {meta.get('minutes', float('nan')):.0f} min on {args.machine}",
+        f"- seed: {meta.get('seed', '?')}",
+        "",
+        "## Validation (`faces/val`, 128², one pass, 200 strokes, plain MSE; the search planner's figures "
+        "from the content-mask study's files)",
+        "",
+        f"`{args.bench_command}`",
+        "",
+        *tables,
+        "",
+        "`neutral` is this policy with its ranker's residual zeroed (the ablation: it shortlists the map's own "
+        "best). Learning matters when `neutral / policy` at 200 strokes is ≥ 1.10.",
+        "",
+        f"![ranker training curves](../../docs/images/curves-{args.policy.stem}.png)",
+        "",
+    ]
+    write_text(args.card, "\n".join(card))
 
 
 def main() -> None:
@@ -151,8 +219,18 @@ def main() -> None:
     a.add_argument("--map", default="imagenet", help="the study's weight map the policy's reward uses")
     a.add_argument("--greedy", type=Path, nargs="*", default=[])
     a.add_argument("--search", type=Path, nargs="*", default=[])
+    a.add_argument("--card", type=Path, default=None, help="write the model card of --policy here")
+    a.add_argument("--policy", type=Path, default=None)
+    a.add_argument("--train-command", default="")
+    a.add_argument("--bench-command", default="")
+    a.add_argument("--machine", default="2-vCPU Intel Xeon, 24 GB, no GPU; torch 2.13.0 CPU")
     args = ap.parse_args()
-    paint(args) if args.cmd == "paint" else analyse(args)
+    if args.cmd == "paint":
+        paint(args)
+        return
+    tables = analyse(args)
+    if args.card is not None:
+        write_card(args, tables)
 
 
 if __name__ == "__main__":

@@ -33,3 +33,32 @@ def plot_curves(history: list[dict], path: str | Path, title: str = "training") 
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp)
     plt.close(fig)
+
+
+def plot_distill(history: list[dict], path: str | Path, title: str = "ranker") -> None:
+    """A ``brushbot distill`` run's curves: per epoch (all rounds in a row) the training and
+    held-out losses, and the fraction of the best refined gain the held-out first choice reaches."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not history:
+        return
+    x = list(range(1, len(history) + 1))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.4), dpi=100)
+    a1.plot(x, [r["train_loss"] for r in history], label="training")
+    a1.plot(x, [r["val_loss"] for r in history], label="held-out paintings")
+    a1.set_xlabel("epoch")
+    a1.set_ylabel("listwise cross-entropy")
+    a1.legend(fontsize=8)
+    a2.plot(x, [r["val_top1"] for r in history], label="first choice")
+    a2.plot(x, [r["val_top5"] for r in history], label="first five (mean)")
+    a2.set_xlabel("epoch")
+    a2.set_ylabel("fraction of the best refined gain")
+    a2.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp)
+    plt.close(fig)

@@ -3,7 +3,8 @@
 Round 1 paints its images with the greedy planner (the map's own picks); each further round paints
 new images with the policy trained so far and labels the states it makes (DAgger), and the ranker
 is retrained on everything. Each round's labelled states are kept in the run folder
-(``states-<round>.pt``), so a run stopped between rounds goes on from its last finished one.
+(``states-<round>.pt``), so a run stopped between rounds goes on from its last finished one;
+``history.json`` and ``curves.png`` hold each epoch's held-out ranking.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from brushbot.core.atomic import atomic_path, write_text
 from brushbot.core.errors import InputError
 from brushbot.evaluate.images import list_images, load_targets
 from brushbot.learning.config import DistillConfig
+from brushbot.learning.curves import plot_distill
 from brushbot.learning.distill import train_ranker
 from brushbot.learning.distill_data import FIELDS, Labelled, collect
 from brushbot.objectives.losses import uses_mask
@@ -95,4 +97,5 @@ def run_distill(cfg: DistillConfig, data: Path, out: Path, status: Status | None
             "seed": cfg.seed, "history": history}
     save_policy(policy, actor, spec, ACTOR_WIDTH, cfg.reward, meta)
     write_text(out / "history.json", json.dumps(history, indent=1))
+    plot_distill(history, out / "curves.png", f"brushbot distill --reward {cfg.reward}")
     return policy
