@@ -179,9 +179,10 @@ def write_card(args: argparse.Namespace, tables: list[str]) -> None:
         "every proposal labelled with its exact gain once refined, under the reward's own loss",
         f"- {cfg.get('epochs', '?')} epochs per round, Adam lr {cfg.get('lr', '?')}, batch {cfg.get('batch', '?')}, "
         f"listwise cross-entropy at temperature 0.05; every {cfg.get('hold_every', '?')}th painting held out",
-        f"- held-out first choice: {first.get('val_top1', float('nan')):.3f} of the best refined gain after the "
-        f"first epoch, {last.get('val_top1', float('nan')):.3f} at the end (first five: "
-        f"{last.get('val_top5', float('nan')):.3f})",
+        "- held-out paintings, the fraction of each state's best refined gain that the ranker's shortlist "
+        f"holds: {first.get('val_listed', float('nan')):.3f} at its (neutral) start, "
+        f"{last.get('val_listed', float('nan')):.3f} trained; its first choice "
+        f"{first.get('val_top1', float('nan')):.3f} → {last.get('val_top1', float('nan')):.3f}",
         f"- wall time: {meta.get('minutes', float('nan')):.0f} min on {args.machine}",
         f"- seed: {meta.get('seed', '?')}",
         "",

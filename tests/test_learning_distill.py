@@ -72,7 +72,8 @@ def test_ranking_quality_reads_the_first_choices_gain(labelled):
     oracle = torch.full((len(data), 32 * 256), -1e3).scatter(1, data.classes.long(), data.refined * 100)
     ranker = Ranker()
     ranker.forward = lambda obs, gains: oracle[: len(obs)].view(-1, 32, 16, 16)
-    assert math.isclose(ranking_quality(ranker, data)["top1"], 1.0, rel_tol=1e-6)
+    quality = ranking_quality(ranker, data)
+    assert math.isclose(quality["top1"], 1.0, rel_tol=1e-6) and math.isclose(quality["listed"], 1.0, rel_tol=1e-6)
 
 
 def test_training_lowers_the_loss_and_holds_out_whole_paintings(labelled):
@@ -82,8 +83,10 @@ def test_training_lowers_the_loss_and_holds_out_whole_paintings(labelled):
     ranker = Ranker()
     before = ranking_quality(ranker, data)["loss"]
     rows = train_ranker(ranker, data, epochs=4, lr=3e-3, batch=2, seed=0, hold_every=2)
-    assert len(rows) == 4 and not ranker.neutral()
-    assert rows[-1]["train_loss"] < rows[0]["train_loss"]
+    assert len(rows) == 5 and rows[0]["train_loss"] is None and not ranker.neutral()
+    assert math.isclose(rows[0]["val_loss"], ranking_quality(Ranker(), data.subset(torch.tensor([0, 2])))["loss"],
+                        rel_tol=1e-5)  # epoch 0: the neutral start
+    assert rows[-1]["train_loss"] < rows[1]["train_loss"]
     assert ranking_quality(ranker, data)["loss"] < before
 
 
@@ -96,3 +99,34 @@ def test_distill_refuses_a_reward_with_no_exact_gain_and_a_missing_folder(tmp_pa
     assert run_guarded(get_app(), ["distill", "--data", str(tmp_path / "none"), "-o", str(tmp_path / "run")]) == 2
     assert "is not a folder of images" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+def test_a_distill_run_collects_its_rounds_trains_and_resumes(tmp_path):
+    """Two rounds (the second painted by the first's policy), each round's states kept; a second
+    run in the same folder reuses them and ends at the same ranker."""
+    from PIL import Image
+
+    from brushbot.agent.policy_file import load_policy
+    from brushbot.cli.app import get_app
+    from brushbot.cli.errors import run_guarded
+
+    data = tmp_path / "faces"
+    data.mkdir()
+    g = torch.Generator().manual_seed(3)
+    for i in range(4):
+        pixels = torch.nn.functional.interpolate(torch.rand(1, 3, 4, 4, generator=g), size=40, mode="bilinear")
+        Image.fromarray((pixels[0].permute(1, 2, 0).numpy() * 255).astype("uint8")).save(data / f"{i}.png")
+    args = ["distill", "--data", str(data), "-o", str(tmp_path / "run"), "--paintings", "2", "--rounds", "2",
+            "--epochs", "1", "--strokes", "55", "--hold-every", "2", "--batch", "2"]
+    assert run_guarded(get_app(), args) == 0
+    run = tmp_path / "run"
+    assert {p.name for p in run.iterdir()} >= {"states-1.pt", "states-2.pt", "policy.pt", "history.json", "curves.png"}
+    pol = load_policy(run / "policy.pt")
+    assert pol.actor.placement.name == "shortlist" and pol.reward == "l2" and not pol.actor.placement.ranker.neutral()
+    assert [r["round"] for r in pol.meta["history"]] == [1, 1, 2, 2] and pol.meta["states"] == 4
+    stamp = (run / "states-2.pt").stat().st_mtime_ns
+    assert run_guarded(get_app(), args) == 0
+    assert (run / "states-2.pt").stat().st_mtime_ns == stamp
+    again = load_policy(run / "policy.pt").actor.placement.ranker.state_dict()
+    for name, value in pol.actor.placement.ranker.state_dict().items():
+        assert torch.equal(again[name], value), name

@@ -22,8 +22,10 @@ def distill(**options) -> None:
             update(i, n, description=what)
 
         def on_epoch(row: dict) -> None:
-            console.print(f"epoch {row['epoch']:>3}: training loss {row['train_loss']:.4f}, held-out loss "
-                          f"{row['val_loss']:.4f}, first choice {row['val_top1']:.3f} of the best gain")
+            trained = "start" if row["train_loss"] is None else f"training loss {row['train_loss']:.3f}"
+            console.print(f"epoch {row['epoch']:>3} ({trained}): held-out loss {row['val_loss']:.3f}; of the best "
+                          f"refined gain, the first choice reaches {row['val_top1']:.3f}, the shortlist "
+                          f"{row['val_listed']:.3f}")
 
         policy = run_distill(cfg, rc.data, rc.output, status=status, on_epoch=on_epoch)
     console.print(f"[green]saved[/] {policy}; paint with: brushbot paint PHOTO --planner policy --policy {policy}")

@@ -111,7 +111,9 @@ class RunConfig:
 class DistillConfig:
     """How ``brushbot distill`` trains a shortlist policy's ranker (``learning/distill.py``)."""
 
-    reward: str = option("cm-l1", "Loss the labels' exact gains are measured by: l2, l1, cm-l2 or cm-l1.")
+    reward: str = option("l2", "Loss the labels' exact gains are measured by: l2, l1, cm-l2 or cm-l1.")
+    strokes: int = option(200, "Strokes of each training painting: the horizon the ranker learns to choose in.",
+                          min=1)
     paintings: int = option(192, "Training images painted (and their states labelled) per round.", min=2)
     rounds: int = option(1, "Collection rounds: the first paints with the map's own picks (the greedy planner), "
                             "each further one new images with the ranker trained so far (DAgger).", min=1)

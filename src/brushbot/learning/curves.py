@@ -37,7 +37,8 @@ def plot_curves(history: list[dict], path: str | Path, title: str = "training") 
 
 def plot_distill(history: list[dict], path: str | Path, title: str = "ranker") -> None:
     """A ``brushbot distill`` run's curves: per epoch (all rounds in a row) the training and
-    held-out losses, and the fraction of the best refined gain the held-out first choice reaches."""
+    held-out losses, and the fractions of the best refined gain the held-out first choice, first
+    five and shortlist reach."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -45,16 +46,18 @@ def plot_distill(history: list[dict], path: str | Path, title: str = "ranker") -
 
     if not history:
         return
-    x = list(range(1, len(history) + 1))
+    x = list(range(len(history)))  # every round's epochs in a row, each round from its start (epoch 0)
+    trained = [(i, r["train_loss"]) for i, r in zip(x, history, strict=True) if r["train_loss"] is not None]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.4), dpi=100)
-    a1.plot(x, [r["train_loss"] for r in history], label="training")
+    a1.plot(*zip(*trained, strict=True), label="training")
     a1.plot(x, [r["val_loss"] for r in history], label="held-out paintings")
-    a1.set_xlabel("epoch")
+    a1.set_xlabel("epoch (0: the neutral start)")
     a1.set_ylabel("listwise cross-entropy")
     a1.legend(fontsize=8)
     a2.plot(x, [r["val_top1"] for r in history], label="first choice")
     a2.plot(x, [r["val_top5"] for r in history], label="first five (mean)")
-    a2.set_xlabel("epoch")
+    a2.plot(x, [r["val_listed"] for r in history], label="best of the shortlist")
+    a2.set_xlabel("epoch (0: the neutral start)")
     a2.set_ylabel("fraction of the best refined gain")
     a2.legend(fontsize=8)
     fig.suptitle(title)

@@ -14,6 +14,7 @@ from collections.abc import Callable
 
 import torch
 
+from brushbot.agent.placement.shortlist import SHORTLIST
 from brushbot.agent.proposals.ranker import Ranker
 from brushbot.learning.distill_data import Labelled
 
@@ -38,10 +39,12 @@ def ranking_loss(scores: torch.Tensor, classes: torch.Tensor, refined: torch.Ten
 @torch.no_grad()
 def ranking_quality(ranker: Ranker, data: Labelled, batch: int = 256) -> dict[str, float]:
     """The loss, and the fraction of each state's best refined gain that the ranker's first
-    choice (``top1``) and its first five on average (``top5``) reach, over ``data``."""
+    choice (``top1``), its first five on average (``top5``) and the best of its shortlist
+    (``listed``: its first :data:`~brushbot.agent.placement.shortlist.SHORTLIST`) reach, over
+    ``data``."""
     was = ranker.training
     ranker.eval()
-    loss = top1 = top5 = 0.0
+    loss = top1 = top5 = listed = 0.0
     for idx in torch.arange(len(data)).split(batch):
         scores = ranker(data.obs[idx].float(), data.gains[idx])
         cls, ref = data.classes[idx].long(), data.refined[idx]
@@ -50,9 +53,11 @@ def ranking_quality(ranker: Ranker, data: Labelled, batch: int = 256) -> dict[st
         best = ref.amax(1).clamp_min(1e-9)
         top1 += float((ref.gather(1, order[:, :1])[:, 0] / best).sum())
         top5 += float((ref.gather(1, order).mean(1) / best).sum())
+        short = scores.flatten(1).gather(1, cls).topk(min(SHORTLIST, cls.shape[1]), 1).indices
+        listed += float((ref.gather(1, short).amax(1) / best).sum())
     ranker.train(was)
     n = max(len(data), 1)
-    return {"loss": loss / n, "top1": top1 / n, "top5": top5 / n}
+    return {"loss": loss / n, "top1": top1 / n, "top5": top5 / n, "listed": listed / n}
 
 
 def held_out(data: Labelled, every: int) -> torch.Tensor:
@@ -63,15 +68,19 @@ def held_out(data: Labelled, every: int) -> torch.Tensor:
 def train_ranker(ranker: Ranker, data: Labelled, *, epochs: int, lr: float, batch: int, seed: int,
                  hold_every: int, on_epoch: Callable[[dict], None] | None = None,
                  progress: Progress | None = None) -> list[dict]:
-    """Train ``ranker`` on ``data``'s training paintings; after each epoch its
-    :func:`ranking_quality` on the held-out ones (and the epoch's mean training loss). The
-    learning rate drops to 0.3 of itself for the last 30 % of the epochs."""
+    """Train ``ranker`` on ``data``'s training paintings; before the first epoch (epoch 0: the
+    ranker as it starts, neutral) and after each one its :func:`ranking_quality` on the held-out
+    ones, with the epoch's mean training loss. The learning rate drops to 0.3 of itself for the
+    last 30 % of the epochs."""
     held = held_out(data, hold_every)
     train, val = data.subset(torch.nonzero(~held)[:, 0]), data.subset(torch.nonzero(held)[:, 0])
     opt = torch.optim.Adam(ranker.parameters(), lr=lr)
     gen = torch.Generator().manual_seed(seed)
     steps = epochs * ((len(train) + batch - 1) // batch)
-    history, done = [], 0
+    history = [{"epoch": 0, "train_loss": None, **{f"val_{k}": v for k, v in ranking_quality(ranker, val).items()}}]
+    done = 0
+    if on_epoch:
+        on_epoch(history[0])
     ranker.train()
     for epoch in range(epochs):
         if epoch == int(epochs * 0.7):

@@ -30,8 +30,6 @@ from brushbot.learning.distill_data import FIELDS, Labelled, collect
 from brushbot.objectives.losses import uses_mask
 
 Status = Callable[[str, int, int], None]
-#: A painting's strokes: the horizon the ranker is trained for.
-STROKES = 200
 #: The actor around the ranker: its head is never trained and stays neutral (a zero output layer).
 ACTOR_WIDTH = 16
 
@@ -78,7 +76,7 @@ def run_distill(cfg: DistillConfig, data: Path, out: Path, status: Status | None
                 say(f"round {r + 1}: content masks", 0, len(chunk))
                 masks = content_masks(targets)
             painter = GreedyPainter(spec.strokes_per_step, cfg.brush) if r == 0 else actor
-            part = collect(painter, actor.placement, targets, masks, spec, cfg.reward, STROKES,
+            part = collect(painter, actor.placement, targets, masks, spec, cfg.reward, cfg.strokes,
                            first_painting=r * cfg.paintings, seed=cfg.seed,
                            progress=lambda i, n, r=r: say(f"round {r + 1}: painting and labelling", i, n))
             with atomic_path(path, suffix=".pt") as tmp:
