@@ -200,7 +200,7 @@ def test_model_card_measures_as_trained_and_as_painted(tmp_path):
     assert sorted(trained) == sorted(painted) == sorted(neutral) == sorted(STROKES)
     assert trained[STROKES[0]] != painted[STROKES[0]]  # the exact round already picks the first strokes
     assert trained[200] != painted[200]
-    assert neutral[200] != painted[200]  # l2's head acts: zeroing it paints other strokes
+    assert neutral[200] != painted[200]  # l2's ranker acts: made neutral, it paints other strokes
     with pytest.raises(ValueError, match="unknown"):
         measure(policy, tmp_path, 2, ("sideways",))
 

@@ -48,8 +48,8 @@ def test_a_label_is_the_refined_exact_gain_of_its_proposal(labelled):
     view = TargetFeatures(targets[1:2], None, 64, "l2").at(canvas, True)
     phi = placement.propose.pixel_features(None, view)
     gains = placement.propose.rate(phi, view)
-    bins, cells = proposal_table(gains)
-    assert torch.allclose(data.gains[i:i + 1], gains, rtol=1e-4, atol=1e-6)
+    assert torch.allclose(data.gains[i:i + 1], gains, rtol=1e-4, atol=5e-5)  # float32 sums over batches of 2 and 1
+    bins, cells = proposal_table(data.gains[i:i + 1])  # recomputed, near-tied lengths could swap
     pick = data.refined[i].topk(3).indices
     alone = placement.propose.refined_gains(phi, cells[:, pick], bins[:, pick], view)[0]
     assert torch.allclose(alone, data.refined[i, pick], rtol=1e-4, atol=1e-6)

@@ -115,7 +115,7 @@ class DistillConfig:
     strokes: int = option(200, "Strokes of each training painting: the horizon the ranker learns to choose in.",
                           min=1)
     paintings: int = option(192, "Training images painted (and their states labelled) per round.", min=2)
-    rounds: int = option(1, "Collection rounds: the first paints with the map's own picks (the greedy planner), "
+    rounds: int = option(2, "Collection rounds: the first paints with the map's own picks (the greedy planner), "
                             "each further one new images with the ranker trained so far (DAgger).", min=1)
     epochs: int = option(12, "Passes over the labelled states per training of the ranker.", min=1)
     lr: float = option(1e-3, "Adam learning rate (0.3 of it for the last 30 % of the epochs).", min=0.0)
