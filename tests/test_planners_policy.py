@@ -34,8 +34,8 @@ def test_more_samples_per_bundle_are_never_worse_for_the_first_bundle():
 
 
 def test_the_seed_decides_the_painting():
-    """A policy whose cell choice is random (structure placement: l1) paints by its seed; a refined
-    one (l2) chooses greedily, so only when it paints each bundle several ways."""
+    """A policy whose cell choice is random (structure placement: l1) paints by its seed; l2's
+    shortlist chooses greedily, so only when it paints each bundle several ways."""
     target = example()
     a = PolicyPlanner.from_name("l1", BundleSettings(seed=1)).plan(target, 20, Brush()).ctrl
     b = PolicyPlanner.from_name("l1", BundleSettings(seed=1)).plan(target, 20, Brush()).ctrl
@@ -53,8 +53,8 @@ def test_the_seed_decides_the_painting():
 def test_the_plan_is_exactly_what_was_painted(policy):
     """Asked for a count that no bundle size divides, past the point where bundles grow, the
     planner paints exactly that many strokes, and its canvas is its strokes rendered afresh —
-    also where the exact round's own coverage painted them (cm-l1's neutral head keeps its
-    strokes; l2's trained head moves them)."""
+    also where the exact round's own coverage painted them (cm-l1's refined placement, l2's
+    shortlist)."""
     from brushbot.render.raster import blank, composite
 
     target = example()
