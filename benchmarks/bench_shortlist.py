@@ -29,12 +29,11 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
 from study_analysis import boot_ci, first_detection, load_parts  # noqa: E402
-from study_content_mask import score, weight_maps  # noqa: E402
+from study_content_mask import face_boxes, score, weight_maps  # noqa: E402
 
 from brushbot.agent.policy_file import LoadedPolicy, load_policy  # noqa: E402
 from brushbot.evaluate.images import list_images, load_targets  # noqa: E402
 from brushbot.learning.model_card import neutral_actor  # noqa: E402
-from brushbot.perception.mtcnn import MTCNN  # noqa: E402
 from brushbot.planners.policy import PolicyPlanner  # noqa: E402
 from brushbot.planners.registry import make_planner  # noqa: E402
 
@@ -46,12 +45,7 @@ def paint(args: argparse.Namespace) -> None:
     pol = load_policy(args.policy)
     paths = list_images(args.faces, args.start + args.images)[args.start:]
     targets = load_targets(paths, 128)
-    faces = MTCNN().detect(targets)
-    boxes = np.zeros((len(targets), 128, 128), bool)
-    for i, f in enumerate(faces):
-        if len(f.boxes):
-            x0, y0, x1, y1 = np.clip(f.boxes[0] / f.scale, 0, 128).round().astype(int)
-            boxes[i, y0:y1, x0:x1] = True
+    faces, boxes = face_boxes(targets)
     masks = weight_maps("imagenet" if pol.spec.use_mask else "l2", targets, faces, None)
     out: dict[str, np.ndarray] = {"names": np.array([p.name for p in paths])}
     for name in args.ways.split(","):

@@ -128,16 +128,23 @@ def score(planner, targets: torch.Tensor, masks: torch.Tensor, boxes: np.ndarray
     return out
 
 
-def paint(args: argparse.Namespace) -> None:
-    torch.manual_seed(0)
-    paths = list_images(args.faces, args.start + args.images)[args.start:]
-    targets = load_targets(paths, 128)
+def face_boxes(targets: torch.Tensor) -> tuple[list[FaceResult], np.ndarray]:
+    """MTCNN's faces of 128² targets and each one's first face box as a pixel mask (all False
+    with no face): where the face-box MSE is measured."""
     faces = MTCNN().detect(targets)
     boxes = np.zeros((len(targets), 128, 128), bool)
     for i, f in enumerate(faces):
         if len(f.boxes):
             x0, y0, x1, y1 = np.clip(f.boxes[0] / f.scale, 0, 128).round().astype(int)
             boxes[i, y0:y1, x0:x1] = True
+    return faces, boxes
+
+
+def paint(args: argparse.Namespace) -> None:
+    torch.manual_seed(0)
+    paths = list_images(args.faces, args.start + args.images)[args.start:]
+    targets = load_targets(paths, 128)
+    faces, boxes = face_boxes(targets)
     results: dict[str, np.ndarray] = {"names": np.array([p.name for p in paths]),
                                       "target_face": np.array([len(f.boxes) > 0 for f in faces])}
     if args.out.exists():
