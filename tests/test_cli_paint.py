@@ -30,7 +30,7 @@ def test_one_command_imports_only_its_module_and_help_lists_them_all():
             "[g.name for g in app.registered_groups])")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
     assert out[0] == "False True"
-    assert out[1] == "['evaluate', 'mask', 'paint', 'palette', 'render', 'train'] ['robot']"
+    assert out[1] == "['distill', 'evaluate', 'mask', 'paint', 'palette', 'render', 'train'] ['robot']"
 
 
 def test_the_command_ends_with_its_exit_code_and_all_its_output(tmp_path):
