@@ -3,9 +3,9 @@
 - ``base.py``: the interface (:class:`~brushbot.agent.placement.base.Placement`): ``pick`` chooses
   a bundle's cells and base strokes, ``place`` turns the head's six numbers into actions;
 - ``refined.py``: closed-form proposals refined by local rounds (the greedy planner, and the
-  bundled cm-l1 and l2 policies);
+  bundled cm-l1 policy);
 - ``shortlist.py``: the refined placement's rounds over the proposals a learned ranker
-  shortlists (the bundled cm-l1 policy);
+  shortlists (the bundled l2 policy);
 - ``structure.py``: error-drawn cells, strokes turned relative to the target's isophotes (the
   bundled l1, cm-l2 and gan policies).
 """
