@@ -1,7 +1,10 @@
 """What bounds the greedy planner: it, variants that each lift one of its limits, and the search
-planner, on the same faces (128², one pass, continuous colour, reward l2, 200 strokes).
+planner, on the same faces (128², one pass, continuous colour, 200 strokes; the greedy variants
+under ``--reward``, l2 by default, the search under l2).
 
     python benchmarks/greedy_headroom.py --faces ../shared/data/faces/val --images 16
+    python benchmarks/greedy_headroom.py --faces ../shared/data/faces/val --images 16 --reward cm-l1 \
+        --only greedy,refined-top128,refined-map,search
 
 Each variant changes one thing and is a measurement only (it patches the planner for the run):
 
@@ -192,12 +195,12 @@ def patch(name: str) -> contextlib.AbstractContextManager:
     return contextlib.nullcontext()
 
 
-def planner(name: str):
+def planner(name: str, reward: str):
     if name in ("search", "search-straight"):  # not "search-picks": the greedy planner handed the search's picks
         return (StraightSearch if name == "search-straight" else SearchPlanner)(loss="l2")
     if name == "one-stroke":
-        return GreedyPlanner("l2", BundleSettings(late_bundle=1, middle_bundle=1))
-    return GreedyPlanner("l2")
+        return GreedyPlanner(reward, BundleSettings(late_bundle=1, middle_bundle=1))
+    return GreedyPlanner(reward)
 
 
 def curve(ctrl: torch.Tensor, rgb: torch.Tensor, targets: torch.Tensor, brush: Brush) -> np.ndarray:
@@ -222,6 +225,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--faces", type=Path, required=True, help="folder of face photos (faces/val)")
     ap.add_argument("--images", type=int, default=16)
+    ap.add_argument("--reward", default="l2", help="the greedy variants' reward (l2, l1, cm-l2, cm-l1)")
     ap.add_argument("--only", default="", help=f"comma-separated variants to run: {', '.join(VARIANTS)} (default: all)")
     args = ap.parse_args()
     targets = load_targets(list_images(args.faces, args.images), 128)
@@ -231,11 +235,12 @@ def main() -> None:
     for name in chosen:
         with patch(name):
             t = time.perf_counter()
-            plan = planner(name).plan(targets, 200, brush)
+            plan = planner(name, args.reward).plan(targets, 200, brush)
             seconds = (time.perf_counter() - t) / len(targets)
         results[name] = (curve(plan.ctrl, plan.rgb, targets, brush), seconds)
         print(f"done: {VARIANTS[name]} ({seconds:.2f} s a painting)", flush=True)
-    print(f"\n{len(targets)} faces from {args.faces}, 128², reward l2, torch threads {torch.get_num_threads()}")
+    print(f"\n{len(targets)} faces from {args.faces}, 128², greedy reward {args.reward}, "
+          f"torch threads {torch.get_num_threads()}")
     head = " ".join(f"{f'MSE@{n}':>9s}" for n in AT)
     print(f"{'planner':38s} {head} {'÷ search @200 [95 % CI]':>26s} {'s/painting':>11s}")
     ref = results.get("search")
