@@ -4,12 +4,13 @@ Run through ``benchmarks/gpu_train_check.sh``, which picks a Python whose torch 
 each within what is left of ``--budget`` seconds (later ones are skipped, and say so):
 
 1. the learning tests with their trainers on the GPU (``BRUSHBOT_TEST_DEVICE=cuda``);
-2. per reward, a short ``brushbot train --device cuda`` end to end (data, content masks,
+2. a short ``brushbot distill --device cuda`` (l2, two rounds): its exit and wall time;
+3. per reward, a short ``brushbot train --device cuda`` end to end (data, content masks,
    validation, checkpoint, policy): its wall time and validation MSE@200 from its ``log.csv``;
-3. per reward, steady-state updates/s (one environment step and one update, synchronised) on the
+4. per reward, steady-state updates/s (one environment step and one update, synchronised) on the
    GPU and on this machine's CPU, same config and data.
 
-Prints a table and writes ``summary.txt``, ``summary.json``, ``pytest.log`` and ``train.log``
+Prints a table and writes ``summary.txt``, ``summary.json``, ``pytest.log``, ``distill.log`` and ``train.log``
 under ``--out`` ($OUT on the device machine). ``--data``/``--val``: folders of images (default:
 ``.gpu-data/train`` and ``.gpu-data/val`` if there, else synthetic faces made here).
 ``--cpu-dry-run`` runs every step small on the CPU, to test this script where there is no GPU:
@@ -92,6 +93,27 @@ class Budget:
         return self.end - time.monotonic()
 
 
+def distill_run(device: str, data: Path, run_dir: Path, paintings: int, env: dict, budget: Budget,
+                log_path: Path) -> dict:
+    """``brushbot distill`` end to end on ``device`` (two rounds of ``paintings``): exit and seconds."""
+    if budget.left() < 300:
+        return {"skipped": "no time left"}
+    cmd = [sys.executable, "-m", "brushbot", "distill", "--reward", "l2", "--device", device, "--data", str(data),
+           "--paintings", str(paintings), "--rounds", "2", "--epochs", "4", "-o", str(run_dir)]
+    row: dict = {"paintings": paintings}
+    start = time.perf_counter()
+    with open(log_path, "w") as log:
+        log.write(f"$ {' '.join(cmd)}\n")
+        log.flush()
+        try:
+            row["exit"] = subprocess.run(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                         timeout=max(1.0, min(150.0, budget.left() - 200))).returncode
+        except subprocess.TimeoutExpired:
+            row["exit"] = "timeout"
+    row["seconds"] = round(time.perf_counter() - start, 1)
+    return row
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path(os.environ.get("OUT") or ROOT / "out" / "gpu-check"))
@@ -147,7 +169,12 @@ def main() -> int:
     summary["tests"] = f"{result}: {tail[0] if tail else ''}"
     print(f"learning tests on {device}: {summary['tests']}", flush=True)
 
-    # 2. and 3. per reward: the command end to end, then steady-state speed on both devices
+    # 2. a short `brushbot distill` (the shortlist policies' trainer) on the device, timed
+    summary["distill"] = distill_run(device, data, work / "runs" / "distill", 4 if dry else 16, env, budget,
+                                     out / "distill.log")
+    print(f"brushbot distill on {device}: {summary['distill']}", flush=True)
+
+    # 3. and 4. per reward: the command end to end, then steady-state speed on both devices
     from brushbot.learning.config import TrainConfig
     from brushbot.learning.data import load_folder
     from brushbot.learning.run import dataset_masks
@@ -208,6 +235,10 @@ def main() -> int:
                      f"{'' if r['exit'] == 0 else ' (exit ' + str(r['exit']) + ')'} | {g or '-'} | {c or '-'} | "
                      f"{f'{g / c:.1f}' if g and c else '-'} | "
                      f"{f'{mse[0]:.5f} → {mse[1]:.5f}' if mse else '-'} |")
+    d = summary["distill"]
+    lines.append("")
+    lines.append(f"`brushbot distill --device {device}` (l2, 2 rounds of {d['paintings']} paintings, 4 epochs): "
+                 f"exit {d['exit']}, {d['seconds']} s" if "exit" in d else f"`brushbot distill`: {d['skipped']}")
     lines.append("")
     lines.append(f"seconds: the whole `brushbot train --device {device}` command ({size['updates']} updates, "
                  f"{size['warmup']} warm-up transitions, {size['limit']} images, validation on "
@@ -216,7 +247,8 @@ def main() -> int:
     print(text)
     (out / "summary.txt").write_text(text + "\n")
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    failed = summary["tests"].startswith("FAILED") or any(r.get("exit", 0) != 0 for r in summary["runs"].values())
+    failed = summary["tests"].startswith("FAILED") or summary["distill"].get("exit", 0) != 0 or \
+        any(r.get("exit", 0) != 0 for r in summary["runs"].values())
     return 1 if failed else 0
 
 

@@ -113,3 +113,37 @@ def test_a_resumed_run_goes_on_on_this_commands_device(tmp_path, monkeypatch, on
         again = Run(tiny_config(device="cuda"), tmp_path / "data", tmp_path / "val", tmp_path / "run", resume=True)
         again.trainer.train(max_updates=3)
         assert again.cfg.device == "cuda" and on_gpu(again.trainer.env_canvas) and again.trainer.updates == 3
+
+
+@pytest.mark.parametrize("reward", ["l2", "cm-l1"])
+def test_a_distill_run_paints_labels_and_trains_on_the_device(tmp_path, monkeypatch, reward, one_thread):
+    """`brushbot distill --device cuda`: the paintings, their labels and the ranker's training on
+    the device (a CPU tensor mixed in raises), the labelled states and the policy in CPU tensors."""
+    from brushbot.agent.policy_file import load_policy
+    from brushbot.learning import distill_run
+    from brushbot.learning.config import DistillConfig
+    from test_learning_distill import small_images
+
+    where = {}
+    collect, train = distill_run.collect, distill_run.train_ranker
+
+    def collecting(painter, placement, targets, *args, **kwargs):
+        where.setdefault("targets", on_gpu(targets))
+        where.setdefault("painter", all(on_gpu(p) for p in placement.parameters()))
+        return collect(painter, placement, targets, *args, **kwargs)
+
+    def training(ranker, data, **kwargs):
+        where.setdefault("ranker", all(on_gpu(p) for p in ranker.parameters()))
+        where.setdefault("states", any(on_gpu(t) for t in data.as_dict().values()))
+        return train(ranker, data, **kwargs)
+
+    monkeypatch.setattr(distill_run, "collect", collecting)
+    monkeypatch.setattr(distill_run, "train_ranker", training)
+    cfg = DistillConfig(reward=reward, strokes=55, paintings=2, rounds=2, epochs=1, batch=2, hold_every=2,
+                        device="cuda")
+    with device_mode():
+        policy = distill_run.run_distill(cfg, small_images(tmp_path / "faces"), tmp_path / "run")
+        states = torch.load(tmp_path / "run" / "states-2.pt", weights_only=True)
+    assert where == {"targets": True, "painter": True, "ranker": True, "states": False}
+    assert not any(on_gpu(t) for t in states.values())
+    assert load_policy(policy).reward == reward

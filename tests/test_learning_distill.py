@@ -20,6 +20,18 @@ from brushbot.learning.distill_run import shortlist_actor
 SPEC = greedy_spec(Brush(), False)
 
 
+def small_images(folder, n: int = 4):
+    """``n`` smooth random 40-px images in ``folder``: enough for a run of two tiny rounds."""
+    from PIL import Image
+
+    folder.mkdir()
+    g = torch.Generator().manual_seed(3)
+    for i in range(n):
+        pixels = torch.nn.functional.interpolate(torch.rand(1, 3, 4, 4, generator=g), size=40, mode="bilinear")
+        Image.fromarray((pixels[0].permute(1, 2, 0).numpy() * 255).astype("uint8")).save(folder / f"{i}.png")
+    return folder
+
+
 @pytest.fixture(scope="module")
 def labelled():
     """Two small paintings to 60 strokes: the states from MAP_UNTIL of the horizon on, labelled."""
@@ -104,18 +116,11 @@ def test_distill_refuses_a_reward_with_no_exact_gain_and_a_missing_folder(tmp_pa
 def test_a_distill_run_collects_its_rounds_trains_and_resumes(tmp_path):
     """Two rounds (the second painted by the first's policy), each round's states kept; a second
     run in the same folder reuses them and ends at the same ranker."""
-    from PIL import Image
-
     from brushbot.agent.policy_file import load_policy
     from brushbot.cli.app import get_app
     from brushbot.cli.errors import run_guarded
 
-    data = tmp_path / "faces"
-    data.mkdir()
-    g = torch.Generator().manual_seed(3)
-    for i in range(4):
-        pixels = torch.nn.functional.interpolate(torch.rand(1, 3, 4, 4, generator=g), size=40, mode="bilinear")
-        Image.fromarray((pixels[0].permute(1, 2, 0).numpy() * 255).astype("uint8")).save(data / f"{i}.png")
+    data = small_images(tmp_path / "faces")
     args = ["distill", "--data", str(data), "-o", str(tmp_path / "run"), "--paintings", "2", "--rounds", "2",
             "--epochs", "1", "--strokes", "55", "--hold-every", "2", "--batch", "2"]
     assert run_guarded(get_app(), args) == 0

@@ -30,6 +30,12 @@ def required(help: str, *, flags: tuple[str, ...] = ()) -> Any:
     return field(metadata={"help": help, "flags": flags, "min": None, "max": None})
 
 
+def check_device(device: str) -> None:
+    """A ``--device`` value: cpu, cuda or cuda:N."""
+    if not re.fullmatch(r"cpu|cuda(:\d+)?", device):
+        raise InputError(f"unknown device {device!r}; choose cpu, cuda or cuda:N")
+
+
 @dataclass
 class TrainConfig:
     reward: str = option("cm-l1", "Loss the reward is built on: gan, l2, l1, cm-l2 or cm-l1.")
@@ -81,8 +87,7 @@ class TrainConfig:
             raise InputError("the shortlist placement's ranker is trained by `brushbot distill`, not by DDPG")
         if self.placement not in PLACEMENTS:
             raise InputError(f"unknown placement {self.placement!r}; choose from {', '.join(PLACEMENTS)}")
-        if not re.fullmatch(r"cpu|cuda(:\d+)?", self.device):
-            raise InputError(f"unknown device {self.device!r}; choose cpu, cuda or cuda:N")
+        check_device(self.device)
 
     @property
     def spec(self) -> EnvSpec:
@@ -122,10 +127,14 @@ class DistillConfig:
     batch: int = option(64, "States per minibatch.", min=1)
     hold_every: int = option(10, "Every N-th painting's states are held out to measure the ranking by.", min=2)
     seed: int = option(0, "Seeds the ranker's initialisation and the minibatches.")
+    device: str = option("cpu", "cpu, cuda or cuda:N: where the paintings are painted and labelled and the ranker "
+                                "trained (the labelled states are kept on the CPU).")
     brush: Brush = field(default_factory=Brush, metadata={"cli": False})
 
     def __post_init__(self) -> None:
         from brushbot.objectives.losses import ALL_LOSSES
+
+        check_device(self.device)
 
         if self.reward not in ALL_LOSSES or self.reward == "gan":
             choices = ", ".join(r for r in ALL_LOSSES if r != "gan")

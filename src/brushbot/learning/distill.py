@@ -44,10 +44,11 @@ def ranking_quality(ranker: Ranker, data: Labelled, batch: int = 256) -> dict[st
     ``data``."""
     was = ranker.training
     ranker.eval()
+    dev = next(ranker.parameters()).device
     loss = top1 = top5 = listed = 0.0
     for idx in torch.arange(len(data)).split(batch):
-        scores = ranker(data.obs[idx].float(), data.gains[idx])
-        cls, ref = data.classes[idx].long(), data.refined[idx]
+        scores = ranker(data.obs[idx].to(dev).float(), data.gains[idx].to(dev))
+        cls, ref = data.classes[idx].to(dev).long(), data.refined[idx].to(dev)
         loss += float(ranking_loss(scores, cls, ref)) * len(idx)
         order = scores.flatten(1).gather(1, cls).topk(5, 1).indices
         best = ref.amax(1).clamp_min(1e-9)
@@ -72,6 +73,7 @@ def train_ranker(ranker: Ranker, data: Labelled, *, epochs: int, lr: float, batc
     ranker as it starts, neutral) and after each one its :func:`ranking_quality` on the held-out
     ones, with the epoch's mean training loss. The learning rate drops to 0.3 of itself for the
     last 30 % of the epochs."""
+    dev = next(ranker.parameters()).device  # the states stay on the CPU; each minibatch goes there
     held = held_out(data, hold_every)
     train, val = data.subset(torch.nonzero(~held)[:, 0]), data.subset(torch.nonzero(held)[:, 0])
     opt = torch.optim.Adam(ranker.parameters(), lr=lr)
@@ -88,8 +90,8 @@ def train_ranker(ranker: Ranker, data: Labelled, *, epochs: int, lr: float, batc
                 group["lr"] = lr * 0.3
         total = 0.0
         for idx in torch.randperm(len(train), generator=gen).split(batch):
-            loss = ranking_loss(ranker(train.obs[idx].float(), train.gains[idx]), train.classes[idx],
-                                train.refined[idx])
+            loss = ranking_loss(ranker(train.obs[idx].to(dev).float(), train.gains[idx].to(dev)),
+                                train.classes[idx].to(dev), train.refined[idx].to(dev))
             opt.zero_grad()
             loss.backward()
             opt.step()

@@ -77,7 +77,8 @@ def painting_states(painter: Painter, targets: torch.Tensor, masks: torch.Tensor
     if keep[0]:
         canvases.append(torch.full_like(targets, 255, dtype=torch.uint8))
     rollout(painter, targets, spec, reward=reward, masks=masks, seed=seed, on_step=record, **settings)
-    return torch.cat(canvases), step[torch.tensor(keep)].repeat_interleave(len(targets))
+    steps = step[torch.tensor(keep)].repeat_interleave(len(targets))
+    return torch.cat(canvases), steps.to(targets.device)
 
 
 @torch.no_grad()
@@ -99,7 +100,8 @@ def label_states(placement: ShortlistPlacement, canvases: torch.Tensor, steps: t
         g2 = gains.shape[-1] ** 2
         refined = torch.cat([placement.propose.refined_gains(phi, c, k, view)
                              for c, k in zip(cells.split(g2, 1), bins.split(g2, 1), strict=True)], 1)
-        parts.append((obs.half(), gains, (bins * g2 + cells).int(), refined, image[idx]))
+        # kept on the CPU: a run's states outgrow a device's memory, and are saved from there
+        parts.append(tuple(t.cpu() for t in (obs.half(), gains, (bins * g2 + cells).int(), refined, image[idx])))
     return Labelled(*(torch.cat(p) for p in zip(*parts, strict=True)))
 
 

@@ -35,9 +35,10 @@ ACTOR_WIDTH = 16
 
 
 def shortlist_actor(cfg: DistillConfig) -> Actor:
+    """A new shortlist actor (neutral ranker) on ``cfg.device``."""
     spec = greedy_spec(cfg.brush, uses_mask(cfg.reward))
     return Actor(spec.strokes_per_step, ACTOR_WIDTH, spec.obs_size, spec.actor_channels, placement="shortlist",
-                 max_length=cfg.brush.max_length)
+                 max_length=cfg.brush.max_length).to(cfg.device)
 
 
 def _load_states(path: Path) -> Labelled:
@@ -68,14 +69,14 @@ def run_distill(cfg: DistillConfig, data: Path, out: Path, status: Status | None
         else:
             chunk = files[r * cfg.paintings:(r + 1) * cfg.paintings]
             say(f"round {r + 1}: loading images", 0, len(chunk))
-            targets = load_targets(chunk, 128)
+            targets = load_targets(chunk, 128).to(cfg.device)
             masks = None
             if uses_mask(cfg.reward):
                 from brushbot.perception.content_mask import content_masks
 
                 say(f"round {r + 1}: content masks", 0, len(chunk))
                 masks = content_masks(targets)
-            painter = GreedyPainter(spec.strokes_per_step, cfg.brush) if r == 0 else actor
+            painter = GreedyPainter(spec.strokes_per_step, cfg.brush).to(cfg.device) if r == 0 else actor
             part = collect(painter, actor.placement, targets, masks, spec, cfg.reward, cfg.strokes,
                            first_painting=r * cfg.paintings, seed=cfg.seed,
                            progress=lambda i, n, r=r: say(f"round {r + 1}: painting and labelling", i, n))
