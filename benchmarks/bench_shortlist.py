@@ -180,8 +180,8 @@ def write_card(args: argparse.Namespace, tables: list[str]) -> None:
         f"- wall time: {meta.get('minutes', float('nan')):.0f} min on {args.machine}",
         f"- seed: {meta.get('seed', '?')}",
         "",
-        "## Validation (`faces/val`, 128², one pass, 200 strokes, plain MSE; the search planner's figures "
-        "from the content-mask study's files)",
+        "## Validation (`faces/val`, 128², one pass, 200 strokes, plain MSE"
+        + ("; the search planner's figures from the content-mask study's files)" if args.search else ")"),
         "",
         f"`{args.bench_command}`",
         "",

@@ -70,24 +70,28 @@ def test_a_painting_of_no_strokes_is_the_blank_canvas():
     assert torch.equal(plan.canvas, torch.ones_like(plan.canvas))
 
 
-def test_the_l2_policy_ranks_what_the_greedy_planner_leaves_to_its_map():
-    """The bundled l2 is a shortlist policy: its first quarter is the greedy planner's own picks
-    (stroke for stroke), and from there its trained ranker, not the map, chooses which proposals
-    the exact round refines — with the ranker made neutral the strokes after 50 differ."""
+@pytest.mark.parametrize("name", ["l2", "cm-l2"])
+def test_a_distilled_policy_ranks_what_the_greedy_planner_leaves_to_its_map(name):
+    """The bundled l2 and cm-l2 are shortlist policies: their first quarter is the greedy planner's
+    own picks under their reward (stroke for stroke), and from there the trained ranker, not the
+    map, chooses which proposals the exact round refines — with the ranker made neutral the
+    strokes after 50 differ."""
     import copy
 
     from brushbot.agent.policy_file import LoadedPolicy
     from brushbot.learning.model_card import neutral_actor
+    from brushbot.perception.content_mask import content_masks
     from brushbot.planners.greedy import GreedyPlanner
 
     target = example()
-    learned = PolicyPlanner.from_name("l2")
-    assert learned.policy.actor.placement.name == "shortlist"
-    plan = learned.plan(target, 80, Brush())
-    greedy = GreedyPlanner("l2").plan(target, 80, Brush())
+    masks = content_masks(target) if name.startswith("cm-") else None
+    learned = PolicyPlanner.from_name(name)
+    assert learned.policy.actor.placement.name == "shortlist" and learned.policy.reward == name
+    plan = learned.plan(target, 80, Brush(), masks=masks)
+    greedy = GreedyPlanner(name).plan(target, 80, Brush(), masks=masks)
     assert torch.allclose(plan.ctrl[:, :50], greedy.ctrl[:, :50], atol=1e-6)
     pol = learned.policy
-    neutral = PolicyPlanner(LoadedPolicy(neutral_actor(pol.actor), pol.spec, pol.reward, copy.deepcopy(pol.meta)), "l2")
-    other = neutral.plan(target, 80, Brush())
+    neutral = PolicyPlanner(LoadedPolicy(neutral_actor(pol.actor), pol.spec, pol.reward, copy.deepcopy(pol.meta)), name)
+    other = neutral.plan(target, 80, Brush(), masks=masks)
     assert torch.allclose(other.ctrl[:, :50], plan.ctrl[:, :50], atol=1e-6)
     assert not torch.allclose(other.ctrl[:, 50:], plan.ctrl[:, 50:], atol=1e-3)
