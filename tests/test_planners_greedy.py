@@ -103,6 +103,7 @@ def test_the_headroom_benchmarks_oracle_variants_paint_with_the_greedy_planner()
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     for name in ("greedy", "search-picks", "refined-map", "exact-81", "one-stroke"):
-        assert isinstance(bench.planner(name), GreedyPlanner), name
-    assert isinstance(bench.planner("search"), SearchPlanner)
-    assert isinstance(bench.planner("search-straight"), SearchPlanner)
+        assert isinstance(bench.planner(name, "l2"), GreedyPlanner), name
+    assert isinstance(bench.planner("search", "cm-l1"), SearchPlanner)
+    assert isinstance(bench.planner("search-straight", "l2"), SearchPlanner)
+    assert bench.planner("refined-map", "cm-l1").reward == "cm-l1"  # --reward reaches the greedy variants
