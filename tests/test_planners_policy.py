@@ -34,12 +34,12 @@ def test_more_samples_per_bundle_are_never_worse_for_the_first_bundle():
 
 
 def test_the_seed_decides_the_painting():
-    """A policy whose cell choice is random (structure placement: l1) paints by its seed; l2's
+    """A policy whose cell choice is random (structure placement: gan) paints by its seed; l2's
     shortlist chooses greedily, so only when it paints each bundle several ways."""
     target = example()
-    a = PolicyPlanner.from_name("l1", BundleSettings(seed=1)).plan(target, 20, Brush()).ctrl
-    b = PolicyPlanner.from_name("l1", BundleSettings(seed=1)).plan(target, 20, Brush()).ctrl
-    c = PolicyPlanner.from_name("l1", BundleSettings(seed=2)).plan(target, 20, Brush()).ctrl
+    a = PolicyPlanner.from_name("gan", BundleSettings(seed=1)).plan(target, 20, Brush()).ctrl
+    b = PolicyPlanner.from_name("gan", BundleSettings(seed=1)).plan(target, 20, Brush()).ctrl
+    c = PolicyPlanner.from_name("gan", BundleSettings(seed=2)).plan(target, 20, Brush()).ctrl
     assert torch.equal(a, b) and not torch.equal(a, c)
     g1 = PolicyPlanner.from_name("l2", BundleSettings(seed=1)).plan(target, 20, Brush()).ctrl
     g2 = PolicyPlanner.from_name("l2", BundleSettings(seed=2)).plan(target, 20, Brush()).ctrl
@@ -70,9 +70,9 @@ def test_a_painting_of_no_strokes_is_the_blank_canvas():
     assert torch.equal(plan.canvas, torch.ones_like(plan.canvas))
 
 
-@pytest.mark.parametrize("name", ["l2", "cm-l2"])
+@pytest.mark.parametrize("name", ["l2", "cm-l2", "l1"])
 def test_a_distilled_policy_ranks_what_the_greedy_planner_leaves_to_its_map(name):
-    """The bundled l2 and cm-l2 are shortlist policies: their first quarter is the greedy planner's
+    """The bundled l2, cm-l2 and l1 are shortlist policies: their first quarter is the greedy planner's
     own picks under their reward (stroke for stroke), and from there the trained ranker, not the
     map, chooses which proposals the exact round refines — with the ranker made neutral the
     strokes after 50 differ."""
