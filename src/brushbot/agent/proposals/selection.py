@@ -86,8 +86,8 @@ def overlap_table(grid: int, suppress: int, device: str, max_length: float = 0.5
     ``rel`` ``(g², g²)``, the offset index of cell b seen from cell a.
 
     Built once per process, at a painting's start: both chords are symmetric about their
-    middles, so an offset clashes as its opposite does and only half of them are measured (in
-    float32: 0.31 → 0.09 s, the same table)."""
+    middles, so an offset clashes as its opposite does and only half of them are measured, and
+    only the pairs near enough to clash (32² grid: 1.0 → 0.1 s, the same table)."""
     turn, length = bin_table("cpu").unbind(-1)
     theta = turn * (2 * torch.pi)
     half = (length * max_length / 2)[:, None] * torch.stack([theta.cos(), theta.sin()], -1)  # (BINS, 2)
@@ -96,12 +96,14 @@ def overlap_table(grid: int, suppress: int, device: str, max_length: float = 0.5
     oy, ox = torch.meshgrid(steps, steps, indexing="ij")
     n = (w * w + 1) // 2  # offsets up to the middle (0, 0), in row-major order; the rest mirror them
     offset = (torch.stack([ox, oy], -1).float() / grid).view(w * w, 2)[:n]
-    shape = (BINS, BINS, n, 2)
-    a1, b1 = (-half).view(BINS, 1, 1, 2).expand(shape), half.view(BINS, 1, 1, 2).expand(shape)
-    a2 = (offset.view(1, 1, n, 2) - half.view(1, BINS, 1, 2)).expand(shape)
-    b2 = (offset.view(1, 1, n, 2) + half.view(1, BINS, 1, 2)).expand(shape)
-    near = ((ox.abs() <= suppress) & (oy.abs() <= suppress)).view(w * w)[:n]
-    measured = (segment_distance(a1, b1, a2, b2) < OVERLAP_DISTANCE) | near  # (BINS, BINS, n)
+    # chords whose middles lie further apart than their half-lengths and the distance cannot
+    # come closer than it: only the rest are measured (a tenth of them at a 32² grid)
+    reach = half.norm(dim=-1)
+    maybe = offset.norm(dim=-1).view(1, 1, n) < (reach.view(BINS, 1, 1) + reach.view(1, BINS, 1) + OVERLAP_DISTANCE)
+    i, j, o = maybe.nonzero(as_tuple=True)
+    measured = torch.zeros(BINS, BINS, n, dtype=torch.bool)
+    measured[i, j, o] = segment_distance(-half[i], half[i], offset[o] - half[j], offset[o] + half[j]) < OVERLAP_DISTANCE
+    measured |= ((ox.abs() <= suppress) & (oy.abs() <= suppress)).view(w * w)[:n]  # (BINS, BINS, n)
     clash = torch.cat([measured, measured[..., :-1].flip(-1)], -1)  # offset w² − 1 − i is offset i's opposite
     cy, cx = torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij")
     cy, cx = cy.flatten(), cx.flatten()
