@@ -65,7 +65,11 @@ def line_mean_matrix(grid: int, max_length: float, size: int, device: str) -> to
                                 (grid * grid * BINS, size * size), check_invariants=True).coalesce()
     with warnings.catch_warnings():  # "CSR support is in beta": the product we use is tested here
         warnings.simplefilter("ignore", UserWarning)
-        return m.float().to_sparse_csr().to(device)
+        m = m.float().to_sparse_csr()
+        # 32-bit indices, as the CPU's sparse kernels take them: a product 1.6–1.8 × faster than
+        # with torch's 64-bit ones (one thread, 16² and 32² grids at 64², the same sums)
+        return torch.sparse_csr_tensor(m.crow_indices().int(), m.col_indices().int(), m.values(), m.shape,
+                                       check_invariants=False).to(device)
 
 
 @cached_tensors(maxsize=8)
