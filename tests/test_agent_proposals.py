@@ -441,3 +441,24 @@ def test_a_picks_refined_gain_is_what_painting_its_refined_stroke_gains(one_thre
         painted = paint_pixels(canvas, chosen.pixel[:, i:i + 1], chosen.alpha[:, i:i + 1], chosen.colour[:, i:i + 1])
         gain = float(((canvas - target) ** 2).sum() - ((painted - target) ** 2).sum())
         assert math.isclose(float(refined[0, i]), gain, rel_tol=1e-3, abs_tol=1e-4)
+
+
+def test_the_line_matrix_reads_what_sampling_every_line_reads():
+    """Every row of the sparse line matrix is the mean of grid_sample's bilinear samples (zero
+    outside the picture) nearest its cell's centre, for the policies' 16² grid and the greedy
+    planner's 32²; a grid that does not divide the features is refused."""
+    import pytest
+    import torch.nn.functional as F
+
+    from brushbot.agent.proposals.lines import LINE_SAMPLES, length_counts, line_mean_matrix, line_points
+
+    size = 64
+    phi = torch.rand(1, 3, size, size, generator=torch.Generator().manual_seed(3))
+    for grid, max_length in ((16, 0.5), (32, 0.5), (16, 0.3)):
+        pts = line_points(grid, max_length, "cpu").view(1, 1, -1, 2)
+        samples = F.grid_sample(phi, pts, align_corners=False).view(3, grid * grid, ANGLES, LINE_SAMPLES)
+        want = torch.stack([samples[..., :n].mean(-1) for n in length_counts()], -1).reshape(3, -1)
+        got = (line_mean_matrix(grid, max_length, size, "cpu") @ phi.view(3, -1).t()).t()
+        assert torch.allclose(got, want, atol=1e-5), (grid, max_length)
+    with pytest.raises(ValueError, match="divide"):
+        line_mean_matrix(24, 0.5, size, "cpu")

@@ -40,35 +40,59 @@ def line_mean_matrix(grid: int, max_length: float, size: int, device: str) -> to
     (cell, bin) holds the bilinear weights — exactly ``grid_sample``'s, zero outside the
     picture — of the nearest ``length_counts()`` samples of :func:`line_points` on a ``size``²
     feature map, over their count. One sparse product then reads all of them at once, twice as
-    fast as sampling the points and averaging them (measured at batch 1 and 64)."""
-    pix = (line_points(grid, max_length, "cpu").double() + 1) / 2 * size - 0.5  # pixel units, centres at k
+    fast as sampling the points and averaging them (measured at batch 1 and 64).
+
+    The cells lie ``size / grid`` pixels apart, all at the same sub-pixel phase, so every cell's
+    rows are one cell's shifted by whole pixels: the weights are computed once, and the rows come
+    out in order (a 32² grid's matrix 0.4 → 0.05 s)."""
+    if size % grid:
+        raise ValueError(f"a {grid}² grid does not divide a {size}² feature map")
+    step = size // grid
+    theta = torch.arange(ANGLES, dtype=torch.float64) * torch.pi / ANGLES
+    j = torch.arange(LINE_SAMPLES)
+    along = ((j // 2).double() + 0.5) * torch.where(j % 2 == 0, 1.0, -1.0) * (max_length / LINE_SAMPLES * size)
+    # the first cell's samples in pixel units (pixel k's centre at k): (ANGLES, LINE_SAMPLES, 2)
+    pix = (step - 1) / 2 + along.view(1, -1, 1) * torch.stack([theta.cos(), theta.sin()], -1).view(ANGLES, 1, 2)
     base = pix.floor()
     frac = pix - base
-    cols, weights = [], []
+    corners = []  # (x, y, weight) of each sample's four pixels
     for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
-        x, y = base[:, 0] + dx, base[:, 1] + dy
-        w = (frac[:, 0] if dx else 1 - frac[:, 0]) * (frac[:, 1] if dy else 1 - frac[:, 1])
-        inside = (x >= 0) & (x < size) & (y >= 0) & (y < size)
-        cols.append((y.clamp(0, size - 1) * size + x.clamp(0, size - 1)).long())
-        weights.append(w * inside)
-    cols = torch.stack(cols, -1).view(grid * grid * ANGLES, LINE_SAMPLES, 4)
-    weights = torch.stack(weights, -1).view(grid * grid * ANGLES, LINE_SAMPLES, 4)
-    rows, idx, vals = [], [], []
-    for col, n in enumerate(length_counts()):
-        row = torch.arange(grid * grid * ANGLES) * len(LENGTHS) + col  # bin = angle · nL + length
-        rows.append(row[:, None, None].expand(-1, n, 4).reshape(-1))
-        idx.append(cols[:, :n].reshape(-1))
-        vals.append(weights[:, :n].reshape(-1) / n)
-    rows, idx, vals = torch.cat(rows), torch.cat(idx), torch.cat(vals)
-    keep = vals != 0
-    m = torch.sparse_coo_tensor(torch.stack([rows[keep], idx[keep]]), vals[keep],
-                                (grid * grid * BINS, size * size), check_invariants=True).coalesce()
+        w = (frac[..., 0] if dx else 1 - frac[..., 0]) * (frac[..., 1] if dy else 1 - frac[..., 1])
+        corners.append(torch.stack([base[..., 0] + dx, base[..., 1] + dy, w], -1))
+    corners = torch.stack(corners, 2)  # (ANGLES, LINE_SAMPLES, 4, 3)
+    # each bin's pixels relative to the first cell, shared pixels summed, sorted row-major
+    proto = []
+    for a in range(ANGLES):
+        for n in length_counts():
+            x, y, w = corners[a, :n].reshape(-1, 3).unbind(-1)
+            keep = w != 0
+            key = (y[keep] + size) * (4 * size) + (x[keep] + size)  # offsets are within ±size
+            place, slot = torch.unique(key.long(), sorted=True, return_inverse=True)
+            proto.append((place, torch.zeros(len(place), dtype=torch.float64).index_add_(0, slot, w[keep] / n)))
+    width = max(len(p) for p, _ in proto)
+    px = torch.zeros(BINS, width, dtype=torch.long)
+    py = torch.zeros(BINS, width, dtype=torch.long)
+    pw = torch.zeros(BINS, width, dtype=torch.float64)
+    used = torch.zeros(BINS, width, dtype=torch.bool)
+    for b, (place, weight) in enumerate(proto):
+        px[b, :len(place)] = place % (4 * size) - size
+        py[b, :len(place)] = place // (4 * size) - size
+        pw[b, :len(place)] = weight
+        used[b, :len(place)] = True
+    cy, cx = (t.flatten() * step for t in torch.meshgrid(torch.arange(grid), torch.arange(grid), indexing="ij"))
+    x = px.unsqueeze(0) + cx.view(-1, 1, 1)  # (g², BINS, width)
+    y = py.unsqueeze(0) + cy.view(-1, 1, 1)
+    ok = used & (x >= 0) & (x < size) & (y >= 0) & (y < size)
+    crow = torch.zeros(grid * grid * BINS + 1, dtype=torch.int32)
+    crow[1:] = ok.sum(-1).flatten().cumsum(0).int()
+    kept = ok.flatten().nonzero().squeeze(1)  # row-major: rows in order, each row's pixels sorted
+    cols = (y * size + x).flatten()[kept].int()
+    vals = pw.flatten().float()[kept % (BINS * width)]
     with warnings.catch_warnings():  # "CSR support is in beta": the product we use is tested here
         warnings.simplefilter("ignore", UserWarning)
-        m = m.float().to_sparse_csr()
         # 32-bit indices, as the CPU's sparse kernels take them: a product 1.6–1.8 × faster than
         # with torch's 64-bit ones (one thread, 16² and 32² grids at 64², the same sums)
-        return torch.sparse_csr_tensor(m.crow_indices().int(), m.col_indices().int(), m.values(), m.shape,
+        return torch.sparse_csr_tensor(crow, cols, vals, (grid * grid * BINS, size * size),
                                        check_invariants=False).to(device)
 
 
