@@ -5,7 +5,7 @@
   end, start-up included (measured as a subprocess).
 
 Run: `python benchmarks/bench_policy.py [--planner greedy | --planner policy --policy l2]
-[--late-bundle 20 5 --rounds 3] [--against CHECKOUT ...]`
+[--late-bundle 20 5 --rounds 3] [--grid 16 ...] [--against CHECKOUT ...]`
 (``--late-bundle 5``: the trained bundle size from stroke 80 on; without it the planner's own
 schedule, as `brushbot paint` paints). ``--against`` paints the same photo end to end with
 other checkouts of brushbot (their ``src/`` first on the path, their own defaults), alternating
@@ -21,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import torch
@@ -43,6 +44,9 @@ def main() -> None:
                     help="strokes per bundle late in the horizon (from stroke 80 of 200; default: the planner's own); "
                          "several values are "
                          "measured in alternation (the machine's timing drifts)")
+    ap.add_argument("--grid", type=int, nargs="*", default=[],
+                    help="also time the greedy planner at 128² with these gain-map grids (cells per side), "
+                         "in the same alternation")
     ap.add_argument("--rounds", type=int, default=1, help="end-to-end paints per value, alternated")
     ap.add_argument("--against", type=Path, nargs="*", default=[],
                     help="other brushbot checkouts whose default paint is timed alongside, alternating")
@@ -51,14 +55,16 @@ def main() -> None:
     policy = args.policy if args.planner == "policy" else None
     planners = {n: make_planner(args.planner, policy=policy, bundles=BundleSettings(late_bundle=n))
                 for n in args.late_bundle}
+    grids = {g: replace(make_planner("greedy"), grid=g) for g in args.grid}
     masks = torch.rand(1, 1, 128, 128) if planners[args.late_bundle[0]].uses_mask else None
-    best = dict.fromkeys(planners, float("inf"))
-    for planner in planners.values():  # warm-up
-        planner.plan(target, 200, Brush(), masks=masks)
+    best = dict.fromkeys([*planners, *(f"grid {g}" for g in grids)], float("inf"))
+    timed = [*planners.items(), *((f"grid {g}", p) for g, p in grids.items())]
+    for _, planner in timed:  # warm-up
+        planner.plan(target, 200, Brush(), masks=masks if planner.uses_mask else None)
     for _ in range(args.repeats):
-        for n, planner in planners.items():
+        for n, planner in timed:
             t = time.perf_counter()
-            planner.plan(target, 200, Brush(), masks=masks)
+            planner.plan(target, 200, Brush(), masks=masks if planner.uses_mask else None)
             best[n] = min(best[n], time.perf_counter() - t)
     photo = resize_to_width(load_image(EXAMPLE), 512)
     ends: dict[int, list[float]] = {n: [] for n in planners}
@@ -93,6 +99,9 @@ def main() -> None:
     for n in planners:
         print(f"{f'late bundle {n or 0}: 200 strokes, 128², one painting (best of {args.repeats})':60s} "
               f"{best[n]:16.3f} {'0.25':>7s}")
+    for g in grids:
+        print(f"{f'greedy, {g}² map: 200 strokes, 128², one painting (best of {args.repeats})':60s} "
+              f"{best[f'grid {g}']:16.3f} {'0.25':>7s}")
     for n in planners:
         times = " / ".join(f"{t:.2f}" for t in ends[n])
         label = f"late bundle {n or 0}: paint 512-px photo, {counts[n]} strokes, end to end"

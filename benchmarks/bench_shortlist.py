@@ -7,7 +7,7 @@
 
 ``paint`` paints each face (128², one pass, 200 strokes, as ``brushbot evaluate`` and the study
 paint) with the policy and with the same policy's ranker made neutral (the ablation: it then
-shortlists the map's own best) and with the greedy planner under the policy's reward, replaying
+shortlists the map's own best) and with the greedy planner (its 32² map) under the policy's reward, replaying
 each painting every 5 strokes: MTCNN's first detection,
 MSE, MSE in the face box (``study_content_mask.score``), and the seconds a painting. ``analyse``
 pairs them by image with the content-mask study's files of the search planner (and of the
@@ -161,7 +161,8 @@ def write_card(args: argparse.Namespace, tables: list[str]) -> None:
         "and so can be painted at all; the bundle then takes the best refined ones. Its "
         f"{ranker.parameter_count():,} parameters are the ranker's: the map's rating, normalised to the "
         "state's best, times a learned scale, plus a learned convolutional residual. It does not move, turn or "
-        "size a stroke, and before that stroke the map picks as in the greedy planner. The actor's head and "
+        "size a stroke, and before that stroke the map picks as the greedy planner does on this 16² map (the "
+        "default greedy planner reads a 32² one). The actor's head and "
         "feature layers around it are untrained and never run (a zero output layer).",
         "",
         "## Training",

@@ -39,7 +39,8 @@ def load_parts(paths: list[Path]) -> dict[str, np.ndarray]:
     maps are those every part has."""
     parts = [dict(np.load(p)) for p in paths]
     keys = [k for k in parts[0] if all(k in q for q in parts)]
-    return {k: parts[0][k] if k.endswith(".steps") else np.concatenate([q[k] for q in parts]) for k in keys}
+    same = [k for k in keys if k.endswith(".steps") or parts[0][k].ndim == 0]  # one value for the whole set
+    return {k: parts[0][k] if k in same else np.concatenate([q[k] for q in parts]) for k in keys}
 
 
 def analyse(paths: list[Path], plot: Path | None = None) -> str:
@@ -102,29 +103,37 @@ def analyse(paths: list[Path], plot: Path | None = None) -> str:
     return text
 
 
-def compare(default: list[Path], search: list[Path], name: str = "l2", at: tuple[int, ...] = (10, 30, 50, 100, 200)
-            ) -> str:
-    """The default planner against the search planner on the images both painted (the search's
-    are the first of the default's), with the weight map ``name``: MSE after ``at`` strokes, the
-    paired ratio default / search (mean over images, bootstrap 95 % interval) and the strokes to
-    the first MTCNN detection."""
+def compare(default: list[Path], search: list[Path], name: str = "l2", at: tuple[int, ...] = (10, 30, 50, 100, 200),
+            labels: tuple[str, str] = ("default", "search"), other: str | None = None) -> str:
+    """Two planners on the images both painted (the second's are the first of the first's; by
+    default the default planner against the search planner), with the weight map ``name`` (the
+    second with ``other``, if given): MSE after ``at`` strokes, the paired ratio first / second
+    (mean over images, bootstrap 95 % interval), the strokes to the first MTCNN detection and the
+    share detected by 20 / 30 / 50."""
     d, s = load_parts(default), load_parts(search)
+    if other is not None:
+        s = {k.replace(f"{other}.", f"{name}.", 1): v for k, v in s.items() if k.startswith(f"{other}.")}
     n = len(s[f"{name}.mse"])
     steps = list(d[f"{name}.steps"])
-    lines = [f"n = {n} paintings, map {name}", "",
-             "| strokes | default MSE | search MSE | default / search [95 % CI] |", "|---|---|---|---|"]
+    one, two = labels
+    lines = [f"n = {n} paintings, map {name}" + (f" (the second: {other})" if other else ""), "",
+             f"| strokes | {one} MSE | {two} MSE | {one} / {two} [95 % CI] |", "|---|---|---|---|"]
     for k in at:
         i = steps.index(k)
         a, b = d[f"{name}.mse"][:n, i], s[f"{name}.mse"][:, i]
         ratio = a / b
         lo, hi = boot_ci(ratio, np.mean)
-        lines.append(f"| {k} | {a.mean():.5f} | {b.mean():.5f} | {ratio.mean():.2f} [{lo:.2f}, {hi:.2f}] |")
+        lines.append(f"| {k} | {a.mean():.5f} | {b.mean():.5f} | {ratio.mean():.3f} [{lo:.3f}, {hi:.3f}] |")
     fd = first_detection(d[f"{name}.found"][:n], d[f"{name}.steps"])
     fs = first_detection(s[f"{name}.found"], s[f"{name}.steps"])
     p = stats.wilcoxon(fd, fs).pvalue if np.any(fd != fs) else 1.0
-    lines += ["", f"median strokes to the first detection: default {np.median(fd):.0f} [{boot_ci(fd)[0]:.0f}, "
-              f"{boot_ci(fd)[1]:.0f}], search {np.median(fs):.0f} [{boot_ci(fs)[0]:.0f}, {boot_ci(fs)[1]:.0f}] "
+    lines += ["", f"median strokes to the first detection: {one} {np.median(fd):.0f} [{boot_ci(fd)[0]:.0f}, "
+              f"{boot_ci(fd)[1]:.0f}], {two} {np.median(fs):.0f} [{boot_ci(fs)[0]:.0f}, {boot_ci(fs)[1]:.0f}] "
               f"(Wilcoxon p = {p:.2g})"]
+    for k in (20, 30, 50):
+        i = steps.index(k)
+        a, b = d[f"{name}.found"][:n, i], s[f"{name}.found"][:, i]
+        lines.append(f"detected by {k}: {one} {a.mean():.1%}, {two} {b.mean():.1%} (McNemar p = {mcnemar(a, b):.2g})")
     text = "\n".join(lines)
     print(text)
     return text

@@ -77,14 +77,18 @@ def weight_maps(name: str, targets: torch.Tensor, faces: list[FaceResult], hed: 
     raise SystemExit(f"unknown map {name!r}")
 
 
-def make_planner(name: str, weights: str):  # noqa: ANN201 - any Planner
+def make_planner(name: str, weights: str, grid: int | None = None):  # noqa: ANN201 - any Planner
     """The planners under study, as `brushbot paint --tiles 1 -k 0` builds them; the map ``l2``
-    means the search planner's own l2 loss (the baseline the targets name)."""
+    means the planner's own l2 loss (the baseline the targets name). ``grid``: the default
+    planner's gain-map cells per side (None: its own)."""
+    from dataclasses import replace
+
     from brushbot.planners.registry import make_planner as build
 
     if name == "default":
         reward = "l2" if weights == "l2" else "cm-l1"
-        return build("greedy", reward=reward), reward
+        planner = build("greedy", reward=reward)
+        return (planner if grid is None else replace(planner, grid=grid)), reward
     if name == "search":
         reward = "l2" if weights == "l2" else "cm-l1"
         return build("search", reward=reward), reward
@@ -153,7 +157,9 @@ def paint(args: argparse.Namespace) -> None:
         if f"{name}.found" in results:
             continue
         masks = weight_maps(name, targets, faces, args.hed)
-        planner, reward = make_planner(args.planner, name)
+        planner, reward = make_planner(args.planner, name, args.grid)
+        if args.planner == "default":
+            results["grid"] = np.array(planner.grid)
         for key, value in score(planner, targets, masks, boxes, args.batch).items():
             results[f"{name}.{key}"] = value
         args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -173,6 +179,8 @@ def main() -> None:
     p.add_argument("--maps", default="none,imagenet,hed,oracle,placebo")
     p.add_argument("--hed", type=Path, default=None)
     p.add_argument("--batch", type=int, default=50)
+    p.add_argument("--grid", type=int, default=None,
+                   help="the default planner's gain-map cells per side (default: its own)")
     p.add_argument("-o", "--out", type=Path, required=True)
     a = sub.add_parser("analyse")
     a.add_argument("results", type=Path, nargs="+", help="one file, or the parts of one set in order")
@@ -181,13 +189,15 @@ def main() -> None:
     c.add_argument("--default", type=Path, nargs="+", required=True, help="the default planner's parts, in order")
     c.add_argument("--search", type=Path, nargs="+", required=True, help="the search planner's parts, in order")
     c.add_argument("--map", default="l2")
+    c.add_argument("--labels", nargs=2, default=("default", "search"), help="the two planners' names in the table")
+    c.add_argument("--search-map", default=None, help="the second planner's weight map (default: --map)")
     args = ap.parse_args()
     if args.cmd == "paint":
         paint(args)
     elif args.cmd == "compare":
         from study_analysis import compare
 
-        compare(args.default, args.search, args.map)
+        compare(args.default, args.search, args.map, labels=tuple(args.labels), other=args.search_map)
     else:
         from study_analysis import analyse
 

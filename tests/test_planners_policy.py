@@ -88,7 +88,8 @@ def test_a_distilled_policy_ranks_what_the_greedy_planner_leaves_to_its_map(name
     learned = PolicyPlanner.from_name(name)
     assert learned.policy.actor.placement.name == "shortlist" and learned.policy.reward == name
     plan = learned.plan(target, 80, Brush(), masks=masks)
-    greedy = GreedyPlanner(name).plan(target, 80, Brush(), masks=masks)
+    own_map = learned.policy.actor.placement.propose.grid
+    greedy = GreedyPlanner(name, grid=own_map).plan(target, 80, Brush(), masks=masks)
     assert torch.allclose(plan.ctrl[:, :50], greedy.ctrl[:, :50], atol=1e-6)
     pol = learned.policy
     neutral = PolicyPlanner(LoadedPolicy(neutral_actor(pol.actor), pol.spec, pol.reward, copy.deepcopy(pol.meta)), name)

@@ -3,7 +3,7 @@
 Every stroke is the closed-form gain map's best proposal, moved to its best neighbour by the
 local rounds and, at paint time, chosen among its best-rated variants by their exact gains on
 the canvas (``agent/placement/refined.py``). Nothing in it is learned: it is what a refined
-policy paints with a neutral head, and what ``brushbot paint`` paints by default.
+policy paints with a neutral head on the same grid, and what ``brushbot paint`` paints by default.
 """
 
 from __future__ import annotations
@@ -11,22 +11,28 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from brushbot.agent.cells import GRID
 from brushbot.agent.exact import ChosenStrokes
 from brushbot.agent.observation import EnvSpec
 from brushbot.agent.placement.base import as_placed
 from brushbot.agent.placement.refined import RefinedPlacement
 from brushbot.core.brush import Brush
 
+#: Cells per side of the greedy planner's gain map. Denser than the policies' 16² (whose networks
+#: read one vector per cell): its proposals then lie nearer the strokes the local rounds would
+#: find. Measured (all 1,000 faces/val, 200 strokes at 128², MSE@200 ÷ 16²): cm-l1 0.880, l2
+#: 0.875, at 1.1 × the time; pilots (16 faces/train): 24² 0.918, 48² 0.879 at 1.6 × the time.
+GREEDY_GRID = 32
+
 
 class GreedyPainter(nn.Module):
-    """Paints bundles of ``strokes`` (the size the horizon's schedule is counted in) with ``brush``."""
+    """Paints bundles of ``strokes`` (the size the horizon's schedule is counted in) with ``brush``
+    from a gain map of ``grid``² cells."""
 
-    def __init__(self, strokes: int = 5, brush: Brush | None = None) -> None:
+    def __init__(self, strokes: int = 5, brush: Brush | None = None, grid: int = GREEDY_GRID) -> None:
         super().__init__()
         brush = brush or Brush()
         self.strokes, self.max_length = strokes, brush.max_length
-        self.placement = RefinedPlacement(GRID, brush.max_length, brush.width)
+        self.placement = RefinedPlacement(grid, brush.max_length, brush.width)
 
     def reads_observation(self, view) -> bool:
         return self.placement.reads_observation(view)

@@ -76,7 +76,9 @@ def run_distill(cfg: DistillConfig, data: Path, out: Path, status: Status | None
 
                 say(f"round {r + 1}: content masks", 0, len(chunk))
                 masks = content_masks(targets)
-            painter = GreedyPainter(spec.strokes_per_step, cfg.brush).to(cfg.device) if r == 0 else actor
+            # round 1: the greedy planner on the policy's own map (its grid), as its ranker starts
+            grid = actor.placement.propose.grid
+            painter = GreedyPainter(spec.strokes_per_step, cfg.brush, grid).to(cfg.device) if r == 0 else actor
             part = collect(painter, actor.placement, targets, masks, spec, cfg.reward, cfg.strokes,
                            first_painting=r * cfg.paintings, seed=cfg.seed,
                            progress=lambda i, n, r=r: say(f"round {r + 1}: painting and labelling", i, n))

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import torch
 
-from brushbot.agent.greedy import GreedyPainter, greedy_spec
+from brushbot.agent.greedy import GREEDY_GRID, GreedyPainter, greedy_spec
 from brushbot.core.brush import Brush
 from brushbot.objectives.losses import scoring_loss, uses_mask
 from brushbot.planners.base import Plan, Progress, require_pixel_loss
@@ -22,6 +22,8 @@ class GreedyPlanner:
     the exact round ranks strokes by ``objectives/losses.SCORING_LOSS`` of it."""
     settings: BundleSettings = field(default_factory=BundleSettings)
     name: str = "greedy"
+    grid: int = GREEDY_GRID
+    """Cells per side of its gain map (``agent/greedy.py``); a policy's refined placement is 16²."""
 
     def __post_init__(self) -> None:
         require_pixel_loss("greedy", self.reward)
@@ -35,5 +37,6 @@ class GreedyPlanner:
              progress: Progress | None = None, palette: torch.Tensor | None = None) -> Plan:
         """With ``palette`` every stroke is painted, as it is planned, in one of its paints."""
         spec = greedy_spec(brush, self.uses_mask)
-        return plan_bundles(GreedyPainter(spec.strokes_per_step, brush), spec, self.reward, self.settings, targets,
-                            strokes, masks=masks, canvas=canvas, progress=progress, palette=palette)
+        painter = GreedyPainter(spec.strokes_per_step, brush, self.grid)
+        return plan_bundles(painter, spec, self.reward, self.settings, targets, strokes, masks=masks, canvas=canvas,
+                            progress=progress, palette=palette)

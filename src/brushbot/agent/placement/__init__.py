@@ -5,9 +5,9 @@
 - ``refined.py``: closed-form proposals refined by local rounds (the greedy planner, and the
   bundled cm-l1 policy);
 - ``shortlist.py``: the refined placement's rounds over the proposals a learned ranker
-  shortlists (the bundled l2 policy);
+  shortlists (the bundled l2, cm-l2 and l1 policies);
 - ``structure.py``: error-drawn cells, strokes turned relative to the target's isophotes (the
-  bundled l1, cm-l2 and gan policies).
+  bundled gan policy).
 """
 
 from __future__ import annotations

@@ -59,7 +59,7 @@ class RefinedPlacement(Placement):
         return view is None
 
     def pick(self, obs, k, view, *, generator, sharpness, explore, neutral) -> Picks:
-        g = obs.shape[-1] // 4
+        g = self.propose.grid
         phi = self.propose.pixel_features(obs, view)
         gains = self.propose.rate(phi, view).detach()
         cells, bins = select_proposals(gains, k, explore=explore, generator=generator, max_length=self.max_length)
@@ -74,7 +74,7 @@ class RefinedPlacement(Placement):
         return Picks(cells, centre, inputs, turn=turn, length=length, chosen=chosen)
 
     def place(self, raw, picks, obs):
-        g = obs.shape[-1] // 4
+        g = self.propose.grid
         point = (picks.centre + (raw[..., :2] - 0.5) * (2 * self.reach_cells / g)).clamp(0.0, 1.0)
         turn = torch.remainder(raw[..., 2:3] - 0.5 + picks.turn, 1.0)
         length = (picks.length + raw[..., 3:4] - 0.5).clamp(0.0, 1.0)
