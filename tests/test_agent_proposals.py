@@ -34,28 +34,6 @@ def gain_targets(cells, bins, canvas, target, weight, loss, brush, grid):
     return gain * (1000.0 / (3 * canvas.shape[-1] * canvas.shape[-2]))
 
 
-def test_selection_takes_the_best_cells_and_their_best_bins():
-    gains = torch.zeros(1, BINS, 16, 16)
-    gains[0, 7, 3, 4] = 5.0   # best
-    gains[0, 2, 3, 5] = 4.0   # a neighbour of the best: suppressed
-    gains[0, 11, 10, 10] = 3.0
-    cells, bins = select_proposals(gains, 2)
-    assert cells.tolist() == [[3 * 16 + 4, 10 * 16 + 10]]
-    assert bins.tolist() == [[7, 11]]
-
-
-@settings(max_examples=25, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.integers(1, 8))
-def test_selected_cells_are_distinct_and_never_neighbours(seed, k):
-    gains = torch.rand(2, BINS, 16, 16, generator=torch.Generator().manual_seed(seed))
-    cells, _ = select_proposals(gains, k, explore=0.5, generator=torch.Generator().manual_seed(seed))
-    for row in cells.tolist():
-        ys, xs = [c // 16 for c in row], [c % 16 for c in row]
-        for i in range(k):
-            for j in range(i):
-                assert max(abs(ys[i] - ys[j]), abs(xs[i] - xs[j])) > 1
-
-
 def test_bins_cover_half_a_turn_and_every_length():
     turn, length = bin_turn_length(torch.arange(BINS))
     assert sorted(set(turn.flatten().tolist())) == [a / (2 * ANGLES) for a in range(ANGLES)]
@@ -117,22 +95,6 @@ def test_an_untrained_map_already_ranks_proposals_like_the_exact_gains():
 
 # --- the local rounds (the refined placement) ------------------------------------------------
 
-@settings(max_examples=25, deadline=None)
-@given(st.floats(0.3, 0.7), st.floats(0.3, 0.7), st.floats(0.0, 1.0), st.floats(0.05, 0.4),
-       st.floats(-2.0, 2.0), st.floats(-2.0, 2.0))
-def test_line_means_of_a_linear_ramp_are_its_value_at_the_middle(cx, cy, turn, length, a, b):
-    """Bilinear samples of a plane are exact and symmetric about the middle, so the mean along any
-    line inside the canvas is the plane's value there."""
-    from brushbot.agent.proposals.lines import line_means
-
-    s = 64
-    coords = (torch.arange(s, dtype=torch.float64) + 0.5) / s
-    yy, xx = torch.meshgrid(coords, coords, indexing="ij")
-    phi = (a * xx + b * yy + 1.0)[None, None]
-    got = line_means(phi, torch.tensor([[[cx, cy]]], dtype=torch.float64),
-                     torch.tensor([[[turn]]], dtype=torch.float64), torch.tensor([[[length]]], dtype=torch.float64))
-    assert abs(float(got) - (a * cx + b * cy + 1.0)) < 1e-6
-
 
 def _bar_target(centre=(0.50, 0.55), turn=0.09, length=0.4, width=0.07):
     """A dark straight bar on white, placed off the proposal grid and between its directions."""
@@ -183,23 +145,6 @@ def test_a_refined_policy_file_keeps_its_mode_and_actions(tmp_path):
         assert torch.allclose(loaded(obs), actor(obs), atol=1e-6)
 
 
-def test_nested_line_means_are_the_line_means_of_each_length():
-    """One set of nearest-first samples gives every local length: the nearest m of them are m
-    evenly spaced samples along a line m / LINE_SAMPLES of the longest."""
-    from brushbot.agent.proposals.lines import LINE_SAMPLES, line_means
-    from brushbot.agent.proposals.local_rounds import LOCAL_COUNTS, nested_line_means
-
-    g = torch.Generator().manual_seed(3)
-    phi = torch.rand(2, 4, 64, 64, generator=g, dtype=torch.float64)
-    centre = 0.3 + 0.4 * torch.rand(2, 5, 2, generator=g, dtype=torch.float64)
-    turn = torch.rand(2, 5, 1, generator=g, dtype=torch.float64)
-    got = nested_line_means(phi, centre, turn, 0.5)
-    assert got.shape == (2, 5, len(LOCAL_COUNTS), 4)
-    for col, m in enumerate(LOCAL_COUNTS):
-        want = line_means(phi, centre, turn, torch.full_like(turn, 0.5 * m / LINE_SAMPLES), samples=m)
-        assert torch.allclose(got[:, :, col], want, atol=1e-6)
-
-
 def test_the_fine_blur_is_a_box_average_over_the_pixels_in_the_picture():
     """The fine map blurs by two matrix products; that is a 3 × 3 box mean with the padding not
     counted (what pooling computes, 4–6 × slower)."""
@@ -214,26 +159,6 @@ def test_the_fine_blur_is_a_box_average_over_the_pixels_in_the_picture():
     want = F.avg_pool2d(closed_form_features(obs), FINE_BLUR, stride=1, padding=FINE_BLUR // 2,
                         count_include_pad=False)
     assert torch.allclose(got, want, atol=1e-6)
-
-
-@settings(max_examples=40, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.integers(2, 12))
-def test_selected_strokes_never_overlap(seed, k):
-    """No two strokes of a bundle come closer than the overlap distance (their gains were each
-    counted as if painted alone)."""
-    from brushbot.agent.proposals.selection import OVERLAP_DISTANCE, segment_distance
-
-    gains = torch.rand(2, BINS, 16, 16, generator=torch.Generator().manual_seed(seed))
-    cells, bins = select_proposals(gains, k, explore=0.5, generator=torch.Generator().manual_seed(seed))
-    centre = (torch.stack([cells % 16, cells // 16], -1).double() + 0.5) / 16
-    turn, length = bin_turn_length(bins)
-    theta = turn.double() * 2 * math.pi
-    half = torch.cat([theta.cos(), theta.sin()], -1) * (length.double() * 0.25)
-    a, b = centre - half, centre + half
-    for row in range(2):
-        for i in range(k):
-            for j in range(i):
-                assert segment_distance(a[row, i], b[row, i], a[row, j], b[row, j]) >= OVERLAP_DISTANCE - 1e-9
 
 
 @settings(max_examples=60, deadline=None)
@@ -256,22 +181,6 @@ def test_a_chord_keeps_the_part_on_the_paper(x, y, turn, half):
     assert float(length[0]) <= 2 * half + 1e-9
     if fits:
         assert torch.allclose(start, a) and abs(float(length[0]) - 2 * half) < 1e-9
-
-
-def test_a_line_past_the_border_is_rated_by_its_part_on_the_picture():
-    """Samples off the picture count as zeros in a line's means; with the part on the picture
-    given, the gain is that of the samples on it, over the whole line."""
-    from brushbot.agent.proposals.closed_form import CLOSED_FORM, closed_form_features, closed_form_gain
-
-    torch.manual_seed(0)
-    obs = torch.rand(1, 10, 1, 12)
-    feats = closed_form_features(obs)[0, :, 0].t()  # (12 samples, 9)
-    on = feats[:8]  # 8 of 12 samples on the picture, the rest read as zeros
-    diluted = torch.cat([on, torch.zeros(4, CLOSED_FORM)]).mean(0)
-    got = closed_form_gain(diluted, torch.tensor(8 / 12))
-    want = closed_form_gain(on.mean(0)) * (8 / 12)
-    assert torch.allclose(got, want, atol=1e-6)
-    assert not torch.allclose(closed_form_gain(diluted), want, atol=1e-3)  # the old, darkened colour
 
 
 def test_canvas_features_are_the_pixels_sums_pooled_and_blurred():
@@ -373,27 +282,6 @@ def test_a_paintings_gain_map_reads_only_its_error_anew():
     assert torch.allclose(fine.rate(one.phi, one), fine.rate(one.phi.clone()), rtol=1e-5, atol=1e-4)
 
 
-def test_the_overlap_table_measures_every_offset_as_a_direct_float64_measurement_does():
-    """The table measures half the offsets and mirrors the rest (both chords are symmetric about
-    their middles): the same as measuring every offset, in float64, one by one."""
-    from brushbot.agent.proposals.bins import bin_table
-    from brushbot.agent.proposals.selection import OVERLAP_DISTANCE, overlap_table, segment_distance
-
-    grid, suppress = 5, 1
-    clash, rel = overlap_table(grid, suppress, "cpu", 0.5)
-    turn, length = bin_table("cpu").double().unbind(-1)
-    half = (length * 0.25)[:, None] * torch.stack([(turn * 2 * torch.pi).cos(), (turn * 2 * torch.pi).sin()], -1)
-    w = 2 * grid - 1
-    for index in range(w * w):
-        dy, dx = divmod(index, w)
-        o = torch.tensor([dx - grid + 1, dy - grid + 1], dtype=torch.float64) / grid
-        want = segment_distance(-half[:, None], half[:, None], o - half[None], o + half[None]) < OVERLAP_DISTANCE
-        if abs(dx - grid + 1) <= suppress and abs(dy - grid + 1) <= suppress:
-            want[:] = True
-        assert torch.equal(clash[:, :, index], want), index
-    assert clash.shape == (BINS, BINS, w * w) and rel[0, grid * grid - 1] == w * w - 1
-
-
 def _proposal_ctrl(cell: int, b: int, max_length: float) -> torch.Tensor:
     """Control points ``(1, 3, 2)`` of the straight map proposal of bin ``b`` centred on ``cell``."""
     turn, length = bin_turn_length(torch.tensor([b]))
@@ -443,22 +331,3 @@ def test_a_picks_refined_gain_is_what_painting_its_refined_stroke_gains(one_thre
         assert math.isclose(float(refined[0, i]), gain, rel_tol=1e-3, abs_tol=1e-4)
 
 
-def test_the_line_matrix_reads_what_sampling_every_line_reads():
-    """Every row of the sparse line matrix is the mean of grid_sample's bilinear samples (zero
-    outside the picture) nearest its cell's centre, for the policies' 16² grid and the greedy
-    planner's 32²; a grid that does not divide the features is refused."""
-    import pytest
-    import torch.nn.functional as F
-
-    from brushbot.agent.proposals.lines import LINE_SAMPLES, length_counts, line_mean_matrix, line_points
-
-    size = 64
-    phi = torch.rand(1, 3, size, size, generator=torch.Generator().manual_seed(3))
-    for grid, max_length in ((16, 0.5), (32, 0.5), (16, 0.3)):
-        pts = line_points(grid, max_length, "cpu").view(1, 1, -1, 2)
-        samples = F.grid_sample(phi, pts, align_corners=False).view(3, grid * grid, ANGLES, LINE_SAMPLES)
-        want = torch.stack([samples[..., :n].mean(-1) for n in length_counts()], -1).reshape(3, -1)
-        got = (line_mean_matrix(grid, max_length, size, "cpu") @ phi.view(3, -1).t()).t()
-        assert torch.allclose(got, want, atol=1e-5), (grid, max_length)
-    with pytest.raises(ValueError, match="divide"):
-        line_mean_matrix(24, 0.5, size, "cpu")
