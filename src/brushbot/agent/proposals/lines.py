@@ -44,7 +44,7 @@ def line_mean_matrix(grid: int, max_length: float, size: int, device: str) -> to
 
     The cells lie ``size / grid`` pixels apart, all at the same sub-pixel phase, so every cell's
     rows are one cell's shifted by whole pixels: the weights are computed once, and the rows come
-    out in order (a 32² grid's matrix 0.4 → 0.05 s)."""
+    out in order (a 32² grid's matrix 0.15 → 0.05 s, side by side)."""
     if size % grid:
         raise ValueError(f"a {grid}² grid does not divide a {size}² feature map")
     step = size // grid

@@ -87,7 +87,7 @@ def overlap_table(grid: int, suppress: int, device: str, max_length: float = 0.5
 
     Built once per process, at a painting's start: both chords are symmetric about their
     middles, so an offset clashes as its opposite does and only half of them are measured, and
-    only the pairs near enough to clash (32² grid: 1.0 → 0.1 s, the same table)."""
+    only the pairs near enough to clash (32² grid: 0.32 → 0.06 s side by side, the same table)."""
     turn, length = bin_table("cpu").unbind(-1)
     theta = turn * (2 * torch.pi)
     half = (length * max_length / 2)[:, None] * torch.stack([theta.cos(), theta.sin()], -1)  # (BINS, 2)
