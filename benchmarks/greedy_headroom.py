@@ -23,8 +23,10 @@ Each variant changes one thing and is a measurement only (it patches the planner
   imitating where the search paints could hand the greedy planner's rounds;
 - ``search, straight``: the search planner with every candidate straight (no bends).
 
-Prints MSE after 30/50/100/200 strokes (mean over the faces), the paired ratio of MSE@200 to the
-search planner's with a bootstrap 95 % interval, and seconds per painting (batched).
+Prints MSE after 30/50/100/200 strokes (mean over the faces), the paired ratios of MSE@200 to the
+search planner's and to the greedy planner's with bootstrap 95 % intervals, and seconds per
+painting (batched). The greedy variants read the greedy planner's own map (32² cells; ``--grid 16``:
+the policies' map).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ import torch
 from brushbot.agent.actions import chord_on_paper
 from brushbot.agent.cells import cell_centres
 from brushbot.agent.exact import straight_gains
+from brushbot.agent.greedy import GREEDY_GRID
 from brushbot.agent.placement.base import Picks
 from brushbot.agent.placement.refined import RefinedPlacement
 from brushbot.agent.proposals import gain_map, local_rounds
@@ -140,7 +143,7 @@ def search_picks(self: RefinedPlacement, obs: torch.Tensor, k: int, view, **_) -
     length bins), then refined as the greedy planner refines its own: what a network that learned
     exactly where the search paints would hand the local rounds."""
     ctrl = SearchPlanner(loss="l2").plan(view.features.target, k, Brush(), canvas=view.canvas).ctrl
-    cells, bins = nearest_proposals(ctrl, obs.shape[-1] // 4, self.max_length)
+    cells, bins = nearest_proposals(ctrl, self.propose.grid, self.max_length)
     centre, turn, length, chosen = self.propose.refine(self.propose.pixel_features(obs, view), cells, bins, view)
     return Picks(cells, centre, [], turn=turn, length=length, chosen=chosen)
 
@@ -171,6 +174,8 @@ VARIANTS = {
     "refined-top256": "greedy, the map's best 256 ranked so",
     "refined-top128": "greedy, the map's best 128 ranked so",
     "refined-top512": "greedy, the map's best 512 ranked so",
+    "refined-top1024": "greedy, the map's best 1024 ranked so",
+    "refined-top2048": "greedy, the map's best 2048 ranked so",
     "search-picks": "greedy, picks where the search paints",
     "search": "search",
     "search-straight": "search, straight",
@@ -195,12 +200,12 @@ def patch(name: str) -> contextlib.AbstractContextManager:
     return contextlib.nullcontext()
 
 
-def planner(name: str, reward: str):
+def planner(name: str, reward: str, grid: int):
     if name in ("search", "search-straight"):  # not "search-picks": the greedy planner handed the search's picks
         return (StraightSearch if name == "search-straight" else SearchPlanner)(loss="l2")
     if name == "one-stroke":
-        return GreedyPlanner(reward, BundleSettings(late_bundle=1, middle_bundle=1))
-    return GreedyPlanner(reward)
+        return GreedyPlanner(reward, BundleSettings(late_bundle=1, middle_bundle=1), grid=grid)
+    return GreedyPlanner(reward, grid=grid)
 
 
 def curve(ctrl: torch.Tensor, rgb: torch.Tensor, targets: torch.Tensor, brush: Brush) -> np.ndarray:
@@ -226,6 +231,7 @@ def main() -> None:
     ap.add_argument("--faces", type=Path, required=True, help="folder of face photos (faces/val)")
     ap.add_argument("--images", type=int, default=16)
     ap.add_argument("--reward", default="l2", help="the greedy variants' reward (l2, l1, cm-l2, cm-l1)")
+    ap.add_argument("--grid", type=int, default=GREEDY_GRID, help="cells per side of the greedy variants' map")
     ap.add_argument("--only", default="", help=f"comma-separated variants to run: {', '.join(VARIANTS)} (default: all)")
     args = ap.parse_args()
     targets = load_targets(list_images(args.faces, args.images), 128)
@@ -235,19 +241,21 @@ def main() -> None:
     for name in chosen:
         with patch(name):
             t = time.perf_counter()
-            plan = planner(name, args.reward).plan(targets, 200, brush)
+            plan = planner(name, args.reward, args.grid).plan(targets, 200, brush)
             seconds = (time.perf_counter() - t) / len(targets)
         results[name] = (curve(plan.ctrl, plan.rgb, targets, brush), seconds)
         print(f"done: {VARIANTS[name]} ({seconds:.2f} s a painting)", flush=True)
-    print(f"\n{len(targets)} faces from {args.faces}, 128², greedy reward {args.reward}, "
+    print(f"\n{len(targets)} faces from {args.faces}, 128², greedy reward {args.reward} on a {args.grid}² map, "
           f"torch threads {torch.get_num_threads()}")
     head = " ".join(f"{f'MSE@{n}':>9s}" for n in AT)
-    print(f"{'planner':38s} {head} {'÷ search @200 [95 % CI]':>26s} {'s/painting':>11s}")
-    ref = results.get("search")
+    print(f"{'planner':42s} {head} {'÷ search @200 [95 % CI]':>26s} {'÷ greedy @200 [95 % CI]':>26s} "
+          f"{'s/painting':>11s}")
+    refs = [results.get("search"), results.get("greedy")]
     for name, (mse, seconds) in results.items():
         cells = " ".join(f"{m:9.5f}" for m in mse.mean(0))
-        rel = "" if ref is None else "{:.3f} [{:.3f}, {:.3f}]".format(*ratio_ci(mse[:, -1], ref[0][:, -1]))
-        print(f"{VARIANTS[name]:38s} {cells} {rel:>26s} {seconds:11.2f}")
+        rel = ["" if ref is None else "{:.3f} [{:.3f}, {:.3f}]".format(*ratio_ci(mse[:, -1], ref[0][:, -1]))
+               for ref in refs]
+        print(f"{VARIANTS[name]:42s} {cells} {rel[0]:>26s} {rel[1]:>26s} {seconds:11.2f}")
 
 
 if __name__ == "__main__":
