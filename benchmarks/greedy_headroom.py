@@ -200,7 +200,7 @@ def patch(name: str) -> contextlib.AbstractContextManager:
     return contextlib.nullcontext()
 
 
-def planner(name: str, reward: str, grid: int):
+def planner(name: str, reward: str, grid: int = GREEDY_GRID):
     if name in ("search", "search-straight"):  # not "search-picks": the greedy planner handed the search's picks
         return (StraightSearch if name == "search-straight" else SearchPlanner)(loss="l2")
     if name == "one-stroke":

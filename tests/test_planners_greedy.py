@@ -6,6 +6,7 @@ import pytest
 import torch
 
 from brushbot.agent.cells import GRID
+from brushbot.agent.greedy import GREEDY_GRID
 from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
 from brushbot.core.image_io import load_image, resize_to_width
@@ -119,3 +120,5 @@ def test_the_headroom_benchmarks_oracle_variants_paint_with_the_greedy_planner()
     assert isinstance(bench.planner("search", "cm-l1"), SearchPlanner)
     assert isinstance(bench.planner("search-straight", "l2"), SearchPlanner)
     assert bench.planner("refined-map", "cm-l1").reward == "cm-l1"  # --reward reaches the greedy variants
+    assert bench.planner("refined-map", "l2").grid == GREEDY_GRID  # the greedy planner's own map by default
+    assert bench.planner("one-stroke", "l2", 16).grid == 16  # --grid reaches the greedy variants
