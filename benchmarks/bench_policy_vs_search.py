@@ -21,7 +21,7 @@ from brushbot.core.brush import Brush
 from brushbot.learning.data import load_folder
 from brushbot.objectives.losses import mse
 from brushbot.planners.bundles import BundleSettings
-from brushbot.planners.greedy import GreedyPlanner
+from brushbot.planners.greedy.planner import GreedyPlanner
 from brushbot.planners.policy import BUNDLED, PolicyPlanner
 from brushbot.planners.search import SearchPlanner
 

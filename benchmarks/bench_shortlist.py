@@ -153,7 +153,7 @@ def write_card(args: argparse.Namespace, tables: list[str]) -> None:
         f"# Policy `{args.policy.stem}` — reward `{pol.reward}`, shortlist placement",
         "",
         f"A learned ranker over the greedy planner's proposals (brushbot {meta.get('brushbot', '?')}; "
-        f"`agent/placement/shortlist.py`, `agent/proposals/ranker.py`). File: {size_mb:.1f} MB.",
+        f"`agent/placement/shortlist.py`, `agent/ranker.py`). File: {size_mb:.1f} MB.",
         "",
         "What the trained network decides: from stroke "
         f"{round(horizon * MAP_UNTIL)} on, for every bundle, which {SHORTLIST} of the 2,048 cell × direction "

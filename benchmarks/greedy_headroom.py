@@ -40,20 +40,20 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from brushbot.agent.actions import chord_on_paper
-from brushbot.agent.cells import cell_centres
-from brushbot.agent.exact import straight_gains
-from brushbot.agent.greedy import GREEDY_GRID
-from brushbot.agent.placement.base import Picks
-from brushbot.agent.placement.refined import RefinedPlacement
-from brushbot.agent.proposals import gain_map, local_rounds
-from brushbot.agent.proposals.bins import ANGLES, BINS, LENGTHS, bin_table, nearest_proposals
-from brushbot.agent.proposals.lines import unit_vectors
-from brushbot.agent.proposals.selection import select_proposals
 from brushbot.core.brush import Brush
 from brushbot.evaluate.images import list_images, load_targets
+from brushbot.planners.actions import chord_on_paper
 from brushbot.planners.bundles import BundleSettings
-from brushbot.planners.greedy import GreedyPlanner
+from brushbot.planners.cells import cell_centres
+from brushbot.planners.greedy.exact import straight_gains
+from brushbot.planners.greedy.painter import GREEDY_GRID
+from brushbot.planners.greedy.planner import GreedyPlanner
+from brushbot.planners.greedy.proposals import gain_map, local_rounds
+from brushbot.planners.greedy.proposals.bins import ANGLES, BINS, LENGTHS, bin_table, nearest_proposals
+from brushbot.planners.greedy.proposals.lines import unit_vectors
+from brushbot.planners.greedy.proposals.selection import select_proposals
+from brushbot.planners.greedy.refined import RefinedPlacement
+from brushbot.planners.placement import Picks
 from brushbot.planners.search import SearchPlanner
 from brushbot.render.raster import blank, composite
 

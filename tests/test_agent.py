@@ -5,13 +5,13 @@ import torch
 from hypothesis import given
 from hypothesis import strategies as st
 
-from brushbot.agent.actions import decode, shorten
 from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec, observe
 from brushbot.agent.placement.structure import select_cells
-from brushbot.agent.rollout import rollout
 from brushbot.core.brush import Brush
 from brushbot.core.geometry import arc_length
+from brushbot.planners.actions import decode, shorten
+from brushbot.planners.bundles.rollout import rollout
 
 
 def test_decoded_actions_are_strokes_a_brush_can_make():
@@ -57,8 +57,8 @@ def test_cell_neighbourhoods_match_unfold():
 
 def test_cell_suppression_matches_a_plain_loop():
     """The cached neighbour table suppresses exactly the cells within SUPPRESS of each pick."""
-    from brushbot.agent.cells import GRID
     from brushbot.agent.placement.structure import SUPPRESS
+    from brushbot.planners.cells import GRID
 
     err = torch.rand(3, 1, 64, 64)
     got = select_cells(err, 5, generator=torch.Generator().manual_seed(4))
@@ -175,7 +175,7 @@ def test_precomputed_isophote_turns_give_the_same_actions():
 @given(strokes=st.integers(0, 400), late=st.one_of(st.none(), st.integers(1, 40)),
        middle=st.one_of(st.none(), st.integers(1, 40)))
 def test_bundle_sizes_paint_exactly_the_strokes_asked_for(strokes, late, middle):
-    from brushbot.agent.rollout import LATE_FROM, MIDDLE_FROM, bundle_sizes
+    from brushbot.planners.bundles.rollout import LATE_FROM, MIDDLE_FROM, bundle_sizes
 
     spec = EnvSpec()
     sizes = bundle_sizes(strokes, spec, late, middle)
@@ -196,7 +196,7 @@ def test_paint_bundles_are_the_placements_own_and_the_tiles_coarser():
     """The refined placement (greedy planner, l2 policy) paints in bundles of 5 and 10, the
     structure placement in 10 and 20, and any pass over a painted canvas (the tiles') in 10 and 20;
     a value given wins."""
-    from brushbot.agent.rollout import LATE_BUNDLE, MIDDLE_BUNDLE, bundle_sizes, paint_settings
+    from brushbot.planners.bundles.rollout import LATE_BUNDLE, MIDDLE_BUNDLE, bundle_sizes, paint_settings
 
     spec = EnvSpec()
     refined, structure = (Actor(in_ch=spec.actor_channels, placement=p).placement for p in ("refined", "structure"))
@@ -212,7 +212,7 @@ def test_paint_bundles_are_the_placements_own_and_the_tiles_coarser():
 def test_late_bundles_keep_the_strokes_before_them_and_the_trained_slots():
     """Bigger bundles late in the horizon leave the strokes before them as they were; a bundle of
     the trained size is painted exactly as without a schedule."""
-    from brushbot.agent.rollout import bundle_sizes
+    from brushbot.planners.bundles.rollout import bundle_sizes
 
     torch.manual_seed(0)
     spec = EnvSpec(max_steps=4)

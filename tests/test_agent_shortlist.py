@@ -7,14 +7,14 @@ from hypothesis import strategies as st
 from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec, observe
 from brushbot.agent.placement import shortlist
-from brushbot.agent.placement.refined import RefinedPlacement
 from brushbot.agent.placement.shortlist import MAP_UNTIL, ShortlistPlacement, proposal_table
 from brushbot.agent.policy_file import load_policy, save_policy
-from brushbot.agent.proposals.bins import ANGLES, LENGTHS
-from brushbot.agent.proposals.painting import TargetFeatures
-from brushbot.agent.proposals.ranker import Ranker
-from brushbot.agent.rollout import paint_settings, rollout
+from brushbot.agent.ranker import Ranker
 from brushbot.core.brush import Brush
+from brushbot.planners.bundles.rollout import paint_settings, rollout
+from brushbot.planners.greedy.proposals.bins import ANGLES, LENGTHS
+from brushbot.planners.greedy.proposals.painting import TargetFeatures
+from brushbot.planners.greedy.refined import RefinedPlacement
 
 SPEC = EnvSpec(max_steps=40)
 

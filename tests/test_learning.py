@@ -6,11 +6,11 @@ import torch
 from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec, observe
 from brushbot.agent.policy_file import load_policy, save_policy
-from brushbot.agent.rollout import rollout
 from brushbot.learning.config import TrainConfig
 from brushbot.learning.critic import Critic
 from brushbot.learning.ddpg import Trainer
 from brushbot.objectives.losses import mse
+from brushbot.planners.bundles.rollout import rollout
 
 
 def faces(n=12, size=64, seed=0):
@@ -232,7 +232,7 @@ def test_a_re_measured_card_keeps_everything_but_its_validation():
 
 
 def test_validation_measures_the_policy_as_brushbot_paint_paints_it():
-    from brushbot.agent.rollout import paint_settings
+    from brushbot.planners.bundles.rollout import paint_settings
 
     t = make_trainer(tiny_config(reward="l2", placement="refined"))
     got = t.validate()

@@ -7,15 +7,15 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brushbot.agent.greedy import GreedyPainter, greedy_spec
 from brushbot.agent.placement.shortlist import MAP_UNTIL, proposal_table
-from brushbot.agent.proposals.painting import TargetFeatures
-from brushbot.agent.proposals.ranker import Ranker
+from brushbot.agent.ranker import Ranker
 from brushbot.core.brush import Brush
 from brushbot.learning.config import DistillConfig
 from brushbot.learning.distill import held_out, ranking_loss, ranking_quality, train_ranker
 from brushbot.learning.distill_data import collect
 from brushbot.learning.distill_run import shortlist_actor
+from brushbot.planners.greedy.painter import GreedyPainter, greedy_spec
+from brushbot.planners.greedy.proposals.painting import TargetFeatures
 
 SPEC = greedy_spec(Brush(), False)
 

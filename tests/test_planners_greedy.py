@@ -5,14 +5,14 @@ from pathlib import Path
 import pytest
 import torch
 
-from brushbot.agent.cells import GRID
-from brushbot.agent.greedy import GREEDY_GRID
 from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
 from brushbot.core.image_io import load_image, resize_to_width
 from brushbot.objectives.losses import mse
 from brushbot.planners.bundles import BundleSettings
-from brushbot.planners.greedy import GreedyPlanner
+from brushbot.planners.cells import GRID
+from brushbot.planners.greedy.painter import GREEDY_GRID
+from brushbot.planners.greedy.planner import GreedyPlanner
 from brushbot.planners.registry import make_planner
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -81,7 +81,7 @@ def test_a_distilled_policy_ranks_what_the_greedy_planner_leaves_to_its_map(name
     from brushbot.agent.policy_file import LoadedPolicy
     from brushbot.learning.model_card import neutral_actor
     from brushbot.perception.content_mask import content_masks
-    from brushbot.planners.greedy import GreedyPlanner
+    from brushbot.planners.greedy.planner import GreedyPlanner
 
     target = example()
     masks = content_masks(target) if name.startswith("cm-") else None

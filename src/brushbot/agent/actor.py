@@ -18,10 +18,10 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from brushbot.agent.cells import GRID
-from brushbot.agent.exact import ChosenStrokes
 from brushbot.agent.placement import make_placement
-from brushbot.agent.placement.base import as_placed
+from brushbot.planners.cells import GRID
+from brushbot.planners.greedy.exact import ChosenStrokes
+from brushbot.planners.placement import as_placed
 from brushbot.render.cache import cached_tensors
 
 

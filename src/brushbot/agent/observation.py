@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import torch
 
 from brushbot.agent.actor import coord_channels
-from brushbot.agent.resample import downsample
 from brushbot.core.brush import Brush
+from brushbot.render.resample import downsample
 
 
 @dataclass(frozen=True)

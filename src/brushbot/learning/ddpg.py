@@ -25,12 +25,12 @@ import torch.nn.functional as F
 from brushbot.agent.actor import Actor
 from brushbot.agent.observation import observe
 from brushbot.agent.placement.structure import TRAINED_SHARPNESS
-from brushbot.agent.rollout import finishing, mse_curve, paint_settings
 from brushbot.learning.config import TrainConfig
 from brushbot.learning.critic import Critic
 from brushbot.learning.env import Objective, critic_input, transition
 from brushbot.learning.replay import ReplayBuffer
 from brushbot.objectives.discriminator import Discriminator, discriminator_step
+from brushbot.planners.bundles.rollout import finishing, mse_curve, paint_settings
 from brushbot.render.raster import blank
 
 

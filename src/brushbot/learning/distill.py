@@ -1,6 +1,6 @@
 """Distilling the exact search into the shortlist placement's ranker.
 
-The ranker (``agent/proposals/ranker.py``) is trained to put first the proposals that gain most
+The ranker (``agent/ranker.py``) is trained to put first the proposals that gain most
 once refined (``learning/distill_data.py`` labels them): a listwise cross-entropy between the
 softmax of its scores over a state's proposals and the softmax of their refined gains as
 fractions of the state's best, at :data:`TEMPERATURE` — so the few best are told apart and the
@@ -15,7 +15,7 @@ from collections.abc import Callable
 import torch
 
 from brushbot.agent.placement.shortlist import SHORTLIST
-from brushbot.agent.proposals.ranker import Ranker
+from brushbot.agent.ranker import Ranker
 from brushbot.learning.distill_data import Labelled
 
 Progress = Callable[[int, int], None]

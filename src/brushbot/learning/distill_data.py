@@ -17,8 +17,8 @@ import torch
 
 from brushbot.agent.observation import EnvSpec, observe
 from brushbot.agent.placement.shortlist import MAP_UNTIL, ShortlistPlacement, proposal_table
-from brushbot.agent.rollout import Painter, paint_settings, rollout
 from brushbot.objectives.losses import paint_weight, scoring_loss, uses_mask
+from brushbot.planners.bundles.rollout import Painter, paint_settings, rollout
 
 Progress = Callable[[int, int], None]
 

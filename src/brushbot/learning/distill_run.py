@@ -18,7 +18,6 @@ import torch
 
 from brushbot import __version__
 from brushbot.agent.actor import Actor
-from brushbot.agent.greedy import GreedyPainter, greedy_spec
 from brushbot.agent.policy_file import save_policy
 from brushbot.core.atomic import atomic_path, write_text
 from brushbot.core.errors import InputError
@@ -28,6 +27,7 @@ from brushbot.learning.curves import plot_distill
 from brushbot.learning.distill import train_ranker
 from brushbot.learning.distill_data import FIELDS, Labelled, collect
 from brushbot.objectives.losses import uses_mask
+from brushbot.planners.greedy.painter import GreedyPainter, greedy_spec
 
 Status = Callable[[str, int, int], None]
 #: The actor around the ranker: its head is never trained and stays neutral (a zero output layer).

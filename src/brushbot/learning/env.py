@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import torch
 
-from brushbot.agent.actions import decode
 from brushbot.agent.actor import coord_channels
 from brushbot.agent.observation import EnvSpec, mask_channel
-from brushbot.agent.resample import downsample
 from brushbot.objectives.discriminator import Discriminator, gan_loss
 from brushbot.objectives.losses import image_loss
+from brushbot.planners.actions import decode
 from brushbot.render.fitted import composite_fitted
+from brushbot.render.resample import downsample
 
 
 def critic_input(canvas0: torch.Tensor, canvas1: torch.Tensor, target: torch.Tensor,

@@ -18,7 +18,9 @@ from pathlib import Path
 import torch
 
 from brushbot.agent.policy_file import LoadedPolicy, load_policy
-from brushbot.agent.rollout import (
+from brushbot.core.atomic import write_text
+from brushbot.learning.data import load_folder
+from brushbot.planners.bundles.rollout import (
     LATE_FROM,
     MIDDLE_FROM,
     bundle_sizes,
@@ -27,8 +29,6 @@ from brushbot.agent.rollout import (
     paint_bundles,
     paint_settings,
 )
-from brushbot.core.atomic import write_text
-from brushbot.learning.data import load_folder
 
 STROKES = (10, 30, 100, 200)
 LICENCE = ("Trained on `faces/train` of the developers' data folder: CelebA-derived face crops, "
@@ -37,7 +37,7 @@ LICENCE = ("Trained on `faces/train` of the developers' data folder: CelebA-deri
 
 
 #: The ways :func:`measure` paints: the trained bundles throughout; as ``brushbot paint`` paints
-#: (:func:`~brushbot.agent.rollout.paint_settings`); and so with the head's output neutral.
+#: (:func:`~brushbot.planners.bundles.rollout.paint_settings`); and so with the head's output neutral.
 WAYS = ("trained", "painted", "neutral")
 
 
@@ -79,6 +79,11 @@ def measure(policy_path: Path, val: Path, images: int,
             out = mse_curve(actor, targets, pol.spec, STROKES, reward=pol.reward, masks=masks, **settings)
         results.append((out, time.perf_counter() - start))
     return results
+
+
+def placement_file(placement: object) -> str:
+    """The source file of a placement strategy, as the card names it (``planners/greedy/refined.py``)."""
+    return type(placement).__module__.removeprefix("brushbot.").replace(".", "/") + ".py"
 
 
 def network_decides(pol: LoadedPolicy) -> str:
@@ -145,7 +150,7 @@ def main() -> None:
         f"step, trained for {pol.spec.max_steps} steps (= {pol.spec.max_steps * pol.spec.strokes_per_step} strokes), "
         f"64² observations, paper brush (width {pol.spec.brush.width:g}, length ≤ {pol.spec.brush.max_length:g} of the "
         f"canvas), white canvas. Content mask as input: {'yes' if pol.spec.use_mask else 'no'}. "
-        f"Stroke placement: `{pol.actor.placement.name}` (`agent/placement/{pol.actor.placement.name}.py`). "
+        f"Stroke placement: `{pol.actor.placement.name}` (`{placement_file(pol.actor.placement)}`). "
         f"File: {size_mb:.1f} MB.",
         "",
         f"What the trained network decides: {network_decides(pol)}",

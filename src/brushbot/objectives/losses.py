@@ -37,7 +37,7 @@ def uses_mask(name: str) -> bool:
 
 
 #: The per-pixel loss the greedy planner's exact round ranks candidate strokes by, per reward
-#: (``agent/exact.py``; a cm- loss weights it by the content mask): each pixel reward by its own
+#: (``planners/greedy/exact.py``; a cm- loss weights it by the content mask): each pixel reward by its own
 #: loss (L2 from a few sums per stroke, the clipped L1 pixel by pixel), so cm-l1 optimises what its
 #: name says; the closed-form proposals it ranks are screened by (weighted) L2. gan has no pixel
 #: loss: plain L2.

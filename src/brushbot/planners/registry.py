@@ -35,7 +35,7 @@ def make_planner(name: str, *, reward: str | None = None, policy: str | None = N
 
         return SearchPlanner(loss=reward or DEFAULT_REWARD[name], seed=seed, name=label or name, **(search or {}))
     if name == "greedy":
-        from brushbot.planners.greedy import GreedyPlanner
+        from brushbot.planners.greedy.planner import GreedyPlanner
 
         return GreedyPlanner(reward or DEFAULT_REWARD[name], settings, name=label or name)
     from brushbot.planners.policy import PolicyPlanner

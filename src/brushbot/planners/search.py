@@ -103,7 +103,7 @@ class SearchPlanner:
 
     @staticmethod
     def _clip(ctrl: torch.Tensor, brush: Brush, aspect: float) -> torch.Tensor:
-        from brushbot.agent.actions import shorten
+        from brushbot.planners.actions import shorten
 
         hi = torch.tensor([1.0, aspect])
         ctrl = torch.minimum(torch.maximum(ctrl, torch.zeros(2)), hi)

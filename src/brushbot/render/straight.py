@@ -5,7 +5,7 @@ coverage is the renderer's (``render/raster.py``: ``clamp(r + ½ − distance, 0
 centres) without sampling a polyline or measuring a square patch: along the stroke's main axis
 (x, or y for a steep one) every pixel column of its extent, and in each the short run of pixels
 within reach of it. The fine round scores several nearby strokes of each pick this way
-(``agent/exact.py``), and the strokes it chooses are then painted from the coverage it measured
+(``planners/greedy/exact.py``), and the strokes it chooses are then painted from the coverage it measured
 (:func:`paint_pixels`). (Measuring a bundle's coverage this way only to composite it measured
 slower than the patch renderer for the policy's bundles of 5–20 short strokes: 0.7–0.9 ms
 against 0.55–0.65; it pays when the coverage is already there.)
@@ -108,7 +108,7 @@ def paint_pixels(canvas: torch.Tensor, pixel: torch.Tensor, alpha: torch.Tensor,
     """Paint strokes given by their coverage ``alpha`` at flat pixels ``pixel`` ``(B, k, n)`` (each
     pixel once per stroke; pixels with no coverage may repeat) in ``colour`` ``(B, k, 3)``, in
     order, onto a copy of ``canvas`` ``(B, 3, H, W)`` — as the renderer composites them, without
-    measuring their coverage again (``agent/exact.py`` already has it). A stroke that inks no
+    measuring their coverage again (``planners/greedy/exact.py`` already has it). A stroke that inks no
     pixel another one does is painted alike in any order, so those are all added at once; the
     others one after another."""
     b, _, h, w = canvas.shape

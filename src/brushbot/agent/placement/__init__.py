@@ -1,6 +1,6 @@
 """Where a stroke's position gets decided: one placement strategy per file, behind one interface.
 
-- ``base.py``: the interface (:class:`~brushbot.agent.placement.base.Placement`): ``pick`` chooses
+- ``base.py``: the interface (:class:`~brushbot.planners.placement.Placement`): ``pick`` chooses
   a bundle's cells and base strokes, ``place`` turns the head's six numbers into actions;
 - ``refined.py``: closed-form proposals refined by local rounds (the greedy planner, and the
   bundled cm-l1 policy);
@@ -12,10 +12,10 @@
 
 from __future__ import annotations
 
-from brushbot.agent.placement.base import Placement
-from brushbot.agent.placement.refined import RefinedPlacement
 from brushbot.agent.placement.shortlist import ShortlistPlacement
 from brushbot.agent.placement.structure import StructurePlacement
+from brushbot.planners.greedy.refined import RefinedPlacement
+from brushbot.planners.placement import Placement
 
 #: Placement name → how to build it from the grid and the brush's longest stroke.
 PLACEMENTS = {

@@ -1,7 +1,7 @@
 """Shortlist placement: a learned ranker shortlists the map's proposals, the exact round decides.
 
 Per bundle, every cell × direction proposal (with the map's best length for that direction) is
-scored by the ranker (``agent/proposals/ranker.py``); its :data:`SHORTLIST` best are refined as
+scored by the ranker (``agent/ranker.py``); its :data:`SHORTLIST` best are refined as
 painting refines a pick (the local rounds, then the exact round on the canvas) and the bundle
 takes the best refined ones, never two that overlap. The ranker decides which proposals get
 refined at all: a neutral ranker shortlists the map's own best (the ablation).
@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import torch
 
-from brushbot.agent.placement.base import Picks
-from brushbot.agent.placement.refined import RefinedPlacement
-from brushbot.agent.proposals.bins import ANGLES, BINS, LENGTHS
-from brushbot.agent.proposals.painting import CanvasView
-from brushbot.agent.proposals.ranker import Ranker
-from brushbot.agent.proposals.selection import select_proposals
+from brushbot.agent.ranker import Ranker
+from brushbot.planners.greedy.proposals.bins import ANGLES, BINS, LENGTHS
+from brushbot.planners.greedy.proposals.painting import CanvasView
+from brushbot.planners.greedy.proposals.selection import select_proposals
+from brushbot.planners.greedy.refined import RefinedPlacement
+from brushbot.planners.placement import Picks
 
 #: Proposals refined per bundle. Measured (16 faces/val, l2, the map's best N, MSE@200 ÷ greedy):
 #: 64 → 0.97, 128 → 0.94, 256 → 0.91 (first 64 faces: ranked by the ranker, 128 → 0.85).
@@ -61,7 +61,7 @@ class ShortlistPlacement(RefinedPlacement):
     def pick(self, obs, k, view, *, generator, sharpness, explore, neutral) -> Picks:
         """As the refined placement before :data:`MAP_UNTIL` of the horizon or without a
         canvas to score on; else the shortlist's best. A bundle's paintings are all at one step,
-        as :func:`~brushbot.agent.rollout.rollout` paints them."""
+        as :func:`~brushbot.planners.bundles.rollout.rollout` paints them."""
         early = bool((obs[:, STEP_CHANNEL, 0, 0] < MAP_UNTIL).all())
         if early or view is None or not view.exact:
             return super().pick(obs, k, view, generator=generator, sharpness=sharpness, explore=explore,

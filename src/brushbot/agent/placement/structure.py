@@ -17,9 +17,9 @@ import math
 import torch
 import torch.nn.functional as F
 
-from brushbot.agent.cells import GRID, cell_centres, spread_top_k
-from brushbot.agent.placement.base import Picks, Placement
 from brushbot.perception.structure import isophote_angles
+from brushbot.planners.cells import GRID, cell_centres, spread_top_k
+from brushbot.planners.placement import Picks, Placement
 
 #: A chosen cell suppresses its neighbours within this many cells, so a bundle spreads out.
 SUPPRESS = 1

@@ -1,4 +1,4 @@
-"""The gain map and its proposals (agent/proposals/), and the refined placement over them."""
+"""The gain map and its proposals (planners/greedy/proposals/), and the refined placement over them."""
 
 import math
 
@@ -6,13 +6,13 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brushbot.agent.actions import chord_on_paper, decode
 from brushbot.agent.actor import Actor
-from brushbot.agent.cells import cell_centres
-from brushbot.agent.proposals.bins import ANGLES, BINS, LENGTHS, bin_turn_length, nearest_proposals
-from brushbot.agent.proposals.gain_map import GainMap
-from brushbot.agent.proposals.selection import select_proposals
 from brushbot.core.brush import Brush
+from brushbot.planners.actions import chord_on_paper, decode
+from brushbot.planners.cells import cell_centres
+from brushbot.planners.greedy.proposals.bins import ANGLES, BINS, LENGTHS, bin_turn_length, nearest_proposals
+from brushbot.planners.greedy.proposals.gain_map import GainMap
+from brushbot.planners.greedy.proposals.selection import select_proposals
 from brushbot.planners.scoring import stroke_gains
 from brushbot.render.raster import blank
 
@@ -58,7 +58,7 @@ def test_proposals_are_straight_strokes_centred_on_their_cells():
 def test_closed_form_gain_is_the_weighted_gain_of_the_mean_colour(seed, n):
     """Line means of the closed-form features give exactly mean(w·e²) − mean(w·(y − c)²) over the
     same pixels, with c their mean target colour."""
-    from brushbot.agent.proposals.closed_form import closed_form_features, closed_form_gain
+    from brushbot.planners.greedy.proposals.closed_form import closed_form_features, closed_form_gain
 
     g = torch.Generator().manual_seed(seed)
     obs = torch.rand(1, 10, 1, n, generator=g, dtype=torch.float64)
@@ -150,7 +150,7 @@ def test_the_fine_blur_is_a_box_average_over_the_pixels_in_the_picture():
     counted (what pooling computes, 4–6 × slower)."""
     import torch.nn.functional as F
 
-    from brushbot.agent.proposals.closed_form import FINE_BLUR, closed_form_features
+    from brushbot.planners.greedy.proposals.closed_form import FINE_BLUR, closed_form_features
 
     fine = GainMap(16, 0.5)
     obs = torch.rand(3, 10, 64, 64, generator=torch.Generator().manual_seed(5))
@@ -165,7 +165,7 @@ def test_the_fine_blur_is_a_box_average_over_the_pixels_in_the_picture():
 @given(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 0.4))
 def test_a_chord_keeps_the_part_on_the_paper(x, y, turn, half):
     """The part kept lies on the paper, on the chord, and is all of it where the chord fits."""
-    from brushbot.agent.actions import chord_on_paper
+    from brushbot.planners.actions import chord_on_paper
 
     mid = torch.tensor([x, y], dtype=torch.float64)
     unit = torch.tensor([math.cos(2 * math.pi * turn), math.sin(2 * math.pi * turn)], dtype=torch.float64)
@@ -188,8 +188,8 @@ def test_canvas_features_are_the_pixels_sums_pooled_and_blurred():
     map blurs them; at twice its size, those of the full canvas averaged over 2 × 2 pixels first."""
     import torch.nn.functional as F
 
-    from brushbot.agent.proposals.closed_form import box_blur, closed_form_features
-    from brushbot.agent.proposals.painting import TargetFeatures
+    from brushbot.planners.greedy.proposals.closed_form import box_blur, closed_form_features
+    from brushbot.planners.greedy.proposals.painting import TargetFeatures
 
     torch.manual_seed(1)
     canvas, target, mask = torch.rand(2, 3, 64, 64), torch.rand(2, 3, 64, 64), torch.rand(2, 1, 64, 64)
@@ -248,7 +248,7 @@ def test_a_neutral_fine_map_paints_the_same_without_refreshing_its_observation(m
     the rollout skips refreshing its observation: the same strokes as when it is refreshed every
     bundle."""
     from brushbot.agent.observation import EnvSpec
-    from brushbot.agent.rollout import rollout
+    from brushbot.planners.bundles.rollout import rollout
 
     torch.manual_seed(0)
     spec = EnvSpec(use_mask=True, max_steps=6)
@@ -269,7 +269,7 @@ def test_a_neutral_fine_map_paints_the_same_without_refreshing_its_observation(m
 def test_a_paintings_gain_map_reads_only_its_error_anew():
     """Rating a painting's features keeps the target's part of every line's gain from bundle to
     bundle: the same map as rating all nine channels, on two canvases of one painting."""
-    from brushbot.agent.proposals.painting import TargetFeatures
+    from brushbot.planners.greedy.proposals.painting import TargetFeatures
 
     torch.manual_seed(9)
     target, mask = torch.rand(2, 3, 128, 128), torch.rand(2, 1, 128, 128)
@@ -313,7 +313,7 @@ def test_a_stroke_and_its_reverse_are_the_same_proposal():
 
 def test_a_picks_refined_gain_is_what_painting_its_refined_stroke_gains(one_thread):
     """``refined_gains`` rates a pick by the stroke ``refine`` paints for it, exactly."""
-    from brushbot.agent.proposals.painting import TargetFeatures
+    from brushbot.planners.greedy.proposals.painting import TargetFeatures
     from brushbot.render.straight import paint_pixels
 
     g = torch.Generator().manual_seed(4)

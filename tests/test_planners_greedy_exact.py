@@ -1,12 +1,12 @@
-"""Exact gains of straight strokes (agent/exact.py) against the renderer, and the fine round
+"""Exact gains of straight strokes (planners/greedy/exact.py) against the renderer, and the fine round
 that uses them."""
 
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brushbot.agent.exact import straight_gains
 from brushbot.core.brush import Brush
+from brushbot.planners.greedy.exact import straight_gains
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.straight import scan_pixels
 
@@ -107,12 +107,12 @@ def test_with_a_palette_each_stroke_is_scored_in_the_paint_nearest_its_fitted_co
 def test_the_exact_fine_round_never_keeps_a_worse_stroke_than_the_closed_form_one():
     """The exact round chooses among the closed form's best-rated variants, its own choice among
     them, so each pick's stroke gains, exactly, at least as much; on this target most gain more."""
-    from brushbot.agent.actions import chord_on_paper
     from brushbot.agent.observation import EnvSpec, observe
-    from brushbot.agent.proposals.gain_map import GainMap
-    from brushbot.agent.proposals.lines import unit_vectors
-    from brushbot.agent.proposals.painting import TargetFeatures
-    from brushbot.agent.proposals.selection import select_proposals
+    from brushbot.planners.actions import chord_on_paper
+    from brushbot.planners.greedy.proposals.gain_map import GainMap
+    from brushbot.planners.greedy.proposals.lines import unit_vectors
+    from brushbot.planners.greedy.proposals.painting import TargetFeatures
+    from brushbot.planners.greedy.proposals.selection import select_proposals
     from brushbot.render.raster import blank
 
     torch.manual_seed(3)
@@ -140,7 +140,7 @@ def test_the_exact_fine_round_never_keeps_a_worse_stroke_than_the_closed_form_on
 def test_picks_scored_in_groups_of_similar_length_score_alike(monkeypatch):
     """A batch of many picks is scored in groups, each over the pixels its longest pick needs;
     the gains are those of scoring all picks together."""
-    import brushbot.agent.exact as exact
+    import brushbot.planners.greedy.exact as exact
 
     torch.manual_seed(5)
     canvas, target, weight = torch.rand(3, 3, SIZE, SIZE), torch.rand(3, 3, SIZE, SIZE), torch.rand(3, 1, SIZE, SIZE)
@@ -160,7 +160,7 @@ def test_strokes_painted_from_their_scores_are_those_the_compositor_paints(seed,
     """One stroke of each pick painted from what scoring measured (its pixels, coverage and colour;
     `paint_pixels`) gives the canvas the compositor paints from the strokes' control points, in
     order (crowded picks share pixels), in scored groups or not."""
-    import brushbot.agent.exact as exact
+    import brushbot.planners.greedy.exact as exact
     from brushbot.render.straight import paint_pixels
 
     torch.manual_seed(seed)
@@ -186,10 +186,10 @@ def test_a_neutral_head_returns_the_exact_rounds_strokes_as_it_would_compute_the
     """At paint time a neutral head's strokes are the exact round's choice: the actor returns
     them as actions at once, which decode to the control points the rollout paints, and to what
     the head's own arithmetic gives (within float rounding)."""
-    from brushbot.agent.actions import decode
     from brushbot.agent.actor import Actor
     from brushbot.agent.observation import EnvSpec, observe
-    from brushbot.agent.proposals.painting import TargetFeatures
+    from brushbot.planners.actions import decode
+    from brushbot.planners.greedy.proposals.painting import TargetFeatures
 
     torch.manual_seed(2)
     spec = EnvSpec()
@@ -214,8 +214,8 @@ def test_the_exact_round_scores_by_the_loss_the_reward_names(monkeypatch):
     reward: cm-l1 by its own (clipped L1 × mask); scoring it by weighted L2 paints other strokes."""
     from brushbot.agent.actor import Actor
     from brushbot.agent.observation import EnvSpec
-    from brushbot.agent.rollout import rollout
     from brushbot.objectives import losses
+    from brushbot.planners.bundles.rollout import rollout
 
     assert losses.scoring_loss("cm-l1") == "cm-l1" and losses.scoring_loss("l2") == "l2"
     torch.manual_seed(4)

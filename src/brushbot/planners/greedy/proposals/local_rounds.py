@@ -4,7 +4,7 @@ A map's pick is a stroke centred on a grid cell in one of a few directions and l
 rounds then rate nearby strokes of every pick — :data:`LOCAL_VARIANTS` shifted, turned, of any of
 :func:`local_lengths`, then finer ones around the best — the same closed-form way, and keep the
 best. At paint time the finer round hands its :data:`EXACT_CANDIDATES` best-rated variants to the
-exact scorer (``agent/exact.py``: the renderer's coverage on the full-size canvas): the closed
+exact scorer (``planners/greedy/exact.py``: the renderer's coverage on the full-size canvas): the closed
 form finds the right neighbourhood but misjudges its members against each other (16 faces/val,
 cm-l1, MSE at 200 strokes 0.00261 → 0.00243).
 """
@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import torch
 
-from brushbot.agent.actions import chord_on_paper
-from brushbot.agent.exact import ChosenStrokes, Scored, straight_gains
-from brushbot.agent.proposals.closed_form import closed_form_gain, stroke_area_units
-from brushbot.agent.proposals.lines import LINE_SAMPLES, line_means, sample_lines, unit_vectors
-from brushbot.agent.proposals.painting import CanvasView
+from brushbot.planners.actions import chord_on_paper
+from brushbot.planners.greedy.exact import ChosenStrokes, Scored, straight_gains
+from brushbot.planners.greedy.proposals.closed_form import closed_form_gain, stroke_area_units
+from brushbot.planners.greedy.proposals.lines import LINE_SAMPLES, line_means, sample_lines, unit_vectors
+from brushbot.planners.greedy.proposals.painting import CanvasView
 from brushbot.render.cache import cached_tensors
 
 #: The first local round: centre shifts (cells) and turns (fractions of a full
@@ -46,7 +46,7 @@ FINE_SHIFTS = tuple((dx, dy) for dy in (-0.15, 0.0, 0.15) for dx in (-0.15, 0.0,
 FINE_TURNS = (-1 / 128, 0.0, 1 / 128)
 FINE_LENGTHS = (-0.06, 0.0, 0.06)
 #: With a painting's canvas at hand (paint time), the finer round's best-rated this many variants
-#: of each pick are scored exactly (``agent/exact.py``) and the best kept: the closed form finds
+#: of each pick are scored exactly (``planners/greedy/exact.py``) and the best kept: the closed form finds
 #: good strokes, but misjudges nearby ones against each other. Measured (32 faces/val, cm-l1, exact
 #: from stroke 50): MSE at 200 strokes 0.00284 → 0.00267; 27 of the 81 gained a little more
 #: (16 faces: 0.00248 → 0.00242) at three times the cost.
@@ -152,7 +152,7 @@ def exact_variant_gains(cand: torch.Tensor, view: CanvasView, max_length: float,
     """Exact gains ``(B, k, m)`` on ``view``'s canvas of candidate strokes ``(B, k, m, 4)`` (middle,
     turn, length fraction), painted as the actor paints them (the part of the chord on the paper),
     with those strokes' start and end ``(B, k, m, 2)`` and chord ``(B, k, m, 1)``, and, with
-    ``keep``, what scoring found (:class:`~brushbot.agent.exact.Scored`) to paint one of them with."""
+    ``keep``, what scoring found (:class:`~brushbot.planners.greedy.exact.Scored`) to paint one of them with."""
     features = view.features
     size = features.target.shape[-1]
     unit = unit_vectors(cand[..., 2:3])

@@ -1,4 +1,4 @@
-"""Choosing a bundle's strokes from the gain map (agent/proposals/selection.py): the best
+"""Choosing a bundle's strokes from the gain map (planners/greedy/proposals/selection.py): the best
 cells, never two that overlap."""
 
 import math
@@ -7,8 +7,8 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brushbot.agent.proposals.bins import BINS, bin_turn_length
-from brushbot.agent.proposals.selection import select_proposals
+from brushbot.planners.greedy.proposals.bins import BINS, bin_turn_length
+from brushbot.planners.greedy.proposals.selection import select_proposals
 
 
 def test_selection_takes_the_best_cells_and_their_best_bins():
@@ -38,7 +38,7 @@ def test_selected_cells_are_distinct_and_never_neighbours(seed, k):
 def test_selected_strokes_never_overlap(seed, k):
     """No two strokes of a bundle come closer than the overlap distance (their gains were each
     counted as if painted alone)."""
-    from brushbot.agent.proposals.selection import OVERLAP_DISTANCE, segment_distance
+    from brushbot.planners.greedy.proposals.selection import OVERLAP_DISTANCE, segment_distance
 
     gains = torch.rand(2, BINS, 16, 16, generator=torch.Generator().manual_seed(seed))
     cells, bins = select_proposals(gains, k, explore=0.5, generator=torch.Generator().manual_seed(seed))
@@ -56,8 +56,8 @@ def test_selected_strokes_never_overlap(seed, k):
 def test_the_overlap_table_measures_every_offset_as_a_direct_float64_measurement_does():
     """The table measures half the offsets and mirrors the rest (both chords are symmetric about
     their middles): the same as measuring every offset, in float64, one by one."""
-    from brushbot.agent.proposals.bins import bin_table
-    from brushbot.agent.proposals.selection import OVERLAP_DISTANCE, overlap_table, segment_distance
+    from brushbot.planners.greedy.proposals.bins import bin_table
+    from brushbot.planners.greedy.proposals.selection import OVERLAP_DISTANCE, overlap_table, segment_distance
 
     grid, suppress = 5, 1
     clash, rel = overlap_table(grid, suppress, "cpu", 0.5)

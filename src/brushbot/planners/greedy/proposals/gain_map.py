@@ -1,11 +1,11 @@
 """The gain map: the closed-form gain of every proposal ``(B, BINS, g, g)``, and the local rounds
 that refine a bundle's picks.
 
-For every grid cell and every one of :data:`~brushbot.agent.proposals.bins.BINS` straight strokes
+For every grid cell and every one of :data:`~brushbot.planners.greedy.proposals.bins.BINS` straight strokes
 centred there, the map rates how much that stroke would lower the (mask-)weighted L2 loss — what
 the search planner finds by scoring hundreds of candidates, here one sparse product. Its per-pixel
 features are the observation's closed-form sums blurred to the brush's width (at paint time the
-canvas's own, :class:`~brushbot.agent.proposals.painting.CanvasView`); nothing in it is learned.
+canvas's own, :class:`~brushbot.planners.greedy.proposals.painting.CanvasView`); nothing in it is learned.
 A map regressed on exact gains stayed far from them on a CPU budget and, trained with the
 policy, wrecked the ranking (16 faces/val, cm-l1, MSE at 200 strokes 0.0120 → 0.0384), so the
 map is the prior alone.
@@ -16,18 +16,18 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from brushbot.agent.cells import cell_centres
-from brushbot.agent.exact import ChosenStrokes
-from brushbot.agent.proposals.bins import ANGLES, BINS, LENGTHS, bin_table
-from brushbot.agent.proposals.closed_form import (
+from brushbot.planners.cells import cell_centres
+from brushbot.planners.greedy.exact import ChosenStrokes
+from brushbot.planners.greedy.proposals.bins import ANGLES, BINS, LENGTHS, bin_table
+from brushbot.planners.greedy.proposals.closed_form import (
     CLOSED_FORM,
     box_blur,
     closed_form_features,
     closed_form_gain,
     stroke_area_units,
 )
-from brushbot.agent.proposals.lines import line_inside, line_mean_matrix
-from brushbot.agent.proposals.local_rounds import (
+from brushbot.planners.greedy.proposals.lines import line_inside, line_mean_matrix
+from brushbot.planners.greedy.proposals.local_rounds import (
     best_exact,
     best_nested,
     exact_variant_gains,
@@ -35,7 +35,7 @@ from brushbot.agent.proposals.local_rounds import (
     rate_variants,
     top_variants,
 )
-from brushbot.agent.proposals.painting import CanvasView
+from brushbot.planners.greedy.proposals.painting import CanvasView
 
 
 class GainMap(nn.Module):

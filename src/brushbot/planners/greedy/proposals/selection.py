@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from brushbot.agent.proposals.bins import BINS, bin_table
+from brushbot.planners.greedy.proposals.bins import BINS, bin_table
 from brushbot.render.cache import cached_tensors
 
 

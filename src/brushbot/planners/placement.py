@@ -4,7 +4,7 @@ actor's head refines it.
 The actor (``agent/actor.py``) is the same network for every strategy: per stroke it reads the
 features at a grid cell and of the whole picture and outputs six numbers in [0, 1]. A placement
 decides which cells (:meth:`Placement.pick`) and what those numbers mean (:meth:`Placement.place`:
-the 6-number action, start point first, see ``agent/actions.py``).
+the 6-number action, start point first, see ``planners/actions.py``).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from typing import Any
 import torch
 from torch import nn
 
-from brushbot.agent.exact import ChosenStrokes
+from brushbot.planners.greedy.exact import ChosenStrokes
 
 
 @dataclass
@@ -40,8 +40,8 @@ class Picks:
 
 
 class Placement(nn.Module):
-    """One strategy of placing a bundle's strokes (``agent/placement/<name>.py``); ``max_length``
-    (canvas units) is the brush's longest stroke."""
+    """One strategy of placing a bundle's strokes (``planners/greedy/refined.py``, a policy's in
+    ``agent/placement/<name>.py``); ``max_length`` (canvas units) is the brush's longest stroke."""
 
     name: str = ""
     max_length: float
@@ -51,10 +51,10 @@ class Placement(nn.Module):
     reach_cells: float = 0.0
     #: Whether a new actor's head starts neutral (a zero output layer: 0.5 = as placed).
     neutral_start: bool = False
-    #: Whether it scores its candidates exactly on the canvas at paint time (``agent/exact.py``).
+    #: Whether it scores its candidates exactly on the canvas at paint time (``planners/greedy/exact.py``).
     exact_round: bool = False
     #: Strokes per bundle at paint time in the middle and late parts of the horizon
-    #: (``agent/rollout.py``: from stroke 30 and 80 of 200); the first bundles keep the trained size.
+    #: (``planners/bundles/rollout.py``: from stroke 30 and 80 of 200); the first bundles keep the trained size.
     paint_bundles: tuple[int, int] = (10, 20)
 
     def begin(self, targets: torch.Tensor, obs_targets: torch.Tensor, weight: torch.Tensor | None,

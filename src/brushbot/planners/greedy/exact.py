@@ -77,7 +77,7 @@ class ChosenStrokes:
         return torch.stack([self.start, (self.start + self.end) / 2.0, self.end], 2)
 
     def action(self, max_length: float) -> torch.Tensor:
-        """The 6-number actions ``(B, k, 6)`` that decode to them (``agent.actions.decode``)."""
+        """The 6-number actions ``(B, k, 6)`` that decode to them (``planners.actions.decode``)."""
         flat = torch.full_like(self.turn, 0.5)  # no bend, no shift
         return torch.cat([self.start, self.turn, self.chord / max_length, flat, flat], -1)
 

@@ -1,11 +1,11 @@
-"""Line means along strokes (agent/proposals/lines.py): what the gain map and its local rounds
+"""Line means along strokes (planners/greedy/proposals/lines.py): what the gain map and its local rounds
 read the closed-form features by."""
 
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brushbot.agent.proposals.bins import ANGLES
+from brushbot.planners.greedy.proposals.bins import ANGLES
 
 
 @settings(max_examples=25, deadline=None)
@@ -14,7 +14,7 @@ from brushbot.agent.proposals.bins import ANGLES
 def test_line_means_of_a_linear_ramp_are_its_value_at_the_middle(cx, cy, turn, length, a, b):
     """Bilinear samples of a plane are exact and symmetric about the middle, so the mean along any
     line inside the canvas is the plane's value there."""
-    from brushbot.agent.proposals.lines import line_means
+    from brushbot.planners.greedy.proposals.lines import line_means
 
     s = 64
     coords = (torch.arange(s, dtype=torch.float64) + 0.5) / s
@@ -28,8 +28,8 @@ def test_line_means_of_a_linear_ramp_are_its_value_at_the_middle(cx, cy, turn, l
 def test_nested_line_means_are_the_line_means_of_each_length():
     """One set of nearest-first samples gives every local length: the nearest m of them are m
     evenly spaced samples along a line m / LINE_SAMPLES of the longest."""
-    from brushbot.agent.proposals.lines import LINE_SAMPLES, line_means
-    from brushbot.agent.proposals.local_rounds import LOCAL_COUNTS, nested_line_means
+    from brushbot.planners.greedy.proposals.lines import LINE_SAMPLES, line_means
+    from brushbot.planners.greedy.proposals.local_rounds import LOCAL_COUNTS, nested_line_means
 
     g = torch.Generator().manual_seed(3)
     phi = torch.rand(2, 4, 64, 64, generator=g, dtype=torch.float64)
@@ -45,7 +45,7 @@ def test_nested_line_means_are_the_line_means_of_each_length():
 def test_a_line_past_the_border_is_rated_by_its_part_on_the_picture():
     """Samples off the picture count as zeros in a line's means; with the part on the picture
     given, the gain is that of the samples on it, over the whole line."""
-    from brushbot.agent.proposals.closed_form import CLOSED_FORM, closed_form_features, closed_form_gain
+    from brushbot.planners.greedy.proposals.closed_form import CLOSED_FORM, closed_form_features, closed_form_gain
 
     torch.manual_seed(0)
     obs = torch.rand(1, 10, 1, 12)
@@ -65,7 +65,7 @@ def test_the_line_matrix_reads_what_sampling_every_line_reads():
     import pytest
     import torch.nn.functional as F
 
-    from brushbot.agent.proposals.lines import LINE_SAMPLES, length_counts, line_mean_matrix, line_points
+    from brushbot.planners.greedy.proposals.lines import LINE_SAMPLES, length_counts, line_mean_matrix, line_points
 
     size = 64
     phi = torch.rand(1, 3, size, size, generator=torch.Generator().manual_seed(3))

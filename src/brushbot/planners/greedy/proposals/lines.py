@@ -13,7 +13,7 @@ import warnings
 import torch
 import torch.nn.functional as F
 
-from brushbot.agent.proposals.bins import ANGLES, BINS, LENGTHS
+from brushbot.planners.greedy.proposals.bins import ANGLES, BINS, LENGTHS
 from brushbot.render.cache import cached_tensors
 
 #: Samples per line integral of the longest stroke (its length spans this many steps).

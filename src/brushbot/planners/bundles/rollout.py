@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import torch
 
-from brushbot.agent.actions import decode
 from brushbot.agent.actor import Actor
-from brushbot.agent.greedy import GreedyPainter
 from brushbot.agent.observation import EnvSpec, observe, refresh, static_obs
-from brushbot.agent.placement.base import Placement
 from brushbot.objectives.losses import image_loss, mse, paint_weight, scoring_loss, uses_mask
+from brushbot.planners.actions import decode
+from brushbot.planners.greedy.painter import GreedyPainter
+from brushbot.planners.placement import Placement
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.raster import blank
 from brushbot.render.straight import paint_pixels
@@ -26,7 +26,7 @@ SAMPLE_EXPLORE = 0.1
 
 #: Strokes per bundle from :data:`LATE_FROM` of the trained horizon on (80 strokes for the
 #: bundled policies; before it, fewer), for a placement that does not set its own
-#: (:attr:`~brushbot.agent.placement.base.Placement.paint_bundles`) and for a pass over a painted
+#: (:attr:`~brushbot.planners.placement.Placement.paint_bundles`) and for a pass over a painted
 #: canvas (the tiles'). The finishing strokes are small and spread out, so painting 20 at a time
 #: costs little: on the first 16 faces/val (128², MSE at 200 strokes, from stroke 100 on) l1,
 #: cm-l2, gan 6–11 % better than 5. What ``brushbot paint`` uses; training keeps the trained size.
@@ -64,7 +64,7 @@ def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None, middle: i
 
 
 #: From this fraction of the trained horizon on a painting's fine round scores its best-rated
-#: variants exactly, by the reward's own loss (``agent/exact.py``, ``objectives.SCORING_LOSS``).
+#: variants exactly, by the reward's own loss (``planners/greedy/exact.py``, ``objectives.SCORING_LOSS``).
 #: From the first stroke: the early strokes, where a subject becomes recognisable, are the ones
 #: the closed form judges worst. Measured on 60 faces/train, greedy cm-l1, ImageNet mask: first
 #: face detection median 75 strokes (21.7 % by 50) against 80 (16.7 %) from stroke 50, MSE@200

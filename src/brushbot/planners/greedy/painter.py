@@ -2,7 +2,7 @@
 
 Every stroke is the closed-form gain map's best proposal, moved to its best neighbour by the
 local rounds and, at paint time, chosen among its best-rated variants by their exact gains on
-the canvas (``agent/placement/refined.py``). Nothing in it is learned: it is what a refined
+the canvas (``planners/greedy/refined.py``). Nothing in it is learned: it is what a refined
 policy paints with a neutral head on the same grid, and what ``brushbot paint`` paints by default.
 """
 
@@ -11,11 +11,11 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from brushbot.agent.exact import ChosenStrokes
 from brushbot.agent.observation import EnvSpec
-from brushbot.agent.placement.base import as_placed
-from brushbot.agent.placement.refined import RefinedPlacement
 from brushbot.core.brush import Brush
+from brushbot.planners.greedy.exact import ChosenStrokes
+from brushbot.planners.greedy.refined import RefinedPlacement
+from brushbot.planners.placement import as_placed
 
 #: Cells per side of the greedy planner's gain map. Denser than the policies' 16² (whose networks
 #: read one vector per cell): its proposals then lie nearer the strokes the local rounds would

@@ -4,7 +4,7 @@ For a hard stroke painted with the mean target colour c under it, the weighted L
 band is mean(w·e²) − mean(w·(y − c)²) with Σ w(y − c)² = Σ w y² − 2c Σ w y + c² Σ w: so nine
 per-pixel features (:func:`closed_form_features`) and their means along a line rate a stroke.
 With no learning at all this finds good strokes; it misjudges nearby ones against each other,
-which the exact round (``agent/exact.py``) settles at paint time.
+which the exact round (``planners/greedy/exact.py``) settles at paint time.
 """
 
 from __future__ import annotations

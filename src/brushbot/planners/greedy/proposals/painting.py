@@ -18,10 +18,10 @@ from dataclasses import dataclass
 import torch
 import torch.nn.functional as F
 
-from brushbot.agent.proposals.bins import BINS
-from brushbot.agent.proposals.closed_form import CLOSED_FORM, box_blur, closed_form_gain, target_sums
-from brushbot.agent.proposals.lines import line_inside, line_mean_matrix
-from brushbot.agent.resample import downsample
+from brushbot.planners.greedy.proposals.bins import BINS
+from brushbot.planners.greedy.proposals.closed_form import CLOSED_FORM, box_blur, closed_form_gain, target_sums
+from brushbot.planners.greedy.proposals.lines import line_inside, line_mean_matrix
+from brushbot.render.resample import downsample
 
 
 class TargetFeatures:
@@ -59,7 +59,7 @@ class TargetFeatures:
 
     def at(self, canvas: torch.Tensor, exact: bool) -> CanvasView:
         """The features of the canvases ``(B, 3, H, W)`` now; ``exact``: whether the fine round
-        scores its best variants exactly on them (``agent/exact.py``)."""
+        scores its best variants exactly on them (``planners/greedy/exact.py``)."""
         e2 = (canvas - self.target).pow(2).sum(1, keepdim=True).mul_(self.weight)
         error = self.blur(e2)
         return CanvasView(self, canvas, error, torch.cat([error, self.static], 1), exact)

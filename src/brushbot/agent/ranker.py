@@ -16,7 +16,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from brushbot.agent.proposals.bins import BINS
+from brushbot.planners.greedy.proposals.bins import BINS
 
 #: The observation channels the ranker reads: canvas, target, step and CoordConv. A content mask
 #: enters through the map, whose ratings it weights.

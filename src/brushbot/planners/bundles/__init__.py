@@ -9,11 +9,11 @@ import torch
 import torch.nn.functional as F
 
 from brushbot.agent.actor import Actor
-from brushbot.agent.greedy import GreedyPainter
 from brushbot.agent.observation import EnvSpec
-from brushbot.agent.rollout import paint_settings, rollout
 from brushbot.objectives.losses import PIXEL_LOSSES, uses_mask
 from brushbot.planners.base import Plan, Progress
+from brushbot.planners.bundles.rollout import paint_settings, rollout
+from brushbot.planners.greedy.painter import GreedyPainter
 from brushbot.render.raster import blank
 
 
@@ -27,12 +27,12 @@ class BundleSettings:
     seed: int = 0
     late_bundle: int | None = None
     """Strokes per bundle from 40 % of the horizon on (None: the placement's own, and over a painted
-    canvas the tiles'; ``agent/rollout.paint_bundles``)."""
+    canvas the tiles'; ``planners/bundles/rollout.paint_bundles``)."""
     middle_bundle: int | None = None
     """Strokes per bundle before that, from 15 % of the horizon on (None: as ``late_bundle``)."""
     exact: bool = True
     """Score the refined placement's best variants exactly on the canvas from
-    ``agent/rollout.EXACT_FROM`` of the horizon on, i.e. the first stroke (``agent/exact.py``):
+    ``planners/bundles/rollout.EXACT_FROM`` of the horizon on, i.e. the first stroke (``planners/greedy/exact.py``):
     closer paintings, a little slower."""
 
 

@@ -1,6 +1,6 @@
 """Greedy planner: each bundle is the closed-form gain map's best strokes, refined by local
 rounds and an exact score on the canvas, with no network and no training
-(``agent/greedy.py``). What ``brushbot paint`` paints with by default (reward cm-l1)."""
+(``planners/greedy/painter.py``). What ``brushbot paint`` paints with by default (reward cm-l1)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ from dataclasses import dataclass, field
 
 import torch
 
-from brushbot.agent.greedy import GREEDY_GRID, GreedyPainter, greedy_spec
 from brushbot.core.brush import Brush
 from brushbot.objectives.losses import scoring_loss, uses_mask
 from brushbot.planners.base import Plan, Progress, require_pixel_loss
 from brushbot.planners.bundles import BundleSettings, plan_bundles
+from brushbot.planners.greedy.painter import GREEDY_GRID, GreedyPainter, greedy_spec
 
 
 @dataclass
@@ -23,7 +23,7 @@ class GreedyPlanner:
     settings: BundleSettings = field(default_factory=BundleSettings)
     name: str = "greedy"
     grid: int = GREEDY_GRID
-    """Cells per side of its gain map (``agent/greedy.py``); a policy's refined placement is 16²."""
+    """Cells per side of its gain map (``planners/greedy/painter.py``); a policy's refined placement is 16²."""
 
     def __post_init__(self) -> None:
         require_pixel_loss("greedy", self.reward)

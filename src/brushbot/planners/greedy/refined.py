@@ -1,6 +1,6 @@
 """Refined placement: the gain map's best strokes, moved to their best neighbours, then the head.
 
-The gain map (``agent/proposals/gain_map.py``) rates a few straight strokes centred on every grid
+The gain map (``planners/greedy/proposals/gain_map.py``) rates a few straight strokes centred on every grid
 cell in closed form; the bundle takes the best-rated ones, never two that overlap
 (``proposals/selection.py``); the local rounds move, turn and resize each pick to its best nearby
 stroke, the last round scored exactly on the canvas at paint time (``proposals/local_rounds.py``).
@@ -15,13 +15,13 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 
-from brushbot.agent.actions import chord_on_paper
-from brushbot.agent.cells import cell_centres
-from brushbot.agent.placement.base import Picks, Placement
-from brushbot.agent.proposals.bins import ANGLES, HEAD_BINS, bin_turn_length, head_bins
-from brushbot.agent.proposals.gain_map import GainMap
-from brushbot.agent.proposals.painting import CanvasView, TargetFeatures
-from brushbot.agent.proposals.selection import select_proposals
+from brushbot.planners.actions import chord_on_paper
+from brushbot.planners.cells import cell_centres
+from brushbot.planners.greedy.proposals.bins import ANGLES, HEAD_BINS, bin_turn_length, head_bins
+from brushbot.planners.greedy.proposals.gain_map import GainMap
+from brushbot.planners.greedy.proposals.painting import CanvasView, TargetFeatures
+from brushbot.planners.greedy.proposals.selection import select_proposals
+from brushbot.planners.placement import Picks, Placement
 
 #: How far (in cells) the head can move a proposed stroke's middle.
 REACH_CELLS = 1.5
