@@ -11,6 +11,7 @@ from brushbot.core.image_io import load_image, resize_to_width
 from brushbot.objectives.losses import mse
 from brushbot.planners.bundles import BundleSettings
 from brushbot.planners.cells import GRID
+from brushbot.planners.greedy.block_in import BlockIn
 from brushbot.planners.greedy.painter import GREEDY_GRID
 from brushbot.planners.greedy.planner import GreedyPlanner
 from brushbot.planners.registry import make_planner
@@ -39,14 +40,14 @@ def test_greedy_paints_closer_with_every_bundle_and_with_the_exact_round():
 @pytest.mark.skipif(not (ROOT / "weights" / "policies" / "cm-l1.pt").exists(), reason="bundled cm-l1 missing")
 def test_greedy_cm_l1_on_the_policies_grid_paints_what_the_bundled_cm_l1_file_paints():
     """The bundled cm-l1 file's network is neutral (its head's output layer is zero): it paints
-    exactly the greedy planner's strokes on the policies' 16² map, which need no network; the
-    default greedy planner's denser map paints others."""
+    exactly the greedy planner's strokes on the policies' 16² map (without the greedy planner's
+    blocking-in phase), which need no network; the default greedy planner's denser map paints others."""
     target = example()
     mask = torch.rand(1, 1, 64, 64, generator=torch.Generator().manual_seed(1))
     policy = make_planner("policy", policy="cm-l1")
     assert not policy.policy.actor.head_acts()
     a = policy.plan(target, 80, Brush(), masks=mask)
-    b = GreedyPlanner("cm-l1", grid=GRID).plan(target, 80, Brush(), masks=mask)
+    b = GreedyPlanner("cm-l1", grid=GRID, blocking=BlockIn(strokes=0)).plan(target, 80, Brush(), masks=mask)
     assert torch.equal(a.ctrl, b.ctrl) and torch.equal(a.rgb, b.rgb)
     dense = make_planner("greedy").plan(target, 80, Brush(), masks=mask)
     assert dense.ctrl.shape == a.ctrl.shape and not torch.allclose(dense.ctrl, a.ctrl, atol=1e-3)

@@ -51,10 +51,11 @@ SCORING_LOSS = {"l2": "l2", "l1": "l1", "cm-l2": "cm-l2", "cm-l1": "cm-l1", "gan
 MASK_FLOOR = 0.25
 
 
-def paint_weight(mask: torch.Tensor) -> torch.Tensor:
+def paint_weight(mask: torch.Tensor, floor: float = MASK_FLOOR) -> torch.Tensor:
     """Per-pixel weight of a content-masked loss at paint time: the mask raised to at least
-    :data:`MASK_FLOOR`, so the mask orders the work (subject first) without cutting the canvas."""
-    return MASK_FLOOR + (1.0 - MASK_FLOOR) * mask
+    ``floor`` (:data:`MASK_FLOOR`), so the mask orders the work (subject first) without cutting
+    the canvas."""
+    return floor + (1.0 - floor) * mask
 
 
 def scoring_loss(reward: str) -> str:

@@ -10,7 +10,7 @@ import torch.nn.functional as F
 
 from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec
-from brushbot.objectives.losses import PIXEL_LOSSES, uses_mask
+from brushbot.objectives.losses import MASK_FLOOR, PIXEL_LOSSES, uses_mask
 from brushbot.planners.base import Plan, Progress
 from brushbot.planners.bundles.rollout import paint_settings, rollout
 from brushbot.planners.greedy.painter import GreedyPainter
@@ -34,6 +34,8 @@ class BundleSettings:
     """Score the refined placement's best variants exactly on the canvas from
     ``planners/bundles/rollout.EXACT_FROM`` of the horizon on, i.e. the first stroke (``planners/greedy/exact.py``):
     closer paintings, a little slower."""
+    mask_floor: float = MASK_FLOOR
+    """The least weight a pixel gets under a content-masked reward (``objectives/losses.paint_weight``)."""
 
 
 def selection_loss(reward: str, masks: torch.Tensor | None) -> str:
@@ -78,7 +80,8 @@ def plan_bundles(painter: Actor | GreedyPainter, spec: EnvSpec, reward: str, set
     with torch.inference_mode():
         ctrl, rgb, final = rollout(painter, targets, spec, reward=reward, canvas=start, on_step=on_step, masks=masks,
                                    seed=settings.seed, samples=settings.samples,
-                                   select_loss=selection_loss(reward, masks), palette=palette, **schedule)
+                                   select_loss=selection_loss(reward, masks), palette=palette,
+                                   mask_floor=settings.mask_floor, **schedule)
     ctrl, rgb = ctrl[:, :strokes], rgb[:, :strokes]
     scale = side / w  # painter canvas units → this canvas's units (width = 1)
     ctrl = ctrl * scale

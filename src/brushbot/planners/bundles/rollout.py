@@ -7,7 +7,7 @@ import torch
 
 from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec, observe, refresh, static_obs
-from brushbot.objectives.losses import image_loss, mse, paint_weight, scoring_loss, uses_mask
+from brushbot.objectives.losses import MASK_FLOOR, image_loss, mse, paint_weight, scoring_loss, uses_mask
 from brushbot.planners.actions import decode
 from brushbot.planners.greedy.painter import GreedyPainter
 from brushbot.planners.placement import Placement
@@ -108,7 +108,8 @@ def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str
             canvas: torch.Tensor | None = None, on_step=None, seed: int = 0,
             masks: torch.Tensor | None = None, samples: int = 1, select_loss: str = "l2",
             finish: float | None = None, sizes: list[int] | None = None, exact_from: int | None = None,
-            palette: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+            palette: torch.Tensor | None = None, mask_floor: float = MASK_FLOOR,
+            ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Paint ``targets`` ``(B, 3, H, W)`` (square) for ``steps`` bundles, or bundles of ``sizes``
     (:func:`bundle_sizes`; the actor is told the step a painting of trained bundles would be at).
 
@@ -146,7 +147,7 @@ def rollout(actor: Painter, targets: torch.Tensor, spec: EnvSpec, *, reward: str
     ys = targets.repeat_interleave(samples, 0) if many else targets
     ms = None if masks is None else (masks.repeat_interleave(samples, 0) if many else masks)
     static = static_obs(ys, spec, ms)
-    weights = None if ms is None else paint_weight(ms)
+    weights = None if ms is None else paint_weight(ms, mask_floor)
     pick = torch.arange(b, device=targets.device)
     explore: float | torch.Tensor = 0.0
     if many:  # the first way of painting each bundle is the greedy one

@@ -4,7 +4,7 @@ rounds and an exact score on the canvas, with no network and no training
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import torch
 
@@ -12,6 +12,7 @@ from brushbot.core.brush import Brush
 from brushbot.objectives.losses import scoring_loss, uses_mask
 from brushbot.planners.base import Plan, Progress, require_pixel_loss
 from brushbot.planners.bundles import BundleSettings, plan_bundles
+from brushbot.planners.greedy.block_in import BlockIn
 from brushbot.planners.greedy.painter import GREEDY_GRID, GreedyPainter, greedy_spec
 
 
@@ -24,6 +25,8 @@ class GreedyPlanner:
     name: str = "greedy"
     grid: int = GREEDY_GRID
     """Cells per side of its gain map (``planners/greedy/painter.py``); a policy's refined placement is 16²."""
+    blocking: BlockIn = field(default_factory=BlockIn)
+    """How the first strokes on white paper are laid (``planners/greedy/block_in.py``)."""
 
     def __post_init__(self) -> None:
         require_pixel_loss("greedy", self.reward)
@@ -35,8 +38,27 @@ class GreedyPlanner:
     def plan(self, targets: torch.Tensor, strokes: int, brush: Brush, *,
              masks: torch.Tensor | None = None, canvas: torch.Tensor | None = None,
              progress: Progress | None = None, palette: torch.Tensor | None = None) -> Plan:
-        """With ``palette`` every stroke is painted, as it is planned, in one of its paints."""
+        """With ``palette`` every stroke is painted, as it is planned, in one of its paints. On white
+        paper (no ``canvas``) the first strokes are blocked in (:attr:`blocking`), then bundles."""
         spec = greedy_spec(brush, self.uses_mask)
         painter = GreedyPainter(spec.strokes_per_step, brush, self.grid)
-        return plan_bundles(painter, spec, self.reward, self.settings, targets, strokes, masks=masks, canvas=canvas,
+        first = None
+        n = self.blocking.count(strokes) if canvas is None and self.uses_mask else 0
+        if n > 0:
+            if masks is None:
+                from brushbot.perception.content_mask import content_masks
+
+                masks = content_masks(targets)
+            total, inner = strokes, progress
+            early = replace(self.settings, mask_floor=self.blocking.mask_floor)
+            first = plan_bundles(painter, spec, self.reward, early, targets, n, masks=self.blocking.weights(masks),
+                                 palette=palette, progress=None if inner is None else (lambda i, _k: inner(i, total)))
+            canvas = first.canvas
+            done = first.ctrl.shape[1]
+            progress = None if inner is None else (lambda i, _k: inner(done + i, total))
+            strokes -= done
+        rest = plan_bundles(painter, spec, self.reward, self.settings, targets, strokes, masks=masks, canvas=canvas,
                             progress=progress, palette=palette)
+        if first is None:
+            return rest
+        return Plan(torch.cat([first.ctrl, rest.ctrl], 1), torch.cat([first.rgb, rest.rgb], 1), rest.canvas)
