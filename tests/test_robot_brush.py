@@ -34,14 +34,16 @@ def plan(n: int, n_colors: int, brush_mm: float = 10.0, seed: int = 2) -> Painti
 
 
 def test_a_plan_for_another_brush_is_refused_in_one_line() -> None:
-    fine = plan(12, 2, brush_mm=2.5)
-    assert widths_mm(fine) == [(2.5, 12)]
+    fine = plan(12, 2, brush_mm=1.0)
+    assert widths_mm(fine) == [(1.0, 12)]
     with pytest.raises(UnreachableError) as exc:
         check_brush(fine, calib.Calibration())
     msg = str(exc.value)
-    assert "\n" not in msg and "12 of 12 strokes need a 2.5 mm brush" in msg and "paints 10 mm" in msg
-    check_brush(fine, calib.Calibration(brush_mm=2.5))
+    assert "\n" not in msg and "12 of 12 strokes need a 1 mm brush" in msg and "paint 10, 5, 2.5 mm" in msg
+    assert "brushbot paint PHOTO --arm" in msg  # the command that makes a plan it can paint
+    check_brush(fine, calib.Calibration(brush_mm=1.0))
     check_brush(plan(12, 2), calib.Calibration())  # the brush the plan was made for
+    check_brush(plan(12, 2, brush_mm=2.5), calib.Calibration())  # a built-in finer brush
 
 
 @pytest.fixture()
@@ -53,9 +55,9 @@ def env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 def test_cli_refuses_before_moving_and_estimate_warns(env: Path) -> None:
     path = env / "fine.json"
-    strokes_file.save(plan(12, 2, brush_mm=2.5), path)
+    strokes_file.save(plan(12, 2, brush_mm=1.0), path)
     r = CliRunner().invoke(_app(), ["robot", "run", str(path), "--dry-run"])
-    assert isinstance(r.exception, UnreachableError) and "2.5 mm brush" in str(r.exception)
+    assert isinstance(r.exception, UnreachableError) and "1 mm brush" in str(r.exception)
     r = CliRunner().invoke(_app(), ["robot", "estimate", str(path)])
     assert r.exit_code == 0 and "warning" in r.output and "brush" in r.output
 

@@ -59,7 +59,7 @@ def test_dips_follow_the_paint_budget() -> None:
 def test_clean_on_every_colour_change_and_grouping_cuts_cleans() -> None:
     colors = [0, 1, 0, 1, 2, 0, 2, 1, 0, 1, 2, 2]
     p = painting(colors)
-    plan = compile_plan(p, Calibration())
+    plan = compile_plan(p, Calibration(), CompileOptions(order="plan"))
     changes = sum(1 for a, b in zip(colors, colors[1:], strict=False) if a != b)
     assert sum(plan.stats["cleans"].values()) == changes + 1  # and once at the end
     kinds = [u.kind for u in plan.units]
@@ -88,7 +88,8 @@ def test_pots_are_reused_by_next_use() -> None:
     assert assign_pots([0, 1, 2, 3, 0, 1], 3) == [(0, 0, True), (1, 1, True), (2, 2, True),
                                                   (3, 2, True), (0, 0, False), (1, 1, False)]
     plan = compile_plan(painting([0, 1, 2, 3, 0], n_pal=4),
-                        Calibration(pots=[(110.0, 170.0, 5.0), (144.0, 170.0, 5.0), (178.0, 170.0, 5.0)]))
+                        Calibration(pots=[(110.0, 170.0, 5.0), (144.0, 170.0, 5.0), (178.0, 170.0, 5.0)]),
+                        CompileOptions(order="plan"))
     prompts = [(u.color, u.pot) for u in plan.units if u.kind == "prompt"]
     assert prompts[:3] == [(0, 0), (1, 1), (2, 2)]
     assert len(prompts) == 4 and prompts[3][0] == 3 and prompts[3][1] != 0  # pot 0 is needed again

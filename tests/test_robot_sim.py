@@ -79,10 +79,10 @@ class AutoUI:
 
 
 def run_until_done(strokes: Path, name: str, max_runs: int = 20, cal: Path | None = None,
-                   forget_pots: bool = False) -> tuple[int, object]:
+                   forget_pots: bool = False, opts: CompileOptions | None = None) -> tuple[int, object]:
     """Start a job, then resume after every fault, as a user following the printed hint would
     (``forget_pots``: the simulated pots are emptied at each fault, as a restarted simulator's)."""
-    job = prepare(strokes, cal, f"sim://{name}", CompileOptions())
+    job = prepare(strokes, cal, f"sim://{name}", opts or CompileOptions())
     job.journal.save()
     runs = 0
     while True:
@@ -166,7 +166,9 @@ FAULTS = [
 def test_exactly_once_under_faults(env: Path, name: str, faults: dict, reset_on_open: bool) -> None:
     world = World(px_per_mm=2.0)
     protocol_sim.register(name, world, Faults(seed=7, **faults), reset_on_open=reset_on_open)
-    runs, job = run_until_done(env, name)
+    # The fault move counts are placed along the job in the planned order (the colour order is
+    # shorter: fewer cleans, so the last faults would fall after its end).
+    runs, job = run_until_done(env, name, opts=CompileOptions(order="plan"))
     counts = paint_counts(world, job)
     assert counts.min() == 1, "a planned segment was never painted"
     lost_acks = world.events["disconnects"] if reset_on_open else 0

@@ -1,6 +1,6 @@
-"""Can the arm's one brush paint this plan? Plans say how wide each stroke is; the calibration says
-how wide the brush paints when pressed (``brush_mm``). A tiled plan made of 2.5 mm strokes painted
-with a 10 mm brush is a different, smeared picture, and hours of work: refuse it up front.
+"""Can the arm's brushes paint this plan? Plans say how wide each stroke is; the calibration's brush
+set says which widths the arm paints (:mod:`brushbot.robot.brushes`). A plan of 1 mm strokes
+painted with a 2.5 mm brush is a different, smeared picture, and hours of work: refuse it up front.
 """
 
 from __future__ import annotations
@@ -8,11 +8,11 @@ from __future__ import annotations
 import numpy as np
 
 from brushbot.core.painting import Painting
+from brushbot.robot.brushes import TOLERANCE, brush_set, stroke_brushes
 from brushbot.robot.calibration import Calibration
 from brushbot.robot.errors import UnreachableError
 
-#: A stroke the brush paints this much wider or narrower (relative) still counts as its own.
-TOLERANCE = 0.25
+__all__ = ["TOLERANCE", "check_brush", "describe", "remake_hint", "widths_mm"]
 
 
 def widths_mm(painting: Painting) -> list[tuple[float, int]]:
@@ -27,14 +27,22 @@ def describe(painting: Painting) -> str:
     return ", ".join(parts[:4]) + (f" and {len(parts) - 4} more widths" if len(parts) > 4 else "")
 
 
+def remake_hint(painting: Painting) -> str:
+    """The command that makes a plan this arm can paint, from the plan's own photo when known."""
+    photo = str(painting.meta.get("source_path") or painting.meta.get("source") or "PHOTO")
+    return f"make one it can with: brushbot paint {photo} --arm"
+
+
 def check_brush(painting: Painting, cal: Calibration) -> None:
-    """Raise a one-line error when some strokes need a brush the calibrated one is not."""
-    bad = [(w, n) for w, n in widths_mm(painting) if abs(w - cal.brush_mm) > TOLERANCE * cal.brush_mm]
-    if not bad:
+    """Raise a one-line error when some strokes need a brush the set does not hold."""
+    brushes = brush_set(cal)
+    idx = stroke_brushes(painting, brushes)
+    if (idx >= 0).all():
         return
-    n = sum(c for _, c in bad)
-    want = ", ".join(f"{w:g} mm" for w, _ in bad[:3])
+    w = np.round(np.asarray(painting.widths)[idx < 0] * painting.canvas.width_mm, 1)
+    want = ", ".join(f"{v:g} mm" for v in np.unique(w)[:3])
+    have = ", ".join(f"{b.width_mm:g}" for b in brushes)
     raise UnreachableError(
-        f"{n} of {len(painting)} strokes need a {want} brush but the calibrated brush paints "
-        f"{cal.brush_mm:g} mm (fit that brush and set brush_mm in the calibration, or plan for a "
-        f"{cal.brush_mm:g} mm brush); nothing was moved")
+        f"{int((idx < 0).sum())} of {len(painting)} strokes need a {want} brush but the arm's brushes "
+        f"paint {have} mm (add that brush to the calibration's brushes, or {remake_hint(painting)}); "
+        "nothing was moved")

@@ -79,6 +79,17 @@ class Paper:
         return float(np.linalg.norm(np.subtract(self.bl, self.tl)))
 
 
+@dataclass(frozen=True)
+class BrushTool:
+    """One brush of the set: the width it paints, its own tool length (wrist pivot to the tip of
+    this brush: handles differ by tens of mm), how deep it presses and how far one dip lasts."""
+
+    width_mm: float
+    tool_mm: float
+    press_mm: float = 1.0
+    paint_budget_mm: float = 150.0
+
+
 def _default_pots() -> list[Vec3]:
     return [(110.0 + 34.0 * i, 170.0, 5.0) for i in range(6)]
 
@@ -117,6 +128,9 @@ class Calibration:
     travel_deg_s: float = 90.0
     paint_deg_s: float = 30.0
     vertical_deg_s: float = 45.0
+    #: The brush set, coarse to fine (empty: the calibrated brush plus built-in finer ones,
+    #: see :func:`brushbot.robot.brushes.brush_set`).
+    brushes: tuple[BrushTool, ...] = ()
 
     # --- servo ↔ model ---------------------------------------------------------------------
     def servo_to_model(self, servo: np.ndarray) -> np.ndarray:
@@ -142,6 +156,8 @@ class Calibration:
     # --- persistence --------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
+        if not self.brushes:  # files (and job hashes) from before brush sets stay as they were
+            d.pop("brushes")
         return {"format": FORMAT, "version": VERSION, **d}
 
     def dumps(self) -> str:
@@ -205,7 +221,25 @@ def from_dict(doc: Any) -> Calibration:
         raise FormatError(f"calibration: {exc}") from None
     if not cal.pots:
         raise FormatError("calibration: at least one paint pot is needed")
-    return cal
+    return replace(cal, brushes=_brushes(doc.get("brushes", [])))
+
+
+def _brushes(items: Any) -> tuple[BrushTool, ...]:
+    if not isinstance(items, list):
+        raise FormatError("calibration: brushes must be a list of {width_mm, tool_mm, ...}")
+    out = []
+    for i, b in enumerate(items):
+        try:
+            tool = BrushTool(**{k: float(v) for k, v in b.items()})
+        except (TypeError, ValueError, AttributeError):
+            raise FormatError(f"calibration: brushes[{i}] needs width_mm and tool_mm (mm), and may set "
+                              "press_mm and paint_budget_mm") from None
+        if not (0.2 <= tool.width_mm <= 50 and 30 <= tool.tool_mm <= 300 and 0 <= tool.press_mm <= 10
+                and tool.paint_budget_mm >= 10):
+            raise FormatError(f"calibration: brushes[{i}] is out of range (width 0.2–50 mm, tool 30–300 mm, "
+                              "press 0–10 mm, paint per dip ≥ 10 mm)")
+        out.append(tool)
+    return tuple(sorted(out, key=lambda t: -t.width_mm))
 
 
 def config_dir() -> Path:

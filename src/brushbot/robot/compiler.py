@@ -13,10 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from brushbot.core.painting import Painting, rgb_to_hex
-from brushbot.robot import kinematics
-from brushbot.robot.calibration import Calibration
+from brushbot.robot import kinematics, pots
+from brushbot.robot.brushes import brush_set, match, with_brush
+from brushbot.robot.calibration import BrushTool, Calibration
 from brushbot.robot.errors import UnreachableError
-from brushbot.robot.ordering import group_colors
+from brushbot.robot.passes import brush_of_strokes, describe_prompts, execution_order
 from brushbot.robot.placement import Placement, place
 from brushbot.robot.plan import Plan, Step, Unit
 
@@ -33,7 +34,10 @@ class CompileOptions:
     chord_mm: float = 0.5  #: largest distance between the followed polyline and the curve
     max_segment_mm: float = 10.0  #: longest painted step
     travel_segment_mm: float = 25.0  #: longest brush-up step
-    paint_budget_mm: float | None = None  #: overrides the calibration's paint budget
+    paint_budget_mm: float | None = None  #: overrides every brush's paint budget
+    #: Order inside a brush pass: ``colour`` paints a colour as long as occlusion allows (exact:
+    #: the picture is the plan's), ``plan`` keeps the planned order. ``window`` > 1 overrides both.
+    order: str = "colour"
 
 
 def sample_stroke(ctrl_mm: np.ndarray, chord_mm: float, max_segment_mm: float) -> np.ndarray:
@@ -89,13 +93,18 @@ class _Builder:
         self.pos = np.asarray(cal.park, dtype=np.float64)
         self.high = True  # the brush is at station height (not just over the paper)
         self._reach = _reach_table(cal)
+        self.brush = 0  # index of the brush in the gripper (Unit.brush)
+
+    def mount(self, brush: int, cal: Calibration) -> None:
+        """From now on the gripper holds this brush: its tool length, press depth and reach."""
+        self.brush, self.cal, self._reach = brush, cal, _reach_table(cal)
 
     def _emit(self, kind: str, p: np.ndarray, speed: float) -> None:
         self.steps.append(Step(kind, (float(p[0]), float(p[1]), float(p[2])), speed, len(self.units)))
         self.pos = np.asarray(p, dtype=np.float64)
 
     def _close(self, kind: str, start: int, **kw) -> None:
-        self.units.append(Unit(kind, start, len(self.steps), **kw))
+        self.units.append(Unit(kind, start, len(self.steps), brush=self.brush, **kw))
 
     def travel(self, target: np.ndarray, high: bool, kind: str = "travel") -> None:
         """Brush-up move. ``high``: the target is a station, reached from straight above.
@@ -144,11 +153,12 @@ class _Builder:
             self._emit("park", self.pos, self.cal.travel_deg_s)
         self._close("park", s)
 
-    def prompt(self, color: int, pot: int) -> None:
+    def prompt(self, color: int, pot: int, kind: str = "prompt") -> None:
+        """Park and wait for the human (``kind`` prompt: a pot; brush: a brush change)."""
         self.park()
         s = len(self.steps)
         self._emit("prompt", self.pos, 0.0)
-        self._close("prompt", s, color=color, pot=pot)
+        self._close(kind, s, color=color, pot=pot)
 
     def dip(self, color: int, pot: int) -> None:
         c, s = self.cal, len(self.steps)
@@ -207,60 +217,56 @@ def _reach_table(cal: Calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def assign_pots(sequence: list[int], n_pots: int) -> list[tuple[int, int, bool]]:
-    """For each colour change in ``sequence``: (colour, pot, needs filling), evicting the colour
-    used again latest (Belady) when every pot is taken."""
-    pots: list[int | None] = [None] * n_pots
-    out = []
-    for i, col in enumerate(sequence):
-        if col in pots:
-            out.append((col, pots.index(col), False))
-            continue
-        if None in pots:
-            k = pots.index(None)
-        else:
-            rest = sequence[i + 1 :]
-            k = max(range(n_pots), key=lambda p: rest.index(pots[p]) if pots[p] in rest else len(rest))
-        pots[k] = col
-        out.append((col, k, True))
-    return out
+    """For each colour run in ``sequence``: (colour, pot, needs filling) — see :mod:`pots`."""
+    return [(e.color, e.pot, bool(e.action)) for e in pots.assign(sequence, n_pots)]
 
 
 def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | None = None) -> Plan:
     """The whole job; raises :class:`UnreachableError` listing what the arm cannot reach."""
     opts = opts or CompileOptions()
-    budget = opts.paint_budget_mm if opts.paint_budget_mm is not None else cal.paint_budget_mm
+    if opts.order not in ("colour", "plan"):
+        raise ValueError(f"unknown stroke order {opts.order!r} (colour or plan)")
     placement = place(cal, painting.canvas)
+    brushes = brush_set(cal)
+    which = brush_of_strokes(painting, brushes)
+    tools = [with_brush(cal, b) for b in brushes]
     color_idx, colors, shares = palette_of(painting)
     mm = painting.canvas.width_mm
     ctrl_mm = painting.ctrl * mm
-    order = group_colors(color_idx, opts.window, ctrl_mm if opts.window > 1 else None)
+    order = execution_order(painting, color_idx, which, opts)
     lengths = painting.lengths() * mm if len(painting) else np.zeros(0)
 
+    # A colour run ends at a colour change or a brush change (the brush is cleaned either way).
     runs = [int(color_idx[i]) for k, i in enumerate(order)
-            if k == 0 or color_idx[i] != color_idx[order[k - 1]]]
-    changes = assign_pots(runs, len(cal.pots))
-    b = _Builder(cal, opts, placement)
+            if k == 0 or color_idx[i] != color_idx[order[k - 1]] or which[i] != which[order[k - 1]]]
+    events = pots.assign(runs, len(cal.pots))
+    held = match(cal.brush_mm, brushes)  # the calibrated brush is in the gripper to begin with
+    b = _Builder(tools[max(held, 0)], opts, placement)
+    b.brush = max(held, 0)
     stats: dict[str, dict[int, int]] = {"dips": {}, "cleans": {}, "strokes": {}}
-    # Ask for every pot's first paint up front, so the human mixes them in one go.
-    upfront, seen = [], set()
-    for k, (_col, pot, fill) in enumerate(changes):
-        if fill and pot not in seen:
-            upfront.append(k)
-            seen.add(pot)
-    for k in upfront:
-        b.prompt(changes[k][0], changes[k][1])
-    loaded, pot, used, run = -1, -1, 0.0, -1
+    # Every pot's first paint is asked for up front, so the human mixes them in one go.
+    upfront = [e for e in events if e.action and e.previous < 0]
+    for e in upfront:
+        b.prompt(e.color, e.pot)
+    loaded, pot, used, run, mounted = -1, -1, 0.0, -1, held
     for i in order:
-        col = int(color_idx[i])
-        if col != loaded:
-            if loaded >= 0:
-                b.clean(loaded)
-                stats["cleans"][loaded] = stats["cleans"].get(loaded, 0) + 1
+        col, brush = int(color_idx[i]), int(which[i])
+        new_run = col != loaded or brush != mounted
+        if new_run and loaded >= 0:
+            b.clean(loaded)
+            stats["cleans"][loaded] = stats["cleans"].get(loaded, 0) + 1
+        if brush != mounted:
+            b.mount(brush, tools[brush])
+            b.prompt(-1, -1, kind="brush")
+            mounted = brush
+        if new_run:
             run += 1
-            _, pot, fill = changes[run]
-            if fill and run not in upfront:
+            e = events[run]
+            pot = e.pot
+            if e.action and e not in upfront:
                 b.prompt(col, pot)
             loaded, used = col, float("inf")
+        budget = opts.paint_budget_mm if opts.paint_budget_mm is not None else b.cal.paint_budget_mm
         if used + lengths[i] > budget or used == float("inf"):
             b.dip(col, pot)
             stats["dips"][col] = stats["dips"].get(col, 0) + 1
@@ -273,37 +279,58 @@ def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | No
         stats["cleans"][loaded] = stats["cleans"].get(loaded, 0) + 1
     b.park()
 
+    servo = np.zeros((len(b.steps), 6))
+    ok = np.ones(len(b.steps), dtype=bool)
+    unit_brush = np.array([b.units[s.unit].brush for s in b.steps], dtype=np.int64)
     tips = np.array([s.tip for s in b.steps], dtype=np.float64).reshape(-1, 3)
-    ik = kinematics.inverse(cal, tips)
-    _check_reachable(ik.ok, b, painting, cal)
-    return Plan(steps=b.steps, units=b.units, servo=ik.servo, order=order, colors=colors,
-                shares=shares, stats=stats)
+    for k in np.unique(unit_brush):
+        sel = unit_brush == k
+        ik = kinematics.inverse(tools[int(k)], tips[sel])
+        servo[sel], ok[sel] = ik.servo, ik.ok
+    _check_reachable(ok, b, painting, cal, brushes)
+    plan = Plan(steps=b.steps, units=b.units, servo=servo, order=order, colors=colors,
+                shares=shares, stats=stats, brushes=brushes)
+    describe_prompts(plan, events, upfront)
+    return plan
 
 
-def _check_reachable(ok: np.ndarray, b: _Builder, painting: Painting, cal: Calibration) -> None:
+def _check_reachable(ok: np.ndarray, b: _Builder, painting: Painting, cal: Calibration,
+                     brushes: list[BrushTool]) -> None:
     if ok.all():
         return
     bad_strokes: list[int] = []
     bad_places: list[str] = []
+    tools: set[int] = set()
     for k in np.nonzero(~ok)[0]:
         u = b.units[b.steps[int(k)].unit]
         if u.kind == "stroke":
             sid = int(painting.ids[u.stroke])
+            tools.add(u.brush)
             if sid not in bad_strokes:
                 bad_strokes.append(sid)
         else:
             where = {"dip": f"pot {u.pot + 1}", "clean": "water/towel", "park": "park position",
-                     "prompt": "park position"}.get(u.kind, u.kind)
+                     "prompt": "park position", "brush": "park position"}.get(u.kind, u.kind)
             if where not in bad_places:
                 bad_places.append(where)
     parts = []
     if bad_strokes:
         shown = ", ".join(str(s) for s in bad_strokes[:10])
         more = f" and {len(bad_strokes) - 10} more" if len(bad_strokes) > 10 else ""
-        parts.append(f"{len(bad_strokes)} strokes (ids {shown}{more})")
+        with_tools = " / ".join(f"{brushes[t].width_mm:g} mm brush (tool {brushes[t].tool_mm:.0f} mm)"
+                                for t in sorted(tools))
+        parts.append(f"{len(bad_strokes)} strokes (ids {shown}{more}) with the {with_tools}")
     if bad_places:
         parts.append(", ".join(bad_places))
+    hint = ""
+    if bad_strokes:
+        from brushbot.robot.brush_check import remake_hint
+        from brushbot.robot.reach import suggest_placement
+
+        where = suggest_placement(cal, painting.canvas)
+        hint = (f" ({where}, or {remake_hint(painting)})" if where is not None
+                else f" ({remake_hint(painting)})")
     raise UnreachableError(
         "the arm cannot reach " + "; ".join(parts)
-        + f" with this calibration (max brush tilt {cal.max_tilt_deg:.0f}°); nothing was moved"
+        + f" with this calibration (max brush tilt {cal.max_tilt_deg:.0f}°){hint}; nothing was moved"
     )

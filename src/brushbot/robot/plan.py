@@ -1,7 +1,8 @@
 """The compiled job: a flat list of steps (brush-tip targets with joint angles), grouped in units.
 
 A unit is the smallest piece that can be redone after a fault: one stroke, one dip, one clean,
-one prompt, one park. Resuming mid-stroke continues from the last acknowledged waypoint.
+one prompt (a paint to mix or a pot to swap), one brush change, one park. Resuming mid-stroke
+continues from the last acknowledged waypoint.
 """
 
 from __future__ import annotations
@@ -9,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from brushbot.robot.calibration import BrushTool
 
 #: Step kinds. ``prompt`` asks the human to fill a pot and sends nothing to the arm.
 KINDS = ("travel", "down", "paint", "up", "dip", "clean", "park", "prompt")
@@ -24,13 +27,35 @@ class Step:
 
 @dataclass(frozen=True)
 class Unit:
-    kind: str  # stroke | dip | clean | prompt | park
+    kind: str  # stroke | dip | clean | prompt | brush | park
     start: int  # first step index
     end: int  # one past the last step
     stroke: int = -1  # index into the painting (paint order of the file) for stroke units
     color: int = -1
     pot: int = -1
     length_mm: float = 0.0
+    brush: int = 0  #: index into ``Plan.brushes``: the brush in the gripper during this unit
+
+
+@dataclass(frozen=True)
+class Prompt:
+    """What the human is asked at a prompt or brush unit (all of them are listed before a run).
+
+    ``mix``: mix ``ml`` of the paint (``recipe`` from base tubes) into a clean pot; ``restore``:
+    put the pot set aside earlier back in its place; ``brush``: put the ``brush_mm`` brush in the
+    gripper. ``previous`` is the paint the pot held, ``keep`` whether it is needed again (set the
+    pot aside, covered) or not (empty and rinse it).
+    """
+
+    kind: str  # mix | restore | brush
+    unit: int
+    color: int = -1
+    pot: int = -1
+    ml: float = 0.0
+    recipe: str = ""
+    previous: int = -1
+    keep: bool = False
+    brush_mm: float = 0.0
 
 
 @dataclass
@@ -42,6 +67,9 @@ class Plan:
     colors: list[str]  # hex per palette index used by the plan
     shares: list[float]
     stats: dict[str, dict[int, int]] = field(default_factory=dict)  # dips/cleans/strokes per colour
+    brushes: list[BrushTool] = field(default_factory=list)  #: the set, indexed by ``Unit.brush``
+    prompts: dict[int, Prompt] = field(default_factory=dict)  #: unit index → what is asked there
+    ml: dict[int, float] = field(default_factory=dict)  #: paint to mix per colour for the whole job
 
     def unit_of(self, step: int) -> Unit:
         return self.units[self.steps[step].unit]

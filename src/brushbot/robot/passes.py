@@ -1,0 +1,74 @@
+"""How a compiled job is sequenced: brush passes, the order inside each, and what each prompt asks.
+
+A pass paints every stroke of one brush; passes come in the order each brush first appears in the
+plan, so a coarse-to-fine plan is painted coarse to fine with one brush change per brush. Inside
+a pass the strokes follow :mod:`paint_order` (few colour changes, exact occlusion) or, asked for,
+the plan's own order.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from brushbot.core.painting import Painting
+from brushbot.robot import pots
+from brushbot.robot.brushes import stroke_brushes
+from brushbot.robot.calibration import BrushTool
+from brushbot.robot.ordering import group_colors
+from brushbot.robot.paint_order import order_pass
+from brushbot.robot.plan import Plan, Prompt
+
+if TYPE_CHECKING:
+    from brushbot.robot.compiler import CompileOptions
+
+
+def execution_order(painting: Painting, color_idx: np.ndarray, which: np.ndarray,
+                    opts: CompileOptions) -> list[int]:
+    """Stroke indices in painting order: brush passes in the order each brush first appears in
+    the plan (coarse to fine for a coarse-to-fine plan), each pass ordered by ``opts``."""
+    mm = painting.canvas.width_mm
+    ctrl_mm = painting.ctrl * mm
+    passes = list(dict.fromkeys(int(b) for b in which))
+    order: list[int] = []
+    for b in passes:
+        idx = np.flatnonzero(which == b)
+        if opts.window > 1:
+            sub = group_colors(color_idx[idx], opts.window, ctrl_mm[idx])
+        elif opts.order == "colour":
+            first = int(color_idx[order[-1]]) if order else -1
+            sub = order_pass(ctrl_mm[idx], np.asarray(painting.widths)[idx] * mm, color_idx[idx],
+                             (mm, painting.canvas.height_mm), first)
+        else:
+            sub = list(range(len(idx)))
+        order.extend(int(idx[k]) for k in sub)
+    return order
+
+
+def brush_of_strokes(painting: Painting, brushes: list[BrushTool]) -> np.ndarray:
+    """Brush per stroke; a width no brush paints goes to the nearest one (callers that must
+    refuse such plans call :func:`brush_check.check_brush` first)."""
+    which = stroke_brushes(painting, brushes)
+    widths = np.array([b.width_mm for b in brushes])
+    w_mm = np.asarray(painting.widths) * painting.canvas.width_mm
+    for i in np.flatnonzero(which < 0):
+        which[i] = int(np.argmin(np.abs(np.log(widths / w_mm[i]))))
+    return which
+
+
+def describe_prompts(plan: Plan, events: list[pots.PotEvent], upfront: list[pots.PotEvent]) -> None:
+    """Fill in what each prompt asks: amounts for the whole job, recipes, which pot to set aside."""
+    widths = [b.width_mm for b in plan.brushes]
+    plan.ml = pots.job_ml([(u.color, u.length_mm, widths[u.brush]) for u in plan.units if u.kind == "stroke"],
+                          [(u.color, widths[u.brush]) for u in plan.units if u.kind == "dip"])
+    recipe = dict(zip(sorted(plan.ml), pots.recipes([plan.colors[c] for c in sorted(plan.ml)]), strict=True))
+    asked = iter([*upfront, *(e for e in events if e.action and e not in upfront)])
+    for k, u in enumerate(plan.units):
+        if u.kind == "brush":
+            plan.prompts[k] = Prompt("brush", k, brush_mm=widths[u.brush])
+        elif u.kind == "prompt":
+            e = next(asked)
+            mix = e.action == "mix"
+            plan.prompts[k] = Prompt(e.action, k, e.color, e.pot, plan.ml.get(e.color, 0.0) if mix else 0.0,
+                                     recipe.get(e.color, "") if mix else "", e.previous, e.keep)
