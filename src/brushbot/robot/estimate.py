@@ -1,26 +1,31 @@
-"""Time and material estimates from a compiled plan, using the firmware's own move timing."""
+"""Time and material estimates from a compiled plan, using the firmware's own move timing.
+
+The arm's time splits by what it is doing: painting (brush down), travel (brush up between
+strokes), dips, cleans and prompts (parking for the human). The human's own time at prompts is not
+arm time and the simulator does not spend it; it is estimated apart (:data:`HUMAN_S`) so a time
+budget can include it.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from brushbot.robot import servo
+from brushbot.robot import pots, servo
+from brushbot.robot.brushes import dip_ml
 from brushbot.robot.plan import Plan
 
-#: Paint a pot needs (ml): the painted area under a wet film this thick, what each dip leaves on
-#: the brush and the rim, a margin, and enough to cover the brush's dip depth at least.
-FILM_MM = 0.1
-DIP_ML = 0.15
-MARGIN = 1.3
-MIN_ML = 3.0
+#: Seconds a person needs at each kind of prompt (mix a paint, put a set-aside pot back, change
+#: the brush): an allowance for budgets, not measured on people.
+HUMAN_S = {"mix": 90.0, "restore": 20.0, "brush": 30.0}
+#: Names of the time split, in the order tables show them.
+SPLIT = ("painting", "travel", "dips", "cleans", "prompts")
 
 
 def paint_ml(length_mm: float, dips: int, brush_mm: float) -> float:
-    """Millilitres of paint to mix for one colour (rounded up to whole ml)."""
-    ml = (length_mm * brush_mm * FILM_MM / 1000.0 + dips * DIP_ML) * MARGIN
-    return float(np.ceil(max(MIN_ML, ml)))
+    """Millilitres of paint to mix for one colour painted with one brush (whole ml)."""
+    return pots.paint_ml(length_mm * brush_mm, dips * dip_ml(brush_mm))
 
 
 #: Round-trip and settling time per command on a 115200-baud link (measured order of magnitude).
@@ -31,7 +36,7 @@ COMMAND_OVERHEAD_S = 0.015
 
 @dataclass(frozen=True)
 class Estimate:
-    total_s: float
+    total_s: float  #: arm seconds (what the simulator's clock measures)
     step_s: np.ndarray  # (S,) seconds per step, 0 for prompts
     strokes: int
     dips: dict[int, int]
@@ -39,7 +44,18 @@ class Estimate:
     strokes_per_color: dict[int, int]
     paint_mm: float
     paint_mm_per_color: dict[int, float]
-    prompts: int  #: mixing prompts (one per pot filling: more than the colours when pots are reused)
+    prompts: int  #: mixing prompts: a paint to mix or a set-aside pot to put back
+    split_s: dict[str, float] = field(default_factory=dict)  #: arm seconds by :data:`SPLIT`
+    human_s: float = 0.0  #: the person's allowance at prompts (:data:`HUMAN_S`), not arm time
+    mixes: int = 0  #: prompts that mix a paint (each paint once)
+    restores: int = 0  #: prompts that put a set-aside pot back
+    brush_changes: int = 0
+    strokes_per_brush: dict[float, int] = field(default_factory=dict)  #: brush width mm → strokes
+
+    @property
+    def job_s(self) -> float:
+        """Arm time plus the person's time at prompts: what a time budget is spent on."""
+        return self.total_s + self.human_s
 
 
 def step_times(plan: Plan, start_cdeg: tuple[int, ...] = servo.BOOT_CDEG) -> np.ndarray:
@@ -55,15 +71,42 @@ def step_times(plan: Plan, start_cdeg: tuple[int, ...] = servo.BOOT_CDEG) -> np.
     return out
 
 
+def split(plan: Plan, step_s: np.ndarray) -> dict[str, float]:
+    """Arm seconds by activity: a stroke unit's brush-up travel counts as travel, the rest of it as
+    painting; parks before prompts and brush changes (and the final park) as prompts."""
+    out = dict.fromkeys(SPLIT, 0.0)
+    for u in plan.units:
+        t = step_s[u.start : u.end]
+        if u.kind == "stroke":
+            travel = sum(float(t[k]) for k in range(len(t)) if plan.steps[u.start + k].kind == "travel")
+            out["travel"] += travel
+            out["painting"] += float(t.sum()) - travel
+        elif u.kind in ("dip", "clean"):
+            out[u.kind + "s"] += float(t.sum())
+        else:
+            out["prompts"] += float(t.sum())
+    return out
+
+
 def estimate(plan: Plan) -> Estimate:
     t = step_times(plan)
     strokes = [u for u in plan.units if u.kind == "stroke"]
     per: dict[int, float] = {}
     for u in strokes:
         per[u.color] = per.get(u.color, 0.0) + u.length_mm
+    asked = [p.kind for p in plan.prompts.values()]
+    brush_changes = sum(1 for u in plan.units if u.kind == "brush")
+    by_brush: dict[float, int] = {}
+    for u in strokes:
+        w = plan.brushes[u.brush].width_mm if plan.brushes else 0.0
+        by_brush[w] = by_brush.get(w, 0) + 1
+    human = sum(HUMAN_S.get(k, 0.0) for k in asked) if asked else \
+        HUMAN_S["mix"] * sum(1 for u in plan.units if u.kind == "prompt")
     return Estimate(
         total_s=float(t.sum()), step_s=t, strokes=len(strokes), dips=dict(plan.stats["dips"]),
         cleans=dict(plan.stats["cleans"]), strokes_per_color=dict(plan.stats["strokes"]),
         paint_mm=float(sum(u.length_mm for u in strokes)), paint_mm_per_color=per,
-        prompts=sum(1 for u in plan.units if u.kind == "prompt"),
+        prompts=sum(1 for u in plan.units if u.kind == "prompt"), split_s=split(plan, t), human_s=human,
+        mixes=asked.count("mix"), restores=asked.count("restore"), brush_changes=brush_changes,
+        strokes_per_brush=by_brush,
     )
