@@ -270,7 +270,7 @@ def test_cli_run_prompts_disconnect_then_resume(env: Path) -> None:
     r = runner.invoke(_app(), ["robot", "run", str(env), "--port", "sim://cli"], input="\n" * 20)
     assert isinstance(r.exception, DeviceError), r.output
     assert "resume with: brushbot robot resume" in str(r.exception)
-    assert "Mix this paint and put it in pot 1" in r.output and "preflight" in r.output
+    assert "into pot 1, then press Enter" in r.output and "preflight" in r.output
     r = runner.invoke(_app(), ["robot", "resume"], input="\n" * 20)
     assert r.exit_code == 0, r.output
     assert "done:" in r.output

@@ -17,8 +17,9 @@ from brushbot.robot import brush_check
 from brushbot.robot import calibration as calib
 from brushbot.robot.compiler import CompileOptions
 from brushbot.robot.errors import DeviceError, UnreachableError
-from brushbot.robot.estimate import paint_ml
+from brushbot.robot.estimate import SPLIT
 from brushbot.robot.job import Job, connect, prepare, reopen
+from brushbot.robot.passes import prompt_text
 from brushbot.robot.runner import Paused, Runner
 
 robot_app = typer.Typer(help="Paint with a TinkerKit Braccio robot arm (or the simulator: --port sim://).",
@@ -76,9 +77,20 @@ def _estimate_table(job: Job) -> Table:
     e, plan = job.est, job.plan
     t = Table("colour", "", "share", "paint", "strokes", "dips", "cleans", title="per colour")
     for c in sorted(e.strokes_per_color):
-        ml = paint_ml(e.paint_mm_per_color.get(c, 0.0), e.dips.get(c, 0), job.cal.brush_mm)
-        t.add_row(plan.colors[c], swatch(plan.colors[c]), f"{plan.shares[c]:.0%}", f"{ml:.0f} ml",
+        t.add_row(plan.colors[c], swatch(plan.colors[c]), f"{plan.shares[c]:.0%}", f"{plan.ml.get(c, 0):.0f} ml",
                   str(e.strokes_per_color[c]), str(e.dips.get(c, 0)), str(e.cleans.get(c, 0)))
+    return t
+
+
+def _prompts_table(job: Job) -> Table:
+    """Every prompt of the job, in order, announced before anything moves."""
+    t = Table("#", "before stroke", "you will be asked to", title="prompts")
+    done = 0
+    for k, u in enumerate(job.plan.units):
+        done += u.kind == "stroke"
+        p = job.plan.prompts.get(k)
+        if p is not None:
+            t.add_row(str(len(t.rows) + 1), str(done + 1), prompt_text(job.plan, p))
     return t
 
 
@@ -90,13 +102,17 @@ def _preflight(job: Job, port: str) -> None:
               f"{cal.paper.width_mm:.0f} × {cal.paper.height_mm:.0f} mm sheet")
     n_col = len(e.strokes_per_color)
     t.add_row("colours / pots", f"{n_col} / {len(cal.pots)}")
-    refills = e.prompts - min(n_col, len(cal.pots))
-    t.add_row("mixing prompts", f"{e.prompts}" + (f" ({refills} refills: more colours than pots; you will be "
-                                                  "asked to empty and rinse a pot before each)" if refills > 0 else ""))
-    t.add_row("brush", f"{cal.brush_mm:g} mm calibrated; the plan's strokes: {brush_check.describe(p)}")
-    t.add_row("dips / cleans", f"{sum(e.dips.values())} / {sum(e.cleans.values())}")
+    t.add_row("mixing prompts", f"{e.prompts}: {e.mixes} paints mixed once each" + (
+        f", {e.restores} set-aside pots put back (more colours than pots)" if e.restores else ""))
+    per_brush = ", ".join(f"{n} × {w:g} mm" for w, n in sorted(e.strokes_per_brush.items(), reverse=True))
+    t.add_row("brushes", f"{per_brush} ({e.brush_changes} brush changes); the set: "
+              f"{', '.join(f'{b.width_mm:g} mm (tool {b.tool_mm:.0f} mm)' for b in job.plan.brushes)}")
+    t.add_row("dips / cleans", f"{sum(e.dips.values())} / {sum(e.cleans.values())} "
+              f"({sum(e.cleans.values()) / max(e.strokes, 1):.2f} cleans a stroke)")
     pace = e.strokes / max(e.total_s / 60, 1e-9)
-    t.add_row("estimated time", f"{fmt_time(e.total_s)} ({pace:.1f} strokes/min)")
+    t.add_row("estimated time", f"{fmt_time(e.total_s)} of arm time ({pace:.1f} strokes/min) + about "
+              f"{fmt_time(e.human_s)} at prompts")
+    t.add_row("arm time split", " · ".join(f"{k} {fmt_time(e.split_s.get(k, 0.0))}" for k in SPLIT))
     t.add_row("port", port)
     t.add_row("calibration", str(calib.default_path()) if job.calibrated else
               "[yellow]built-in defaults (run `brushbot robot calibrate`)[/]")
@@ -115,6 +131,7 @@ def estimate_cmd(
     job = prepare(strokes, calibration, "-", _options(group, budget), journal_path="/dev/null", brush=False)
     _preflight(job, "-")
     console.print(_estimate_table(job))
+    console.print(_prompts_table(job))
     try:
         brush_check.check_brush(job.painting, job.cal)
     except UnreachableError as exc:
@@ -132,7 +149,7 @@ def _stopped(job: Job, done: int) -> typer.Exit:
     return typer.Exit(EXIT_INTERRUPTED)
 
 
-def _execute(job: Job, port: str, resume: bool) -> None:
+def _execute(job: Job, port: str, resume: bool, yes: bool = False) -> None:
     try:
         link = connect(port)  # an Uno resets on open: up to 9 s of waiting for its banner
     except KeyboardInterrupt:
@@ -142,7 +159,7 @@ def _execute(job: Job, port: str, resume: bool) -> None:
                         TextColumn("strokes · ETA {task.fields[eta]}"), console=console,
                         transient=False)
     task = progress.add_task("paint", total=job.est.strokes, eta=fmt_time(job.est.total_s))
-    ui = ConsoleUI(job, link.ser, progress, task)
+    ui = ConsoleUI(job, link.ser, progress, task, yes=yes)
 
     def on_sigint(signum: int, frame: FrameType | None) -> None:
         if ui.interrupted or ui.at_prompt:  # stop now (the runner saves the journal, paused)
@@ -192,6 +209,8 @@ def run_cmd(
                                         "built from the calibration and write the sheet to this PNG."),
     sim_errors: str | None = typer.Option(None, "--sim-errors", help="The preview arm's errors: 'typical' "
                                           "or simulator options like 'gain=1,1.05,0.95,1&tool_err=20'."),
+    yes: bool = typer.Option(False, "--yes", "-y", help="Answer every prompt as done (scripted and "
+                             "simulated runs: the simulator mixes the paints itself)."),
 ) -> None:
     """Paint a plan: preflight, mixing prompts, progress; Ctrl-C pauses at the next brush-up."""
     if port is None and not dry_run:
@@ -199,6 +218,7 @@ def run_cmd(
     job = prepare(strokes, calibration, port or "-", _options(group, budget))
     _preflight(job, port or "-")
     console.print(_estimate_table(job))
+    console.print(_prompts_table(job))
     if dry_run:
         if preview is not None:
             from brushbot.robot.sim.preview import preview as paint_preview
@@ -208,7 +228,7 @@ def run_cmd(
         return
     if preview is not None:
         raise typer.BadParameter("--preview needs --dry-run", param_hint="--preview")
-    if not job.calibrated and Path(port).exists():  # a real port (a missing one fails below, exit 4)
+    if not job.calibrated and Path(port).exists() and not yes:  # a real port (a missing one fails below)
         try:
             ok = typer.confirm("No calibration is saved: paint with the built-in defaults "
                                "(the brush may miss the paper or press into it)?", default=False)
@@ -218,12 +238,13 @@ def run_cmd(
             console.print("nothing moved: run `brushbot robot calibrate --port PORT` first")
             raise typer.Exit(2)
     job.journal.save()
-    _execute(job, port, resume=False)
+    _execute(job, port, resume=False, yes=yes)
 
 
 @robot_app.command("resume")
 def resume_cmd(
     port: str | None = typer.Option(None, "--port", help="Port to use (default: the job's)."),
+    yes: bool = typer.Option(False, "--yes", "-y", help="Answer every prompt as done."),
 ) -> None:
     """Go on with the saved job where the arm last confirmed a move."""
     job = reopen()
@@ -233,7 +254,7 @@ def resume_cmd(
         return
     done = sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= j.done)
     console.print(f"resuming {j.strokes_path}: {done} of {job.est.strokes} strokes done")
-    _execute(job, port or j.port, resume=True)
+    _execute(job, port or j.port, resume=True, yes=yes)
 
 
 # --- calibrate ---------------------------------------------------------------------------------

@@ -7,6 +7,8 @@ from rich.console import Console
 from rich.progress import Progress
 
 from brushbot.robot.job import Job
+from brushbot.robot.passes import prompt_text
+from brushbot.robot.plan import Prompt
 
 console = Console(highlight=False)
 
@@ -23,13 +25,23 @@ def swatch(hex_color: str) -> str:
 class ConsoleUI:
     """Prompts, progress and the Ctrl-C pause menu on the terminal."""
 
-    def __init__(self, job: Job, link_serial: object, progress: Progress, task: int) -> None:
+    def __init__(self, job: Job, link_serial: object, progress: Progress, task: int, yes: bool = False) -> None:
         self.job, self.bar, self.task = job, progress, task
         self.fill = getattr(link_serial, "fill_pot", None)  # the simulator's "human" fills pots
+        self.change_brush = getattr(link_serial, "change_brush", None)  # ... and changes brushes
+        self.yes = yes  # every prompt answered as done (scripted and simulated runs)
         self.interrupted = False
         self.at_prompt = False  # Ctrl-C at a prompt stops at once (the arm is parked there)
 
+    def _asked(self) -> Prompt | None:
+        """The prompt the runner is at: the job's next step (the runner asks before doing it)."""
+        plan, k = self.job.plan, self.job.journal.done
+        return plan.prompts.get(plan.steps[k].unit) if k < len(plan.steps) else None
+
     def _prompt(self, text: str, default: str) -> str:
+        if self.yes:
+            console.print(f"{text} [dim](--yes: done)[/]")
+            return default
         self.at_prompt = True
         try:
             return str(typer.prompt(text, default=default, show_default=bool(default), prompt_suffix=" "))
@@ -41,11 +53,16 @@ class ConsoleUI:
     def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
                 previous: str | None = None) -> None:
         self.bar.stop()
-        console.print(f"\n{swatch(hex_color)}  colour {color + 1}: [bold]{hex_color}[/] "
-                      f"({share:.0%} of the painting" + (f", about {ml:.0f} ml" if ml else "") + ")")
-        if previous is not None:
-            console.print(f"  first empty and rinse pot {pot + 1} (it holds {previous}, not needed any more)")
-        self._prompt(f"Mix this paint and put it in pot {pot + 1}, then press Enter", "")
+        p = self._asked()
+        if p is not None and p.kind == "brush":
+            self._prompt(f"\n[bold]{prompt_text(self.job.plan, p)}[/], then press Enter", "")
+            if self.change_brush is not None:
+                self.change_brush(p.brush_mm)
+            self.bar.start()
+            return
+        console.print(f"\n{swatch(hex_color)}  colour {color + 1}: [bold]{hex_color}[/] ({share:.0%} of the painting)")
+        self._prompt(f"{prompt_text(self.job.plan, p)}, then press Enter" if p is not None
+                     else f"Mix this paint and put it in pot {pot + 1}, then press Enter", "")
         if self.fill is not None:
             self.fill(pot, hex_color)
         self.bar.start()

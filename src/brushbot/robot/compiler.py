@@ -226,7 +226,12 @@ def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | No
     opts = opts or CompileOptions()
     if opts.order not in ("colour", "plan"):
         raise ValueError(f"unknown stroke order {opts.order!r} (colour or plan)")
-    placement = place(cal, painting.canvas)
+    try:
+        placement = place(cal, painting.canvas)
+    except UnreachableError as exc:
+        from brushbot.robot.brush_check import remake_hint
+
+        raise UnreachableError(f"{exc}; {remake_hint(painting)}") from None
     brushes = brush_set(cal)
     which = brush_of_strokes(painting, brushes)
     tools = [with_brush(cal, b) for b in brushes]

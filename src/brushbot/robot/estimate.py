@@ -51,6 +51,8 @@ class Estimate:
     restores: int = 0  #: prompts that put a set-aside pot back
     brush_changes: int = 0
     strokes_per_brush: dict[float, int] = field(default_factory=dict)  #: brush width mm → strokes
+    link_s: float = 0.0  #: of ``total_s``, the serial round trips (:data:`COMMAND_OVERHEAD_S`);
+    #: a simulated arm answers at once, so its clock counts ``total_s - link_s``
 
     @property
     def job_s(self) -> float:
@@ -109,4 +111,5 @@ def estimate(plan: Plan) -> Estimate:
         prompts=sum(1 for u in plan.units if u.kind == "prompt"), split_s=split(plan, t), human_s=human,
         mixes=asked.count("mix"), restores=asked.count("restore"), brush_changes=brush_changes,
         strokes_per_brush=by_brush,
+        link_s=COMMAND_OVERHEAD_S * sum(1 for s in plan.steps if s.kind not in ("prompt", "paint")),
     )

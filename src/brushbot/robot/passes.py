@@ -72,3 +72,19 @@ def describe_prompts(plan: Plan, events: list[pots.PotEvent], upfront: list[pots
             mix = e.action == "mix"
             plan.prompts[k] = Prompt(e.action, k, e.color, e.pot, plan.ml.get(e.color, 0.0) if mix else 0.0,
                                      recipe.get(e.color, "") if mix else "", e.previous, e.keep)
+
+
+def prompt_text(plan: Plan, p: Prompt) -> str:
+    """What the person is asked to do at a prompt, in one line."""
+    if p.kind == "brush":
+        return f"put the {p.brush_mm:g} mm brush in the gripper"
+    pot, first = p.pot + 1, ""
+    if p.previous >= 0:
+        prev = plan.colors[p.previous]
+        first = (f"cover pot {pot} ({prev}, needed again) and set it aside, then " if p.keep
+                 else f"empty and rinse pot {pot} ({prev}, not needed any more), then ")
+    name = f"paint {p.color + 1} {plan.colors[p.color]}"
+    if p.kind == "restore":
+        return f"{first}put the set-aside pot of {name} back as pot {pot}"
+    recipe = f" ({p.recipe})" if p.recipe else ""
+    return f"{first}mix {p.ml:.0f} ml of {name}{recipe} into pot {pot}"
