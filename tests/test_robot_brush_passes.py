@@ -42,13 +42,13 @@ def test_passes_go_coarse_to_fine_with_one_brush_change_each() -> None:
     plan = compile_plan(p, Calibration())
     passes = [plan.brushes[u.brush].width_mm for u in plan.units if u.kind == "stroke"]
     assert passes == sorted(passes, reverse=True)  # all of one brush, then the next
-    changes = [plan.prompts[k].brush_mm for k, u in enumerate(plan.units) if u.kind == "brush"]
+    changes = [plan.prompts[k].brush_mm for k, u in enumerate(plan.units) if u.brush_change]
     assert changes == [5.0, 2.5]  # the calibrated 10 mm brush is in the gripper to begin with
     e = estimate(plan)
     assert e.brush_changes == 2 and e.strokes_per_brush == {10.0: 24, 5.0: 24, 2.5: 24}
     # the brush is cleaned before it is changed
     for k, u in enumerate(plan.units):
-        if u.kind == "brush":
+        if u.brush_change:
             before = [v.kind for v in plan.units[:k] if v.kind in ("stroke", "clean")]
             assert before[-1] == "clean"
 
@@ -136,3 +136,17 @@ def test_a_plan_no_brush_paints_says_which_command_makes_one(env: Path) -> None:
     strokes_file.save(fine, path)
     r = CliRunner().invoke(_app(), ["robot", "estimate", str(path)])
     assert r.exit_code == 0 and "brushbot paint photo.jpg --arm" in r.output.replace("\n", "")
+
+
+def test_a_job_stopped_at_a_brush_change_asks_for_the_brush_again_on_resume(env: Path) -> None:
+    plan = prepare(env, None, "-", CompileOptions(), journal_path=env.parent / "j.json").plan
+    first = min(k for k, p in plan.prompts.items() if p.kind == "brush")
+    before = sum(1 for k in plan.prompts if k < first)
+    runner = CliRunner()
+    r = runner.invoke(_app(), ["robot", "run", str(env), "--port", "sim://stop"], input="\n" * before)
+    assert r.exit_code == 130, r.output  # end of input at the brush change: stopped there
+    assert "put the 5 mm brush in the gripper, then press Enter" in r.output
+    r = runner.invoke(_app(), ["robot", "resume", "--yes"])
+    assert r.exit_code == 0, r.output
+    assert "put the 5 mm brush in the gripper, then press Enter" in r.output
+    protocol_sim.forget("stop")

@@ -58,7 +58,8 @@ class AutoUI:
     def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
                 previous: str | None = None) -> None:
         self.asked.append((color, pot, ml, previous))
-        self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
+        if pot >= 0:  # a prompt with no pot is a brush change
+            self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
 
     def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
         self.confirmed = pots

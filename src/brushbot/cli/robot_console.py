@@ -55,7 +55,7 @@ class ConsoleUI:
         self.bar.stop()
         p = self._asked()
         if p is not None and p.kind == "brush":
-            self._prompt(f"\n[bold]{prompt_text(self.job.plan, p)}[/], then press Enter", "")
+            self._prompt(f"\n{prompt_text(self.job.plan, p)}, then press Enter", "")
             if self.change_brush is not None:
                 self.change_brush(p.brush_mm)
             self.bar.start()

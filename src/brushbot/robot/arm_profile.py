@@ -115,7 +115,7 @@ def _stroke_cost(cal: Calibration, canvas: Canvas, brush: BrushTool, paints: int
     plan = compile_plan(synthetic_pass(canvas, brush.width_mm, paints), cal, CompileOptions())
     est = estimate(plan)
     per_stroke = sum(est.split_s[k] for k in ("painting", "travel", "dips", "cleans")) / est.strokes
-    parks = sum(1 for u in plan.units if u.kind in ("prompt", "brush")) + 1  # and the final park
+    parks = sum(1 for u in plan.units if u.kind == "prompt") + 1  # and the final park
     return per_stroke, est.split_s["prompts"] / parks
 
 

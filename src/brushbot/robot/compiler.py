@@ -153,12 +153,12 @@ class _Builder:
             self._emit("park", self.pos, self.cal.travel_deg_s)
         self._close("park", s)
 
-    def prompt(self, color: int, pot: int, kind: str = "prompt") -> None:
-        """Park and wait for the human (``kind`` prompt: a pot; brush: a brush change)."""
+    def prompt(self, color: int, pot: int) -> None:
+        """Park and wait for the human (a pot to fill, or with ``pot`` -1 a brush to change)."""
         self.park()
         s = len(self.steps)
         self._emit("prompt", self.pos, 0.0)
-        self._close(kind, s, color=color, pot=pot)
+        self._close("prompt", s, color=color, pot=pot)
 
     def dip(self, color: int, pot: int) -> None:
         c, s = self.cal, len(self.steps)
@@ -262,7 +262,7 @@ def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | No
             stats["cleans"][loaded] = stats["cleans"].get(loaded, 0) + 1
         if brush != mounted:
             b.mount(brush, tools[brush])
-            b.prompt(-1, -1, kind="brush")
+            b.prompt(-1, -1)  # no pot: a brush change
             mounted = brush
         if new_run:
             run += 1
@@ -315,7 +315,7 @@ def _check_reachable(ok: np.ndarray, b: _Builder, painting: Painting, cal: Calib
                 bad_strokes.append(sid)
         else:
             where = {"dip": f"pot {u.pot + 1}", "clean": "water/towel", "park": "park position",
-                     "prompt": "park position", "brush": "park position"}.get(u.kind, u.kind)
+                     "prompt": "park position"}.get(u.kind, u.kind)
             if where not in bad_places:
                 bad_places.append(where)
     parts = []

@@ -97,7 +97,7 @@ def estimate(plan: Plan) -> Estimate:
     for u in strokes:
         per[u.color] = per.get(u.color, 0.0) + u.length_mm
     asked = [p.kind for p in plan.prompts.values()]
-    brush_changes = sum(1 for u in plan.units if u.kind == "brush")
+    brush_changes = sum(1 for u in plan.units if u.brush_change)
     by_brush: dict[float, int] = {}
     for u in strokes:
         w = plan.brushes[u.brush].width_mm if plan.brushes else 0.0
@@ -108,7 +108,7 @@ def estimate(plan: Plan) -> Estimate:
         total_s=float(t.sum()), step_s=t, strokes=len(strokes), dips=dict(plan.stats["dips"]),
         cleans=dict(plan.stats["cleans"]), strokes_per_color=dict(plan.stats["strokes"]),
         paint_mm=float(sum(u.length_mm for u in strokes)), paint_mm_per_color=per,
-        prompts=sum(1 for u in plan.units if u.kind == "prompt"), split_s=split(plan, t), human_s=human,
+        prompts=sum(1 for u in plan.units if u.kind == "prompt") - brush_changes, split_s=split(plan, t), human_s=human,
         mixes=asked.count("mix"), restores=asked.count("restore"), brush_changes=brush_changes,
         strokes_per_brush=by_brush,
         link_s=COMMAND_OVERHEAD_S * sum(1 for s in plan.steps if s.kind not in ("prompt", "paint")),

@@ -65,7 +65,7 @@ def describe_prompts(plan: Plan, events: list[pots.PotEvent], upfront: list[pots
     recipe = dict(zip(sorted(plan.ml), pots.recipes([plan.colors[c] for c in sorted(plan.ml)]), strict=True))
     asked = iter([*upfront, *(e for e in events if e.action and e not in upfront)])
     for k, u in enumerate(plan.units):
-        if u.kind == "brush":
+        if u.brush_change:
             plan.prompts[k] = Prompt("brush", k, brush_mm=widths[u.brush])
         elif u.kind == "prompt":
             e = next(asked)

@@ -1,7 +1,7 @@
 """The compiled job: a flat list of steps (brush-tip targets with joint angles), grouped in units.
 
 A unit is the smallest piece that can be redone after a fault: one stroke, one dip, one clean,
-one prompt (a paint to mix or a pot to swap), one brush change, one park. Resuming mid-stroke
+one prompt (a paint to mix, a pot to swap or a brush to change), one park. Resuming mid-stroke
 continues from the last acknowledged waypoint.
 """
 
@@ -27,7 +27,7 @@ class Step:
 
 @dataclass(frozen=True)
 class Unit:
-    kind: str  # stroke | dip | clean | prompt | brush | park
+    kind: str  # stroke | dip | clean | prompt | park
     start: int  # first step index
     end: int  # one past the last step
     stroke: int = -1  # index into the painting (paint order of the file) for stroke units
@@ -35,6 +35,11 @@ class Unit:
     pot: int = -1
     length_mm: float = 0.0
     brush: int = 0  #: index into ``Plan.brushes``: the brush in the gripper during this unit
+
+    @property
+    def brush_change(self) -> bool:
+        """A prompt with no pot asks for the next brush (``brush`` is the one to put in)."""
+        return self.kind == "prompt" and self.pot < 0
 
 
 @dataclass(frozen=True)
