@@ -1,0 +1,179 @@
+"""What the arm does with a plan: strokes per brush, arm time split, dips, cleans, prompts, and the
+estimate against the simulator's clock; and the stroke-order trade-off (cleans against picture).
+
+    python benchmarks/bench_robot_plan.py PLAN/strokes.json [...] [--sim] [--photo P ...]
+    python benchmarks/bench_robot_plan.py PLAN/strokes.json --orders [--photo P]
+
+Each plan is compiled for the calibration (default: the saved one, else the built-in arm). With
+``--sim`` it is painted on ``sim://`` (every prompt answered as done) and the simulated arm's clock
+is compared with the estimate's moving time (the simulator answers at once, so the serial round
+trips the estimate adds for a real link are left out of the comparison). With ``--photo`` (one per
+plan) the painted sheet's MSE against the photo is printed. ``--orders`` compares the orders inside
+a brush pass: the planned order, and the colour order at several footprints (1 = exact occlusion);
+the picture's change is the MSE between the plan rendered in the painted order and in its own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from brushbot.core import strokes_file
+from brushbot.core.image_io import load_image
+from brushbot.core.painting import Painting
+from brushbot.render.export import render_painting
+from brushbot.robot import calibration as calib
+from brushbot.robot.compiler import CompileOptions, compile_plan
+from brushbot.robot.errors import UnreachableError
+from brushbot.robot.estimate import SPLIT, Estimate, estimate
+from brushbot.robot.job import connect
+from brushbot.robot.journal import Journal
+from brushbot.robot.ordering import travel_length
+from brushbot.robot.plan import Plan
+from brushbot.robot.runner import Runner
+from brushbot.robot.sim import protocol_sim
+from brushbot.robot.sim.world import World
+
+RENDER_PX = 400
+
+
+class YesUI:
+    """The simulated person: every prompt done at once (paints mixed, brushes changed)."""
+
+    def __init__(self, ser: object) -> None:
+        self.ser = ser
+
+    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
+                previous: str | None = None) -> None:
+        if pot >= 0:
+            self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
+
+    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
+        pass
+
+    def progress(self, *a: object) -> None:
+        pass
+
+    def pause_requested(self) -> bool:
+        return False
+
+    def pause_menu(self) -> str:
+        return "continue"
+
+    def note(self, text: str) -> None:
+        pass
+
+
+def mm_ss(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 60}:{s % 60:02d}"
+
+
+def photo_at(path: str, painting: Painting, width_px: int) -> np.ndarray:
+    import cv2
+
+    img = load_image(path)  # float RGB in [0, 1]
+    h = int(round(width_px * painting.canvas.aspect))
+    return (cv2.resize(img, (width_px, h), interpolation=cv2.INTER_AREA) * 255).round().astype(np.uint8)
+
+
+def mse(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.mean((a.astype(np.float64) / 255 - b.astype(np.float64) / 255) ** 2))
+
+
+def simulate(painting: Painting, cal: calib.Calibration, plan: Plan, est: Estimate, name: str) -> tuple[float, World]:
+    """Paint the plan on a fresh simulated arm; returns its clock (s) and world."""
+    world = World(cal=cal, px_per_mm=2.0, brush_mm=cal.brush_mm)
+    protocol_sim.register(name, world)
+    link = connect(f"sim://{name}")
+    journal = Journal(strokes_path="-", strokes_sha256="", calibration_path=None,
+                      calibration_sha256=cal.sha256(), port=f"sim://{name}", options={},
+                      total_steps=len(plan.steps), path="/dev/null")
+    try:
+        Runner(plan, painting, cal, CompileOptions(), link, journal, YesUI(link.ser), est.step_s).run()
+        clock = float(protocol_sim.entry(name)["fw"].skew)
+    finally:
+        link.ser.close()
+        protocol_sim.forget(name)
+    return clock, world
+
+
+def plan_row(path: str, cal: calib.Calibration, sim: bool, photo: str | None) -> None:
+    painting = strokes_file.load(path)
+    t0 = time.perf_counter()
+    try:
+        plan = compile_plan(painting, cal, CompileOptions())
+    except UnreachableError as exc:
+        print(f"\n{path}: {len(painting)} strokes, not paintable: {exc}")
+        return
+    compile_s = time.perf_counter() - t0
+    e = estimate(plan)
+    per_brush = " ".join(f"{w:g}mm:{n}" for w, n in sorted(e.strokes_per_brush.items(), reverse=True))
+    cleans, dips = sum(e.cleans.values()), sum(e.dips.values())
+    print(f"\n{path}: {e.strokes} strokes ({per_brush}), compiled in {compile_s:.1f} s")
+    print("  arm time " + mm_ss(e.total_s) + " = " + " + ".join(f"{k} {mm_ss(e.split_s[k])}" for k in SPLIT)
+          + f"; link round trips {mm_ss(e.link_s)} of it; person at prompts ~{mm_ss(e.human_s)}")
+    print(f"  dips {dips} ({dips / max(e.strokes, 1):.2f}/stroke), cleans {cleans} "
+          f"({cleans / max(e.strokes, 1):.2f}/stroke)")
+    print(f"  prompts: {e.mixes} paints mixed (once each), {e.restores} set-aside pots put back, "
+          f"{e.brush_changes} brush changes; {len(e.strokes_per_color)} paints x {len(e.strokes_per_brush)} "
+          f"brushes = {len(e.strokes_per_color) * len(e.strokes_per_brush)}")
+    if sim:
+        clock, world = simulate(painting, cal, plan, e, "bench")
+        moving = e.total_s - e.link_s
+        print(f"  simulator clock {mm_ss(clock)}; estimate's moving time {mm_ss(moving)} "
+              f"({moving / clock - 1:+.1%}); with the link {mm_ss(e.total_s)} ({e.total_s / clock - 1:+.1%})")
+        if photo:
+            sheet = world.canvas_image(painting.canvas)
+            print(f"  sheet MSE against the photo {mse(sheet, photo_at(photo, painting, sheet.shape[1])):.4f}")
+
+
+def orders_table(path: str, cal: calib.Calibration, photo: str | None, footprints: list[float]) -> None:
+    painting = strokes_file.load(path)
+    own = render_painting(painting, RENDER_PX)
+    target = photo_at(photo, painting, RENDER_PX) if photo else None
+    mm = painting.canvas.width_mm
+    print(f"\n{path}: {len(painting)} strokes, rendered at {RENDER_PX} px")
+    print(f"{'order':<18}{'cleans':>8}{'/stroke':>9}{'travel m':>10}{'arm time':>10}{'Δpicture':>11}"
+          + (f"{'MSE photo':>11}" if photo else ""))
+    cases = [("plan", CompileOptions(order="plan"))]
+    cases += [(f"colour fp={f:g}", CompileOptions(footprint=f)) for f in footprints]
+    for name, opts in cases:
+        plan = compile_plan(painting, cal, opts)
+        e = estimate(plan)
+        o = np.asarray(plan.order)
+        painted = Painting.from_arrays(painting.canvas, painting.brush, painting.ctrl[o], painting.rgb[o],
+                                       color=painting.color[o], palette=painting.palette,
+                                       widths=np.asarray(painting.widths)[o])
+        img = render_painting(painted, RENDER_PX)
+        cleans = sum(e.cleans.values())
+        row = (f"{name:<18}{cleans:>8}{cleans / len(painting):>9.2f}"
+               f"{travel_length(list(plan.order), painting.ctrl) * mm / 1000:>10.1f}{mm_ss(e.total_s):>10}"
+               f"{mse(img, own):>11.5f}")
+        print(row + (f"{mse(img, target):>11.5f}" if target is not None else ""))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("plans", nargs="+", help="strokes.json files")
+    ap.add_argument("--calibration", default=None, help="calibration JSON (default: saved, else built-in)")
+    ap.add_argument("--sim", action="store_true", help="paint each plan on sim:// and compare clocks")
+    ap.add_argument("--photo", nargs="*", default=[], help="the photo of each plan, in the same order")
+    ap.add_argument("--orders", action="store_true", help="compare orders inside a brush pass")
+    ap.add_argument("--footprints", default="1,0.8,0.6,0.4", help="colour-order footprints to compare")
+    args = ap.parse_args()
+    if args.photo and len(args.photo) != len(args.plans):
+        ap.error("give one --photo per plan")
+    cal = calib.load(args.calibration)
+    photos = args.photo or [None] * len(args.plans)
+    for path, photo in zip(args.plans, photos, strict=True):
+        if args.orders:
+            orders_table(path, cal, photo, [float(f) for f in args.footprints.split(",")])
+        else:
+            plan_row(path, cal, args.sim, photo)
+
+
+if __name__ == "__main__":
+    main()
