@@ -9,8 +9,9 @@ Each plan is compiled for the calibration (default: the saved one, else the buil
 is compared with the estimate's moving time (the simulator answers at once, so the serial round
 trips the estimate adds for a real link are left out of the comparison). With ``--photo`` (one per
 plan) the painted sheet's MSE against the photo is printed. ``--orders`` compares the orders inside
-a brush pass: the planned order, and the colour order at several footprints (1 = exact occlusion);
-the picture's change is the MSE between the plan rendered in the painted order and in its own.
+a brush pass: the planned order, the colour order (the default, exact occlusion) and ``--group``
+windows (colour runs inside windows of N planned strokes, occlusion ignored); the picture's change
+is the MSE between the plan rendered in the painted order and in its own.
 """
 
 from __future__ import annotations
@@ -130,16 +131,16 @@ def plan_row(path: str, cal: calib.Calibration, sim: bool, photo: str | None) ->
             print(f"  sheet MSE against the photo {mse(sheet, photo_at(photo, painting, sheet.shape[1])):.4f}")
 
 
-def orders_table(path: str, cal: calib.Calibration, photo: str | None, footprints: list[float]) -> None:
+def orders_table(path: str, cal: calib.Calibration, photo: str | None, windows: list[int]) -> None:
     painting = strokes_file.load(path)
     own = render_painting(painting, RENDER_PX)
     target = photo_at(photo, painting, RENDER_PX) if photo else None
     mm = painting.canvas.width_mm
     print(f"\n{path}: {len(painting)} strokes, rendered at {RENDER_PX} px")
-    print(f"{'order':<18}{'cleans':>8}{'/stroke':>9}{'travel m':>10}{'arm time':>10}{'Δpicture':>11}"
+    print(f"{'order':<18}{'cleans':>8}{'/stroke':>9}{'restores':>9}{'travel m':>10}{'arm time':>10}{'Δpicture':>11}"
           + (f"{'MSE photo':>11}" if photo else ""))
-    cases = [("plan", CompileOptions(order="plan"))]
-    cases += [(f"colour fp={f:g}", CompileOptions(footprint=f)) for f in footprints]
+    cases = [("plan", CompileOptions(order="plan")), ("colour", CompileOptions())]
+    cases += [(f"group {w}", CompileOptions(window=w)) for w in windows]
     for name, opts in cases:
         plan = compile_plan(painting, cal, opts)
         e = estimate(plan)
@@ -149,7 +150,7 @@ def orders_table(path: str, cal: calib.Calibration, photo: str | None, footprint
                                        widths=np.asarray(painting.widths)[o])
         img = render_painting(painted, RENDER_PX)
         cleans = sum(e.cleans.values())
-        row = (f"{name:<18}{cleans:>8}{cleans / len(painting):>9.2f}"
+        row = (f"{name:<18}{cleans:>8}{cleans / len(painting):>9.2f}{e.restores:>9}"
                f"{travel_length(list(plan.order), painting.ctrl) * mm / 1000:>10.1f}{mm_ss(e.total_s):>10}"
                f"{mse(img, own):>11.5f}")
         print(row + (f"{mse(img, target):>11.5f}" if target is not None else ""))
@@ -162,7 +163,7 @@ def main() -> None:
     ap.add_argument("--sim", action="store_true", help="paint each plan on sim:// and compare clocks")
     ap.add_argument("--photo", nargs="*", default=[], help="the photo of each plan, in the same order")
     ap.add_argument("--orders", action="store_true", help="compare orders inside a brush pass")
-    ap.add_argument("--footprints", default="1,0.8,0.6,0.4", help="colour-order footprints to compare")
+    ap.add_argument("--groups", default="10,50", help="--group windows to compare with --orders")
     args = ap.parse_args()
     if args.photo and len(args.photo) != len(args.plans):
         ap.error("give one --photo per plan")
@@ -170,7 +171,7 @@ def main() -> None:
     photos = args.photo or [None] * len(args.plans)
     for path, photo in zip(args.plans, photos, strict=True):
         if args.orders:
-            orders_table(path, cal, photo, [float(f) for f in args.footprints.split(",")])
+            orders_table(path, cal, photo, [int(w) for w in args.groups.split(",")])
         else:
             plan_row(path, cal, args.sim, photo)
 

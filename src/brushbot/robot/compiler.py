@@ -38,9 +38,6 @@ class CompileOptions:
     #: Order inside a brush pass: ``colour`` paints a colour as long as occlusion allows (exact:
     #: the picture is the plan's), ``plan`` keeps the planned order. ``window`` > 1 overrides both.
     order: str = "colour"
-    #: With ``colour``: the share of a stroke's width that counts as covering the strokes under it
-    #: (1 = exact; less lets strokes that graze each other swap: fewer cleans, a changed picture).
-    footprint: float = 1.0
 
 
 def sample_stroke(ctrl_mm: np.ndarray, chord_mm: float, max_segment_mm: float) -> np.ndarray:
@@ -229,8 +226,6 @@ def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | No
     opts = opts or CompileOptions()
     if opts.order not in ("colour", "plan"):
         raise ValueError(f"unknown stroke order {opts.order!r} (colour or plan)")
-    if not 0.0 <= opts.footprint <= 1.0:
-        raise ValueError(f"footprint must be within 0..1, not {opts.footprint}")
     try:
         placement = place(cal, painting.canvas)
     except UnreachableError as exc:

@@ -1,14 +1,14 @@
 """Paint a brush pass in an order with few colour changes and short travel, where occlusion allows.
 
 Strokes are opaque, so swapping two strokes changes the picture only where they overlap in
-different colours. Each stroke's footprint (its width × ``footprint``) is rasterised on a grid of
-``cell_mm`` cells, conservatively (a cell counts if the footprint may touch it). Within each cell
+different colours. Each stroke's footprint (its full width along the curve) is rasterised on a
+grid of ``cell_mm`` cells, conservatively (a cell counts if the footprint may touch it). Within each cell
 the strokes that cover it, in plan order, form runs of one colour; every run must be painted after
 the run before it. Those constraints (linked through one barrier node per run change, so they stay
 linear in size) are the only ones: a greedy topological order then keeps the colour on the brush
 as long as any stroke of it is free, nearest stroke first, and otherwise switches to the colour
-with the most free strokes. ``footprint`` < 1 lets strokes that only graze each other's edges swap
-(fewer cleans, a small change in the picture: see docs/ROBOT.md for the measured trade-off).
+with the most free strokes. The picture is exactly the plan's: counting only part of each width
+as covering (so grazing strokes could swap) saved few cleans for a visible change in the picture.
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ from brushbot.core.geometry import bezier_points
 @dataclass(frozen=True)
 class OrderConfig:
     cell_mm: float = 1.0  #: occlusion grid (smaller: fewer false overlaps, slower)
-    footprint: float = 1.0  #: share of the stroke width that counts as covering (1 = exact)
 
 
 def polyline(ctrl_mm: np.ndarray, spacing: float) -> np.ndarray:
@@ -55,7 +54,7 @@ def constraints(ctrl_mm: np.ndarray, widths_mm: np.ndarray, colors: np.ndarray, 
     shape = (int(np.ceil(size_mm[1] / cfg.cell_mm)) + 1, int(np.ceil(size_mm[0] / cfg.cell_mm)) + 1)
     cell_ids, owners = [], []
     for i in range(n):
-        r = widths_mm[i] * cfg.footprint / 2
+        r = widths_mm[i] / 2
         c = cells_of(polyline(ctrl_mm[i], spacing=max(cfg.cell_mm / 2, 0.25)), r, cfg.cell_mm, shape)
         cell_ids.append(c)
         owners.append(np.full(len(c), i))

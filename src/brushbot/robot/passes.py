@@ -17,7 +17,7 @@ from brushbot.robot import pots
 from brushbot.robot.brushes import stroke_brushes
 from brushbot.robot.calibration import BrushTool
 from brushbot.robot.ordering import group_colors
-from brushbot.robot.paint_order import OrderConfig, order_pass
+from brushbot.robot.paint_order import order_pass
 from brushbot.robot.plan import Plan, Prompt
 
 if TYPE_CHECKING:
@@ -39,7 +39,7 @@ def execution_order(painting: Painting, color_idx: np.ndarray, which: np.ndarray
         elif opts.order == "colour":
             first = int(color_idx[order[-1]]) if order else -1
             sub = order_pass(ctrl_mm[idx], np.asarray(painting.widths)[idx] * mm, color_idx[idx],
-                             (mm, painting.canvas.height_mm), first, OrderConfig(footprint=opts.footprint))
+                             (mm, painting.canvas.height_mm), first)
         else:
             sub = list(range(len(idx)))
         order.extend(int(idx[k]) for k in sub)
