@@ -51,6 +51,9 @@ class YesUI:
         if pot >= 0:
             self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
 
+    def change_brush(self, brush_mm: float) -> None:
+        self.ser.change_brush(brush_mm)  # type: ignore[attr-defined]
+
     def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
         pass
 

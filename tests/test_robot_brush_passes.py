@@ -150,3 +150,28 @@ def test_a_job_stopped_at_a_brush_change_asks_for_the_brush_again_on_resume(env:
     assert r.exit_code == 0, r.output
     assert "put the 5 mm brush in the gripper, then press Enter" in r.output
     protocol_sim.forget("stop")
+
+
+def test_the_simulated_sheet_is_painted_with_the_brush_in_the_gripper(env: Path) -> None:
+    """After each brush change the simulator paints with the new brush (it kept the calibrated
+    10 mm brush for the whole job before, so a 2.5 mm pass came out four times too wide)."""
+    import cv2
+
+    ctrl = np.array([[[0.2, 0.3], [0.5, 0.3], [0.8, 0.3]], [[0.2, 0.7], [0.5, 0.7], [0.8, 0.7]]])
+    pal = [PaletteColor((0.1, 0.1, 0.6), 0.5), PaletteColor((0.6, 0.1, 0.1), 0.5)]
+    p = Painting.from_arrays(Canvas(200.0, 1.0), Brush(width=0.05, max_length=0.5), ctrl,
+                             np.array([pal[0].rgb, pal[1].rgb]), color=np.array([0, 1]), palette=pal,
+                             widths=np.array([10.0, 2.5]) / 200.0)
+    path = env.parent / "two.json"
+    strokes_file.save(p, path)
+    png = env.parent / "two.png"
+    r = CliRunner().invoke(_app(), ["robot", "run", str(path), "--port", f"sim://two?png={png}", "--yes"])
+    assert r.exit_code == 0, r.output
+    sheet = cv2.imread(str(png))
+    px_per_mm = sheet.shape[1] / 200.0
+    column = sheet[:, sheet.shape[1] // 2].astype(int)
+    painted = np.flatnonzero(column.sum(1) < 600)  # not white paper
+    top, bottom = painted[painted < sheet.shape[0] // 2], painted[painted >= sheet.shape[0] // 2]
+    assert abs(len(top) / px_per_mm - 10.0) < 1.5
+    assert abs(len(bottom) / px_per_mm - 2.5) <= 1.5  # a 2 px/mm raster rounds a 5 px line out to 7
+    protocol_sim.forget("two")

@@ -55,6 +55,10 @@ class AutoUI:
         self.ser, self.asked, self.units = ser, [], 0
         self.pause_at, self.choices = pause_at, list(choices)
 
+    def change_brush(self, brush_mm: float) -> None:
+        self.asked.append((-1, -1, 0.0, None))
+        self.ser.change_brush(brush_mm)  # type: ignore[attr-defined]
+
     def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
                 previous: str | None = None) -> None:
         self.asked.append((color, pot, ml, previous))

@@ -28,7 +28,7 @@ class ConsoleUI:
     def __init__(self, job: Job, link_serial: object, progress: Progress, task: int, yes: bool = False) -> None:
         self.job, self.bar, self.task = job, progress, task
         self.fill = getattr(link_serial, "fill_pot", None)  # the simulator's "human" fills pots
-        self.change_brush = getattr(link_serial, "change_brush", None)  # ... and changes brushes
+        self.sim_brush = getattr(link_serial, "change_brush", None)  # ... and changes brushes
         self.yes = yes  # every prompt answered as done (scripted and simulated runs)
         self.interrupted = False
         self.at_prompt = False  # Ctrl-C at a prompt stops at once (the arm is parked there)
@@ -54,17 +54,20 @@ class ConsoleUI:
                 previous: str | None = None) -> None:
         self.bar.stop()
         p = self._asked()
-        if p is not None and p.kind == "brush":
-            self._prompt(f"\n{prompt_text(self.job.plan, p)}, then press Enter", "")
-            if self.change_brush is not None:
-                self.change_brush(p.brush_mm)
-            self.bar.start()
-            return
         console.print(f"\n{swatch(hex_color)}  colour {color + 1}: [bold]{hex_color}[/] ({share:.0%} of the painting)")
         self._prompt(f"{prompt_text(self.job.plan, p)}, then press Enter" if p is not None
                      else f"Mix this paint and put it in pot {pot + 1}, then press Enter", "")
         if self.fill is not None:
             self.fill(pot, hex_color)
+        self.bar.start()
+
+    def change_brush(self, brush_mm: float) -> None:
+        self.bar.stop()
+        p = self._asked()
+        self._prompt(f"\n{prompt_text(self.job.plan, p) if p is not None else f'put the {brush_mm:g} mm brush in'}"
+                     ", then press Enter", "")
+        if self.sim_brush is not None:
+            self.sim_brush(brush_mm)
         self.bar.start()
 
     def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:

@@ -36,6 +36,7 @@ class RunnerUI(Protocol):
     def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
                 previous: str | None = None) -> None: ...  # previous: the paint to empty out first
     def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None: ...  # (pot, colour, hex)
+    def change_brush(self, brush_mm: float) -> None: ...  # put this brush of the set in the gripper
     def progress(self, done: int, total: int, strokes_done: int, strokes_total: int,
                  eta_s: float) -> None: ...
     def pause_requested(self) -> bool: ...
@@ -123,6 +124,11 @@ class Runner:
             u = plan.units[st.unit]
             if k == u.start and u.kind == "stroke" and int(self.painting.ids[u.stroke]) in j.skipped:
                 k = self._commit(u.end, force=True)
+                continue
+            if st.kind == "prompt" and u.brush_change:
+                self.ui.change_brush(plan.brushes[u.brush].width_mm)
+                k = self._commit(k + 1, force=True)
+                k = self._ready(k)
                 continue
             if st.kind == "prompt":
                 before = [v for v in plan.units[: st.unit] if v.kind == "prompt" and v.pot == u.pot]

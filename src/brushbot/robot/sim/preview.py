@@ -24,6 +24,9 @@ class _AutoUI:
                 previous: str | None = None) -> None:
         self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
 
+    def change_brush(self, brush_mm: float) -> None:
+        self.ser.change_brush(brush_mm)  # type: ignore[attr-defined]
+
     def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
         for pot, _, hex_color in pots:
             self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]

@@ -108,6 +108,12 @@ class Serial(SerialBase):
             colors.append("#000000")
         colors[pot] = hex_color
 
+    def change_brush(self, brush_mm: float) -> None:
+        """The simulated human puts the next brush of the set in the holder (the brush prompt)."""
+        world = self.entry["world"]
+        world.brush_mm = float(brush_mm)
+        world.paint, world.left_mm = None, 0.0  # a fresh brush carries no paint
+
     def _reconfigure_port(self) -> None:
         pass
 

@@ -19,3 +19,6 @@ class Serial(protocol_socket.Serial):
 
     def fill_pot(self, pot: int, hex_color: str) -> None:
         self.write(f"!fill {pot} {hex_color}\n".encode("ascii"))
+
+    def change_brush(self, brush_mm: float) -> None:
+        self.write(f"!brush {brush_mm}\n".encode("ascii"))

@@ -51,6 +51,8 @@ def serve_client(conn: socket.socket, query: str) -> None:
                     if line.startswith(b"!fill "):
                         _, pot, hex_color = line.decode().split()
                         ser.fill_pot(int(pot), hex_color)
+                    elif line.startswith(b"!brush "):
+                        ser.change_brush(float(line.decode().split()[1]))
                     else:
                         ser.write(line + b"\n")
             out = ser.read(ser.in_waiting or 1)
