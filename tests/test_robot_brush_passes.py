@@ -128,14 +128,26 @@ def test_a_three_brush_job_resumes_after_the_cable_is_pulled(env: Path) -> None:
     protocol_sim.forget("cut")
 
 
-def test_a_plan_no_brush_paints_says_which_command_makes_one(env: Path) -> None:
+@pytest.mark.parametrize("meta, here, command", [
+    ({"source": "photo.jpg"}, True, "brushbot paint photo.jpg --arm"),
+    ({"source": "photo.jpg"}, False, "brushbot paint PATH/TO/photo.jpg --arm"),
+    ({"source": "my photo.jpg", "source_path": "pics/my photo.jpg"}, False, "brushbot paint 'pics/my photo.jpg' --arm"),
+    ({}, False, "brushbot paint PHOTO --arm"),
+])
+def test_a_plan_no_brush_paints_names_the_command_that_makes_one(env: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                 meta: dict, here: bool, command: str) -> None:
+    monkeypatch.chdir(env.parent)
+    if here:
+        (env.parent / meta["source"]).write_bytes(b"")
     p = three_brushes(n=4)
     fine = Painting.from_arrays(p.canvas, p.brush, p.ctrl, p.rgb, color=p.color, palette=p.palette,
-                                widths=np.full(len(p), 1.0 / 200.0), meta={"source": "photo.jpg"})
+                                widths=np.full(len(p), 1.0 / 200.0), meta=meta)
     path = env.parent / "fine.json"
     strokes_file.save(fine, path)
     r = CliRunner().invoke(_app(), ["robot", "estimate", str(path)])
-    assert r.exit_code == 0 and "brushbot paint photo.jpg --arm" in r.output.replace("\n", "")
+    assert r.exit_code == 0 and command in r.output.replace("\n", "")
+    r = CliRunner().invoke(_app(), ["robot", "run", str(path), "--port", "sim://", "--yes"])
+    assert r.exit_code != 0 and command in str(r.exception)
 
 
 def test_a_job_stopped_at_a_brush_change_asks_for_the_brush_again_on_resume(env: Path) -> None:

@@ -5,6 +5,9 @@ painted with a 2.5 mm brush is a different, smeared picture, and hours of work: 
 
 from __future__ import annotations
 
+import shlex
+from pathlib import Path
+
 import numpy as np
 
 from brushbot.core.painting import Painting
@@ -28,9 +31,20 @@ def describe(painting: Painting) -> str:
 
 
 def remake_hint(painting: Painting) -> str:
-    """The command that makes a plan this arm can paint, from the plan's own photo when known."""
-    photo = str(painting.meta.get("source_path") or painting.meta.get("source") or "PHOTO")
-    return f"make one it can with: brushbot paint {photo} --arm"
+    """The command that makes a plan this arm can paint, for the plan's own photo: its recorded
+    path, else its recorded file name where that names a file here, else a placeholder to fill."""
+    return f"make one it can with: brushbot paint {photo_argument(painting.meta)} --arm"
+
+
+def photo_argument(meta: dict) -> str:
+    """The photo as a shell argument: ``source_path`` as recorded; a ``source`` name that is a file in
+    the working folder; ``PATH/TO/<name>`` for a name found elsewhere; ``PHOTO`` when none is recorded."""
+    if meta.get("source_path"):
+        return shlex.quote(str(meta["source_path"]))
+    name = str(meta.get("source") or "")
+    if not name:
+        return "PHOTO"
+    return shlex.quote(name) if Path(name).is_file() else f"PATH/TO/{shlex.quote(name)}"
 
 
 def check_brush(painting: Painting, cal: Calibration) -> None:
