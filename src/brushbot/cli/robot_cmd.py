@@ -110,7 +110,8 @@ def _preflight(job: Job, port: str) -> None:
     t.add_row("dips / cleans", f"{sum(e.dips.values())} / {sum(e.cleans.values())} "
               f"({sum(e.cleans.values()) / max(e.strokes, 1):.2f} cleans a stroke)")
     pace = e.strokes / max(e.total_s / 60, 1e-9)
-    t.add_row("estimated time", f"{fmt_time(e.total_s)} of arm time ({pace:.1f} strokes/min) + about "
+    t.add_row("estimated time", f"{fmt_time(e.total_s)} of arm time ({pace:.1f} strokes/min; "
+              f"{fmt_time(e.link_s)} of it serial round trips, which sim:// does not spend) + about "
               f"{fmt_time(e.human_s)} at prompts")
     t.add_row("arm time split", " · ".join(f"{k} {fmt_time(e.split_s.get(k, 0.0))}" for k in SPLIT))
     t.add_row("port", port)
