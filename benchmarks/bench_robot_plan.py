@@ -72,12 +72,13 @@ def mm_ss(s: float) -> str:
     return f"{s // 60}:{s % 60:02d}"
 
 
-def photo_at(path: str, painting: Painting, width_px: int) -> np.ndarray:
+def photo_at(path: str, like: np.ndarray) -> np.ndarray:
+    """The photo resized to the pixels of ``like`` (a rendered or painted canvas)."""
     import cv2
 
     img = load_image(path)  # float RGB in [0, 1]
-    h = int(round(width_px * painting.canvas.aspect))
-    return (cv2.resize(img, (width_px, h), interpolation=cv2.INTER_AREA) * 255).round().astype(np.uint8)
+    size = (like.shape[1], like.shape[0])
+    return (cv2.resize(img, size, interpolation=cv2.INTER_AREA) * 255).round().astype(np.uint8)
 
 
 def mse(a: np.ndarray, b: np.ndarray) -> float:
@@ -128,13 +129,13 @@ def plan_row(path: str, cal: calib.Calibration, sim: bool, photo: str | None) ->
               f"({moving / clock - 1:+.1%}); with the link {mm_ss(e.total_s)} ({e.total_s / clock - 1:+.1%})")
         if photo:
             sheet = world.canvas_image(painting.canvas)
-            print(f"  sheet MSE against the photo {mse(sheet, photo_at(photo, painting, sheet.shape[1])):.4f}")
+            print(f"  sheet MSE against the photo {mse(sheet, photo_at(photo, sheet)):.4f}")
 
 
 def orders_table(path: str, cal: calib.Calibration, photo: str | None, windows: list[int]) -> None:
     painting = strokes_file.load(path)
     own = render_painting(painting, RENDER_PX)
-    target = photo_at(photo, painting, RENDER_PX) if photo else None
+    target = photo_at(photo, own) if photo else None
     mm = painting.canvas.width_mm
     print(f"\n{path}: {len(painting)} strokes, rendered at {RENDER_PX} px")
     print(f"{'order':<18}{'cleans':>8}{'/stroke':>9}{'restores':>9}{'travel m':>10}{'arm time':>10}{'Δpicture':>11}"
