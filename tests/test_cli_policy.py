@@ -33,13 +33,14 @@ def test_paint_with_a_bundled_policy_and_tiles(tmp_path):
 
 
 def test_middle_bundle_sets_the_middle_of_the_schedule(tmp_path):
-    """``--middle-bundle 10`` (the greedy planner's own is 5) keeps the trained bundles until the
-    middle ones: the same first 30 strokes as the default, different ones from there; the search
+    """``--middle-bundle 3`` (the greedy planner's own is 5) keeps the trained bundles until the
+    middle ones: the same first 30 strokes as the default, different ones from there (120 strokes:
+    the greedy planner's blocking-in, its first 60, reaches the middle bundles); the search
     planner refuses it."""
     plans = {}
-    for extra in ([], ["--middle-bundle", "10"]):
+    for extra in ([], ["--middle-bundle", "3"]):
         out = tmp_path / ("m" + "".join(extra))
-        r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "-n", "60",
+        r = runner.invoke(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(out), "-n", "120",
                                       "--tiles", "1", "--size", "128", "--png-width", "128", "-k", "0", *extra])
         assert r.exit_code == 0, r.output
         plans[len(extra)] = np.array([s["points"] for s in json.loads((out / "strokes.json").read_text())["strokes"]])

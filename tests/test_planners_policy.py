@@ -73,7 +73,7 @@ def test_a_painting_of_no_strokes_is_the_blank_canvas():
 @pytest.mark.parametrize("name", ["l2", "cm-l2", "l1"])
 def test_a_distilled_policy_ranks_what_the_greedy_planner_leaves_to_its_map(name):
     """The bundled l2, cm-l2 and l1 are shortlist policies: their first quarter is the greedy planner's
-    own picks under their reward (stroke for stroke), and from there the trained ranker, not the
+    own picks under their reward (stroke for stroke; the planner without its blocking-in phase), and from there the trained ranker, not the
     map, chooses which proposals the exact round refines — with the ranker made neutral the
     strokes after 50 differ."""
     import copy
@@ -81,6 +81,7 @@ def test_a_distilled_policy_ranks_what_the_greedy_planner_leaves_to_its_map(name
     from brushbot.agent.policy_file import LoadedPolicy
     from brushbot.learning.model_card import neutral_actor
     from brushbot.perception.content_mask import content_masks
+    from brushbot.planners.greedy.block_in import BlockIn
     from brushbot.planners.greedy.planner import GreedyPlanner
 
     target = example()
@@ -89,7 +90,7 @@ def test_a_distilled_policy_ranks_what_the_greedy_planner_leaves_to_its_map(name
     assert learned.policy.actor.placement.name == "shortlist" and learned.policy.reward == name
     plan = learned.plan(target, 80, Brush(), masks=masks)
     own_map = learned.policy.actor.placement.propose.grid
-    greedy = GreedyPlanner(name, grid=own_map).plan(target, 80, Brush(), masks=masks)
+    greedy = GreedyPlanner(name, grid=own_map, blocking=BlockIn(strokes=0)).plan(target, 80, Brush(), masks=masks)
     assert torch.allclose(plan.ctrl[:, :50], greedy.ctrl[:, :50], atol=1e-6)
     pol = learned.policy
     neutral = PolicyPlanner(LoadedPolicy(neutral_actor(pol.actor), pol.spec, pol.reward, copy.deepcopy(pol.meta)), name)

@@ -13,15 +13,17 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
+import cv2
 import numpy as np
 
 from brushbot import __version__
 from brushbot.core.brush import Brush, Canvas
 from brushbot.core.image_io import Photo, resize_to_width
 from brushbot.core.painting import Painting
-from brushbot.core.palette import nearest, photo_paints
+from brushbot.core.palette import PaletteColor, nearest, photo_paints
 from brushbot.planners.base import Planner, Progress
-from brushbot.planners.tiling import plan_tiled
+from brushbot.planners.passes import BrushPass
+from brushbot.planners.tiling import Strokes, plan_tiled
 
 
 @dataclass
@@ -39,6 +41,9 @@ class PaintOptions:
     width_mm: float = 200.0
     seed: int = 0
     brush: Brush = field(default_factory=Brush)
+    passes: tuple[BrushPass, ...] = ()
+    """Brush passes, coarse to fine (``planners/passes.py``), in place of ``strokes`` and the
+    tiles: the widest brush on the whole canvas, finer ones where the content and faces are."""
 
 
 @dataclass
@@ -63,6 +68,12 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
     target = resize_to_width(image, opts.size)
     h, w = target.shape[:2]
     canvas = Canvas(width_mm=opts.width_mm, aspect=h / w)
+    if opts.passes:
+        strokes, brush, paints, palette = _plan_in_passes(target, planner, opts, mask, progress)
+        info = {"planner": planner.name, "seed": opts.seed, "brushbot": __version__, "px": [w, h],
+                "strokes_whole": strokes.whole, "tiles": 0, "strokes_per_tile": 0,
+                "passes": [{"width": p.width, "strokes": p.strokes} for p in opts.passes], **(meta or {})}
+        return _finish(canvas, brush, strokes, info, palette, target, start)
     # The paints come first: a planner that can use them plans the whole pass in them (astronaut
     # 128², search, 10 paints: snapping a continuous plan afterwards 1.40x its MSE, planning in
     # them 1.14x); the tiles' fine strokes are planned in continuous colour and given paints by
@@ -80,8 +91,13 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
     info = {"planner": planner.name, "seed": opts.seed, "brushbot": __version__, "px": [w, h],
             "strokes_whole": strokes.whole, "tiles": strokes.tiles,
             "strokes_per_tile": opts.tile_strokes if strokes.tiles else 0, **(meta or {})}
-    painting = Painting.from_arrays(canvas, opts.brush, strokes.ctrl, strokes.rgb, widths=strokes.widths,
-                                    meta=info)
+    return _finish(canvas, opts.brush, strokes, info, palette, target, start)
+
+
+def _finish(canvas: Canvas, brush: Brush, strokes: Strokes, info: dict[str, Any], palette: list[PaletteColor],
+            target: np.ndarray, start: float) -> PaintResult:
+    """The painting of planned strokes: each given its paint, the paints refitted to the plan."""
+    painting = Painting.from_arrays(canvas, brush, strokes.ctrl, strokes.rgb, widths=strokes.widths, meta=info)
     if palette and len(painting):
         from brushbot.render.palette_fit import refine_paints
 
@@ -89,6 +105,26 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
         mapped_after = not np.allclose(painting.rgb, strokes.rgb, atol=1e-6)  # not planned in the paints
         painting = refine_paints(painting, target, reassign=mapped_after)
     return PaintResult(painting, target, time.perf_counter() - start)
+
+
+def _plan_in_passes(target: np.ndarray, planner: Planner, opts: PaintOptions, mask: np.ndarray | None,
+                    progress: Progress | None) -> tuple[Strokes, Brush, np.ndarray | None, list[PaletteColor]]:
+    """Brush passes: the focus (content mask and faces) places the finer brushes and weights the
+    choice of paints, so a face gets its own skin tones."""
+    from brushbot.planners.focus import face_boxes, face_map, focus_map
+    from brushbot.planners.masking import photo_mask
+    from brushbot.planners.passes import plan_passes
+
+    content = mask if mask is not None else photo_mask(target)
+    content = cv2.resize(np.asarray(content, np.float32), (target.shape[1], target.shape[0]),
+                         interpolation=cv2.INTER_AREA)
+    focus = focus_map(content, face_map(target.shape[:2], face_boxes(target)))
+    palette = photo_paints(target, opts.colors, seed=opts.seed, focus=focus) if opts.colors > 0 else []
+    paints = np.array([p.rgb for p in palette]) if palette else None
+    strokes, _ = plan_passes(planner, target, list(opts.passes), focus=focus,
+                             mask=content if planner.uses_mask else None, palette=paints, progress=progress)
+    widest = max(p.width for p in opts.passes)
+    return strokes, Brush(width=widest, max_length=opts.brush.max_length), paints, palette
 
 
 def source_meta(photo: Photo) -> dict[str, str]:

@@ -33,7 +33,13 @@ def paint(
     photo: Path = typer.Argument(..., metavar="PHOTO", help="The photo to paint (PNG, JPEG, ...)."),
     output: Path = typer.Option(None, "-o", "--output", metavar="FOLDER", show_default="./<photo name>/",
                                 help="Output folder (created; an existing file there is an error)."),
-    strokes: int = typer.Option(200, "--strokes", "-n", min=0, metavar="N", help="Strokes on the whole canvas."),
+    strokes: int = typer.Option(None, "--strokes", "-n", min=0, metavar="N", show_default="200",
+                                help="Strokes on the whole canvas."),
+    arm: bool = typer.Option(False, "--arm", metavar="",
+                             help="Plan for the robot arm: its sheet (the saved calibration, else the built-in "
+                                  "arm), its brushes coarse to fine, within --minutes; robot run paints it as is."),
+    minutes: float = typer.Option(None, "--minutes", min=1.0, metavar="MIN", show_default="60",
+                                  help="With --arm: the job's time budget, mixing and brush changes included."),
     colors: int = typer.Option(10, "--colors", "-k", min=0, max=64, metavar="K",
                                help="Paints, chosen from the photo before planning; every stroke is planned "
                                     "in one of them (0 = continuous colour)."),
@@ -59,12 +65,13 @@ def paint(
     tiles: int = typer.Option(None, "--tiles", "-t", min=1, metavar="N", rich_help_panel=SIZES,
                               show_default="5 for greedy and policy (the paper's 125 + 25 x 125), 1 for search",
                               help="Tiles across the width for a finer second pass (1 = none)."),
-    tile_strokes: int = typer.Option(125, "--tile-strokes", min=0, metavar="N", rich_help_panel=SIZES,
+    tile_strokes: int = typer.Option(None, "--tile-strokes", min=0, metavar="N", rich_help_panel=SIZES,
+                                     show_default="125",
                                      help="Strokes per tile."),
     size: int = typer.Option(512, "--size", min=32, max=4096, metavar="PX", rich_help_panel=SIZES,
                              help="Working width of the photo in pixels."),
-    width_mm: float = typer.Option(200.0, "--width-mm", min=1.0, metavar="MM", rich_help_panel=SIZES,
-                                   help="Physical canvas width."),
+    width_mm: float = typer.Option(None, "--width-mm", min=1.0, metavar="MM", rich_help_panel=SIZES,
+                                   show_default="200; with --arm the arm's sheet", help="Physical canvas width."),
     png_width: int = typer.Option(1024, "--png-width", min=16, max=8192, metavar="PX", rich_help_panel=SIZES,
                                   help="Width of painting.png."),
     samples: int = typer.Option(1, "--samples", min=1, max=64, metavar="N", rich_help_panel=EXPERT,
@@ -93,6 +100,14 @@ def paint(
                          "best of many candidates per stroke)")
     if (late_bundle is not None or middle_bundle is not None) and name == "search":
         raise InputError("--late-bundle and --middle-bundle apply to the greedy and policy planners")
+    if minutes is not None and not arm:
+        raise InputError("--minutes is the time budget of an --arm plan")
+    if arm:
+        given = [f for f, v in (("--strokes", strokes), ("--tiles", tiles), ("--tile-strokes", tile_strokes),
+                                ("--width-mm", width_mm)) if v is not None]
+        if given:
+            raise InputError("--arm plans its strokes, brushes and sheet from the time budget; drop "
+                             + ", ".join(given))
     folder = output_folder(output, photo.stem)  # checked before any work
     source = read_photo(photo)  # read and decoded once, hashed from the same bytes
 
@@ -120,12 +135,24 @@ def paint(
         raise InputError(f"--mask needs a policy that reads a content mask (cm-l1, cm-l2); {plan.policy_name} "
                          "does not")
     tiles = tiles if tiles is not None else (1 if name == "search" else 5)
-    opts = PaintOptions(strokes=strokes, tiles=tiles, tile_strokes=tile_strokes, colors=colors, size=size,
-                        width_mm=width_mm, seed=seed)
-    meta = {**source_meta(source), "reward": plan.reward, "policy": plan.policy_name if name == "policy" else None,
-            **({"samples": samples} if samples > 1 else {}), "command": "brushbot paint"}
-    with progress_bar(f"painting {photo.name}", disable=quiet) as update:
-        result = paint_image(image, plan, opts, mask=own_mask, progress=update, meta=meta)
+    opts = PaintOptions(strokes=200 if strokes is None else strokes, tiles=tiles,
+                        tile_strokes=125 if tile_strokes is None else tile_strokes, colors=colors, size=size,
+                        width_mm=200.0 if width_mm is None else width_mm, seed=seed)
+    meta = {**source_meta(source), "source_path": str(photo), "reward": plan.reward,
+            "policy": plan.policy_name if name == "policy" else None,
+            **({"samples": samples} if samples > 1 else {}), "command": "brushbot paint" + (" --arm" if arm else "")}
+    job = None
+    with progress_bar(f"painting {photo.name}" + (" for the arm" if arm else ""), disable=quiet) as update:
+        if arm:
+            from brushbot.arm_plan import ArmBudget, plan_for_arm
+
+            if own_mask is not None:
+                raise InputError("--mask does not apply to --arm plans (the content mask and faces place the brushes)")
+            job = plan_for_arm(image, plan, opts, ArmBudget(minutes=60.0 if minutes is None else minutes),
+                               progress=update, meta=meta)
+            result = job.result
+        else:
+            result = paint_image(image, plan, opts, mask=own_mask, progress=update, meta=meta)
         update(len(result.painting), len(result.painting))  # the bar ends at the strokes written
     p = result.painting
     folder.mkdir(parents=True, exist_ok=True)
@@ -141,6 +168,13 @@ def paint(
         written.append("painting.svg")
     summary = _summary(p, result, plan.name, plan.reward, samples, rendered_mse(p, result.target, picture), folder,
                        written)
+    if job is not None:
+        e = job.estimate
+        summary["arm"] = {"minutes": job.budget.minutes, "job_s": round(e.job_s), "arm_s": round(e.total_s),
+                          "strokes_per_brush": {f"{w:g}": n for w, n in sorted(e.strokes_per_brush.items(),
+                                                                               reverse=True)},
+                          "cleans_per_stroke": round(sum(e.cleans.values()) / max(e.strokes, 1), 3),
+                          "prompts": e.prompts + e.brush_changes}
     if as_json:
         typer.echo(json.dumps(summary))
     elif not quiet:
@@ -173,6 +207,13 @@ def _print_table(s: dict) -> None:
     table.add_row("canvas", f"{s['canvas_mm'][0]:.0f} × {s['canvas_mm'][1]:.0f} mm")
     table.add_row("seconds", f"{s['seconds']:.2f}")
     table.add_row("MSE", f"{s['mse']:.5f}")
+    if "arm" in s:
+        a = s["arm"]
+        table.add_row("brushes", ", ".join(f"{n} × {w} mm" for w, n in a["strokes_per_brush"].items()))
+        table.add_row("arm job", f"{a['job_s'] // 60} min {a['job_s'] % 60:02d} s of {a['minutes']:g} min "
+                                 f"(arm {a['arm_s'] // 60} min, the rest at {a['prompts']} prompts); "
+                                 f"{a['cleans_per_stroke']:.2f} cleans a stroke")
+        table.add_row("next", f"brushbot robot run {Path(s['folder']) / 'strokes.json'}")
     table.add_row("files", ", ".join(s["files"]))
     out.print(table)
 

@@ -96,7 +96,8 @@ def to_rgb(lab: np.ndarray) -> np.ndarray:
     return linear_to_srgb(xyz @ _RGB_FROM_XYZ.T)
 
 
-def photo_paints(image: np.ndarray, k: int = 10, seed: int = 0) -> list[PaletteColor]:
+def photo_paints(image: np.ndarray, k: int = 10, seed: int = 0,
+                 focus: np.ndarray | None = None) -> list[PaletteColor]:
     """The ``k`` paints to plan with, chosen from the photo before any stroke: k-means in RGB
     (the space the planners' loss is measured in) over the pixels, each weighted by its gradient
     magnitude plus the mean one, so that small detailed parts (a face, an eye) get paints of their
@@ -105,7 +106,8 @@ def photo_paints(image: np.ndarray, k: int = 10, seed: int = 0) -> list[PaletteC
     Measured on the example portrait (128 px, 200 strokes, search planner, every stroke planned in
     these paints): MSE 1.157x the continuous-colour plan's, against 1.164x for unweighted RGB
     k-means, 1.199x for k-means in Lab and 1.395x for snapping a continuous plan's colours to
-    k-means of its strokes afterwards.
+    k-means of its strokes afterwards. ``focus`` ``(H, W)`` multiplies each pixel's weight
+    (``planners/focus.py``).
     """
     if k < 1:
         raise ValueError("a palette needs at least one colour")
@@ -113,6 +115,9 @@ def photo_paints(image: np.ndarray, k: int = 10, seed: int = 0) -> list[PaletteC
     grey = img.mean(-1)
     grad = np.sqrt(cv2.Sobel(grey, cv2.CV_32F, 1, 0) ** 2 + cv2.Sobel(grey, cv2.CV_32F, 0, 1) ** 2).reshape(-1)
     weight = grad + grad.mean() + 1e-6
+    if focus is not None:  # where a viewer looks gets paints of its own (a face its skin tones)
+        weight = weight * cv2.resize(np.asarray(focus, np.float32), (img.shape[1], img.shape[0]),
+                                     interpolation=cv2.INTER_AREA).reshape(-1)
     pixels = img.reshape(-1, 3)
     if len(pixels) > SAMPLE_PIXELS:  # plenty for k paints; k-means on every pixel of 512² takes seconds
         pick = np.random.default_rng(seed).choice(len(pixels), SAMPLE_PIXELS, replace=False)
