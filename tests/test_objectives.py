@@ -1,8 +1,7 @@
 import torch
 
-from brushbot.learning.env import Objective
 from brushbot.objectives.discriminator import Discriminator, discriminator_step, gan_loss
-from brushbot.objectives.losses import L1_CLIP, image_loss, mse, reward
+from brushbot.objectives.losses import L1_CLIP, Objective, image_loss, mse
 
 
 def batch(seed=0, b=4, s=16):
@@ -56,8 +55,6 @@ def test_discriminator_learns_to_tell_canvas_from_target():
     assert (d(y, y) - d(y, blank)).mean().item() > before + 0.1
 
 
-def test_reward_helpers():
-    a, b = torch.tensor([0.5, 0.2]), torch.tensor([0.3, 0.3])
-    assert torch.allclose(reward(a, b), torch.tensor([0.2, -0.1]))
+def test_mse_is_the_l2_loss():
     c0, _, y, _ = batch()
     assert torch.allclose(mse(c0, y), image_loss("l2", c0, y))

@@ -210,8 +210,10 @@ def test_a_neutral_head_returns_the_exact_rounds_strokes_as_it_would_compute_the
 
 
 def test_the_exact_round_scores_by_the_loss_the_reward_names(monkeypatch):
-    """Which per-pixel loss the exact round ranks strokes by comes from one table keyed by the
-    reward: cm-l1 by its own (clipped L1 × mask); scoring it by weighted L2 paints other strokes."""
+    """Which per-pixel loss the exact round ranks strokes by comes from the reward's entry in the
+    registry: cm-l1 by its own (clipped L1 × mask); scoring it by weighted L2 paints other strokes."""
+    from dataclasses import replace
+
     from brushbot.agent.actor import Actor
     from brushbot.agent.observation import EnvSpec
     from brushbot.objectives import losses
@@ -223,6 +225,6 @@ def test_the_exact_round_scores_by_the_loss_the_reward_names(monkeypatch):
     actor = Actor(in_ch=spec.actor_channels, placement="refined")
     y, mask = torch.rand(1, 3, 128, 128), torch.rand(1, 1, 128, 128)
     l1, _, _ = rollout(actor, y, spec, reward="cm-l1", masks=mask, exact_from=0)
-    monkeypatch.setitem(losses.SCORING_LOSS, "cm-l1", "cm-l2")
+    monkeypatch.setitem(losses.REWARDS, "cm-l1", replace(losses.REWARDS["cm-l1"], scored_by="cm-l2"))
     l2, _, _ = rollout(actor, y, spec, reward="cm-l1", masks=mask, exact_from=0)
     assert not torch.equal(l1, l2)

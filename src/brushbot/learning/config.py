@@ -79,10 +79,10 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         from brushbot.agent.placement import PLACEMENTS  # torch: not needed to build the CLI
-        from brushbot.objectives.losses import ALL_LOSSES
+        from brushbot.objectives.losses import reward_names
 
-        if self.reward not in ALL_LOSSES:
-            raise InputError(f"unknown reward {self.reward!r}; choose from {', '.join(ALL_LOSSES)}")
+        if self.reward not in reward_names():
+            raise InputError(f"unknown reward {self.reward!r}; choose from {', '.join(reward_names())}")
         if self.placement == "shortlist":
             raise InputError("the shortlist placement's ranker is trained by `brushbot distill`, not by DDPG")
         if self.placement not in PLACEMENTS:
@@ -132,12 +132,12 @@ class DistillConfig:
     brush: Brush = field(default_factory=Brush, metadata={"cli": False})
 
     def __post_init__(self) -> None:
-        from brushbot.objectives.losses import ALL_LOSSES
+        from brushbot.objectives.losses import pixel_losses
 
         check_device(self.device)
 
-        if self.reward not in ALL_LOSSES or self.reward == "gan":
-            choices = ", ".join(r for r in ALL_LOSSES if r != "gan")
+        if self.reward not in pixel_losses():
+            choices = ", ".join(pixel_losses())
             raise InputError(f"--reward {self.reward!r}: a shortlist ranker is distilled for {choices} "
                              "(the gan reward has no exact per-stroke gain to label with)")
 

@@ -27,9 +27,10 @@ from brushbot.agent.observation import observe
 from brushbot.agent.placement.structure import TRAINED_SHARPNESS
 from brushbot.learning.config import TrainConfig
 from brushbot.learning.critic import Critic
-from brushbot.learning.env import Objective, critic_input, transition
+from brushbot.learning.env import critic_input, transition
 from brushbot.learning.replay import ReplayBuffer
 from brushbot.objectives.discriminator import Discriminator, discriminator_step
+from brushbot.objectives.losses import Objective, reward
 from brushbot.planners.bundles.rollout import finishing, mse_curve, paint_settings
 from brushbot.render.raster import blank
 
@@ -76,7 +77,7 @@ class Trainer:
         self.critic_t = copy.deepcopy(self.critic)
         self.opt_a = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor)
         self.opt_c = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr_critic)
-        self.disc = Discriminator().to(dev) if cfg.reward == "gan" else None
+        self.disc = Discriminator().to(dev) if reward(cfg.reward).critic is not None else None
         self.opt_d = (torch.optim.Adam(self.disc.parameters(), lr=3e-4, betas=(0.5, 0.999))
                       if self.disc is not None else None)
         self.objective = Objective(cfg.reward, self.disc)
@@ -104,7 +105,7 @@ class Trainer:
     def reward_scale(self) -> float:
         if self.cfg.reward_scale is not None:
             return self.cfg.reward_scale
-        return 1.0 if self.cfg.reward == "gan" else 100.0
+        return reward(self.cfg.reward).training_scale
 
     def _scaled_reward(self, c0, c1, y, m) -> torch.Tensor:
         return self.objective.reward(c0, c1, y, m) * self.reward_scale

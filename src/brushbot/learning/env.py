@@ -11,8 +11,6 @@ import torch
 
 from brushbot.agent.actor import coord_channels
 from brushbot.agent.observation import EnvSpec, mask_channel
-from brushbot.objectives.discriminator import Discriminator, gan_loss
-from brushbot.objectives.losses import image_loss
 from brushbot.planners.actions import decode
 from brushbot.render.fitted import composite_fitted
 from brushbot.render.resample import downsample
@@ -34,23 +32,3 @@ def transition(canvas: torch.Tensor, target: torch.Tensor, action: torch.Tensor,
     new, _ = composite_fitted(canvas, ctrl, target, spec.brush)
     return new
 
-
-class Objective:
-    """The loss L(c, y) a reward is built on; ``gan`` carries its discriminator."""
-
-    def __init__(self, name: str, disc: Discriminator | None = None) -> None:
-        self.name = name
-        self.disc = disc
-        if name == "gan" and disc is None:
-            raise ValueError("the gan objective needs a discriminator")
-
-    def loss(self, canvas: torch.Tensor, target: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
-        if self.name == "gan":
-            assert self.disc is not None
-            return gan_loss(self.disc, canvas, target)
-        return image_loss(self.name, canvas, target, mask)
-
-    def reward(self, c0: torch.Tensor, c1: torch.Tensor, target: torch.Tensor,
-               mask: torch.Tensor | None) -> torch.Tensor:
-        """r = L(c_t, y) − L(c_{t+1}, y) per sample."""
-        return self.loss(c0, target, mask) - self.loss(c1, target, mask)

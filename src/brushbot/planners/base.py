@@ -44,8 +44,8 @@ class Planner(Protocol):
 def require_pixel_loss(planner: str, loss: str) -> None:
     """Pixel planners score strokes by a pixel loss; the gan reward needs its discriminator."""
     from brushbot.core.errors import InputError
-    from brushbot.objectives.losses import PIXEL_LOSSES
+    from brushbot.objectives.losses import pixel_losses
 
-    if loss not in PIXEL_LOSSES:
-        raise InputError(f"the {planner} planner scores strokes by a pixel loss ({', '.join(PIXEL_LOSSES)}); "
+    if loss not in pixel_losses():
+        raise InputError(f"the {planner} planner scores strokes by a pixel loss ({', '.join(pixel_losses())}); "
                          f"{loss!r} is not one (gan needs its discriminator: use --planner policy --policy gan)")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import torch
 
 from brushbot.core.brush import Brush
-from brushbot.objectives.losses import pixel_error
+from brushbot.objectives.losses import pixel_error, reward
 from brushbot.render.fitted import best_colour
 from brushbot.render.raster import SEGMENTS, alpha_patches, patch_index, patch_size, stroke_extent, to_pixels
 
@@ -59,7 +59,7 @@ def stroke_gains(ctrl: torch.Tensor, canvas: torch.Tensor, target: torch.Tensor,
         if palette is not None:
             gain[sel], col[sel] = best_paint(a, old, goal, wts, loss, palette)
             continue
-        c = best_colour(a, old, goal, least_squares=loss.endswith("l2"))
+        c = best_colour(a, old, goal, least_squares=reward(loss).closed_form)
         new = old + (c[..., None] - old) * a
         g = (pixel_error(loss, old, goal) - pixel_error(loss, new, goal)).sum(1)
         if wts is not None:
@@ -83,7 +83,7 @@ def best_paint(alpha: torch.Tensor, old: torch.Tensor, goal: torch.Tensor, weigh
     w = w[:, None]
     base = (pixel_error(loss, old, goal) * w).sum((1, 2))  # (N,) loss of the patch as it is
     pal = palette.to(old.dtype)
-    if loss.endswith("l2"):
+    if reward(loss).closed_form:
         e = old * (1.0 - alpha) - goal
         s_ee = (e * e * w).sum((1, 2))
         s_ae = (alpha * e * w).sum(-1)  # (N, 3)

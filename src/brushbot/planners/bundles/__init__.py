@@ -10,7 +10,7 @@ import torch.nn.functional as F
 
 from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec
-from brushbot.objectives.losses import MASK_FLOOR, PIXEL_LOSSES, uses_mask
+from brushbot.objectives.losses import MASK_FLOOR, pixel_losses, uses_mask
 from brushbot.planners.base import Plan, Progress
 from brushbot.planners.bundles.rollout import paint_settings, rollout
 from brushbot.planners.greedy.painter import GreedyPainter
@@ -42,7 +42,7 @@ def selection_loss(reward: str, masks: torch.Tensor | None) -> str:
     """The loss the best of several ways of painting a bundle is kept by: the reward's own, or
     plain L2 where it cannot be computed (gan: its discriminator is not shipped; a cm- loss with
     no mask)."""
-    if reward in PIXEL_LOSSES and (masks is not None or not uses_mask(reward)):
+    if reward in pixel_losses() and (masks is not None or not uses_mask(reward)):
         return reward
     return "l2"
 

@@ -64,7 +64,8 @@ def bundle_sizes(strokes: int, spec: EnvSpec, late: int | None = None, middle: i
 
 
 #: From this fraction of the trained horizon on a painting's fine round scores its best-rated
-#: variants exactly, by the reward's own loss (``planners/greedy/exact.py``, ``objectives.SCORING_LOSS``).
+#: variants exactly, by the reward's own loss (``planners/greedy/exact.py``,
+#: ``objectives.losses.Reward.scored_by``).
 #: From the first stroke: the early strokes, where a subject becomes recognisable, are the ones
 #: the closed form judges worst. Measured on 60 faces/train, greedy cm-l1, ImageNet mask: first
 #: face detection median 75 strokes (21.7 % by 50) against 80 (16.7 %) from stroke 50, MSE@200

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from brushbot.objectives.losses import L1_CLIP
+from brushbot.objectives.losses import reward
 from brushbot.render.straight import capsule_coverage, scan_pixels
 
 #: Picks are scored in groups of similar length, each read over as many pixels as its longest
@@ -93,7 +93,8 @@ def straight_gains(canvas: torch.Tensor, target: torch.Tensor, weight: torch.Ten
     judged in the paint it will be painted in): Σ w·(err(canvas) − err(painted)) over pixels and
     channels, with ``weight`` ``(B, 1, H, W)`` and err the per-pixel error of ``loss``
     (:func:`~brushbot.objectives.losses.pixel_error`; the mask, for a cm- loss, is ``weight``).
-    L2 is computed from a few sums per stroke, any other loss pixel by pixel. With ``keep``, also
+    L2 is computed from a few sums per stroke, any other loss by its reward's
+    :meth:`~brushbot.objectives.losses.Reward.stroke_gains`. With ``keep``, also
     what was found to paint them with (:class:`Scored`)."""
     b, _, h, w = canvas.shape
     k, m = start.shape[1:3]
@@ -145,25 +146,7 @@ def _gains(planes: torch.Tensor, start: torch.Tensor, end: torch.Tensor, offset:
     lin = np.float32(2.0) * ((colour * s1[..., 4:7]).sum(-1) - s1[..., 7])
     quad = (colour * colour).sum(-1) * s2[..., 0] - np.float32(2.0) * (colour * s2[..., 1:4]).sum(-1) + s2[..., 4]
     gains, colour = (torch.from_numpy(x).to(start.device) for x in (-(lin + quad), colour))
-    if loss.removeprefix("cm-") != "l2":  # no closed form: paint every stroke on its pixels
-        gains = _clipped_l1_gains(o, y, wt[0], both[:, m:], colour)
+    scored = reward(loss)
+    if not scored.closed_form:  # no closed form: the reward's own gains on the strokes' pixels
+        gains = scored.stroke_gains(o, y, wt[0], both[:, m:], colour)
     return gains, (flat[0], both[:, m:], colour)
-
-
-def _clipped_l1_gains(o: torch.Tensor, y: torch.Tensor, wt: torch.Tensor, alpha: torch.Tensor,
-                      colour: torch.Tensor) -> torch.Tensor:
-    """Gains ``(k, m)`` under the clipped L1 of strokes with coverage ``alpha`` ``(k, m, n)`` in
-    ``colour`` ``(k, m, 3)`` on pixels with canvas ``o``, target ``y`` ``(3, k, n)`` and weight
-    ``wt`` ``(k, n)``: Σ w·(err(o) − err(o + α(c − o))). The painted error of a channel is
-    ``e + α(c − o)`` (e = o − y), made, clipped and summed in place one channel at a time, and
-    weighted over the pixels by one matrix product: 4.6× faster than painting the three channels
-    as new canvases (400 picks × 12 strokes × 900 pixels: 34 against 158 ms; a 512-px paint's
-    tiles, cm-l1: 1.3-1.45 s against 1.7-1.9 s; measured)."""
-    e = o - y
-    total = None
-    for ch in range(3):
-        step = colour[..., ch:ch + 1] - o[ch, :, None]  # (k, m, n)
-        err = torch.addcmul(e[ch, :, None], alpha, step, out=step).abs_().clamp_(max=L1_CLIP)
-        total = err if total is None else total.add_(err)
-    before = (e.abs().clamp_(max=L1_CLIP).sum(0) * wt).sum(-1, keepdim=True)  # (k, 1)
-    return before - torch.bmm(total, wt[..., None])[..., 0]
