@@ -49,3 +49,13 @@ def test_a_registered_reward_is_painted_for_by_the_greedy_and_search_planners(mo
         canvas = torch.from_numpy(render_painting(toy.painting, 48).astype(np.float32) / 255).permute(2, 0, 1)[None]
         blank_loss = losses.image_loss("abs", torch.ones_like(target), target)
         assert float(losses.image_loss("abs", canvas, target)) < 0.7 * float(blank_loss), name
+
+
+def test_a_registered_reward_is_a_training_reward(monkeypatch):
+    """Training reads the same entry: the reward of a step is the drop in the toy's loss."""
+    monkeypatch.setitem(losses.REWARDS, "abs", losses.Reward("abs", lambda c, y: (c - y).abs()))
+    o, y, _, _, _ = _pixels(3)
+    c0, c1, target = o[None], (0.5 * (o + y))[None], y[None]
+    got = losses.Objective("abs").reward(c0, c1, target, None)
+    assert torch.allclose(got, (c0 - target).abs().mean() - (c1 - target).abs().mean())
+    assert float(got) > 0
