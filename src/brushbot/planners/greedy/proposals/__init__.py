@@ -9,6 +9,7 @@
   round scored exactly at paint time;
 - ``selection.py``: a bundle's picks from the map, never two that overlap.
 
-With no learning at all (a neutral head, cm-l1 mask weighting) this paints 16 faces/val to MSE
-about 0.0025 at 200 strokes (the search planner: about 0.002): it is the greedy planner.
+With no learning at all (a neutral head, cm-l1 mask weighting) this is the greedy planner: it
+paints the first 16 faces/val (128², 200 strokes, no tiling, its 32² map) to MSE 0.00212 (the
+search planner, l2: 0.00204, at over 100× the time).
 """
