@@ -73,7 +73,8 @@ def test_a_painting_of_no_strokes_is_the_blank_canvas():
 @pytest.mark.parametrize("name", ["l2", "cm-l2", "l1"])
 def test_a_distilled_policy_ranks_what_the_greedy_planner_leaves_to_its_map(name):
     """The bundled l2, cm-l2 and l1 are shortlist policies: their first quarter is the greedy planner's
-    own picks under their reward (stroke for stroke; the planner without its blocking-in phase), and from there the trained ranker, not the
+    own picks under their reward (stroke for stroke; the planner without its blocking-in phase),
+    and from there the trained ranker, not the
     map, chooses which proposals the exact round refines — with the ranker made neutral the
     strokes after 50 differ."""
     import copy
