@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 import torch
 
-from brushbot.arm_plan import ArmBudget, arm_options
+from brushbot.arm_plan import ArmBudget, plan_for_arm
 from brushbot.core.image_io import load_image
 from brushbot.core.painting import Painting
 from brushbot.painter import PaintOptions, paint_image
@@ -119,11 +119,16 @@ def look(sheet: np.ndarray, photo: np.ndarray, detector: MTCNN) -> tuple[float, 
     return float(detector.face_probs(s)[0]), float(np.mean((s - ref) ** 2))
 
 
-def run_one(path: Path, label: str, opts: PaintOptions, cal: calib.Calibration, detector: MTCNN,
+def run_one(path: Path, label: str, cal: calib.Calibration, detector: MTCNN, minutes: float | None,
             sheets: Path | None = None) -> dict:
+    """One plan: the baseline (``minutes`` None) or `paint --arm --minutes M`, painted and looked at."""
     photo = load_image(path)
     t = time.perf_counter()
-    painting = paint_image(photo, make_planner("greedy"), opts).painting
+    if minutes is None:
+        painting = paint_image(photo, make_planner("greedy"), PaintOptions(tiles=1)).painting
+    else:
+        painting = plan_for_arm(photo, make_planner("greedy"), PaintOptions(), ArmBudget(minutes=minutes),
+                                calibration=cal).result.painting
     row = {"photo": path.name, "plan": label, "plan_s": time.perf_counter() - t, "painted": False, "face": 0.0}
     try:
         sheet, clock, info = simulate(painting, cal)
@@ -186,11 +191,9 @@ def main() -> None:
     rows: list[dict] = []
     for path in photos:
         if args.baseline:
-            rows.append(run_one(path, "baseline", PaintOptions(tiles=1), cal, detector, args.sheets))
-        aspect = load_image(path).shape[0] / load_image(path).shape[1]
+            rows.append(run_one(path, "baseline", cal, detector, None, args.sheets))
         for m in (float(x) for x in args.minutes.split(",")):
-            opts, _ = arm_options(PaintOptions(), aspect, ArmBudget(minutes=m), cal)
-            rows.append(run_one(path, f"{m:g} min", opts, cal, detector, args.sheets))
+            rows.append(run_one(path, f"{m:g} min", cal, detector, m, args.sheets))
         for r in rows[-(len(args.minutes.split(",")) + args.baseline):]:
             print(f"{r['photo']:>14} {r['plan']:>9}: " + (f"{r['strokes']} strokes, job {mm_ss(r['job_s'])}, "
                   f"cleans {r['cleans']}, face {r['face']:.2f}, MSE {r['mse']:.4f}" if r["painted"] else

@@ -3,8 +3,9 @@
     python benchmarks/figures.py            # writes docs/images/mask-*.png, first-strokes-*.png
 
 - ``mask-<photo>.png``: what ``brushbot mask`` shows (photo, mask as a heat map, legend);
-- ``first-strokes-<photo>.png``: the greedy planner's first 10 / 20 / 30 / 200 strokes with the
-  plain l2 loss (top row) and the content-masked cm-l1 loss (bottom row), 128², one pass.
+- ``first-strokes-<photo>.png``: the first 10 / 30 / 100 / 200 strokes of the default 512-px paint
+  (`brushbot paint photo`, 10 paints), without the greedy planner's blocking-in phase (top row)
+  and as shipped (bottom row).
 """
 
 from __future__ import annotations
@@ -15,20 +16,16 @@ import cv2
 import numpy as np
 import torch
 
-from brushbot.core.brush import Brush
 from brushbot.core.image_io import load_image, save_png
-from brushbot.evaluate.images import square_target
-from brushbot.evaluate.replay import paint_in_place
-from brushbot.perception.content_mask import content_mask, content_masks
+from brushbot.perception.content_mask import content_mask
 from brushbot.perception.mask_view import mask_sheet
 from brushbot.planners.registry import make_planner
-from brushbot.render.raster import blank
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "images"
 PHOTOS = ("astronaut.png", "grace_hopper.jpg")
-AT = (10, 20, 30, 200)
-SCALE = 2
+AT = (10, 30, 100, 200)
+CELL = 256
 
 
 def label(img: np.ndarray, text: str) -> np.ndarray:
@@ -39,18 +36,22 @@ def label(img: np.ndarray, text: str) -> np.ndarray:
 
 
 def first_strokes(photo: np.ndarray) -> np.ndarray:
-    target = torch.from_numpy(square_target(photo, 128)).permute(2, 0, 1)[None].contiguous()
-    masks = content_masks(target, "float32")
+    from dataclasses import replace
+
+    from brushbot.painter import PaintOptions, paint_image
+    from brushbot.planners.greedy.block_in import BlockIn
+    from brushbot.render.export import draw_strokes
+
     rows = []
-    for reward in ("l2", "cm-l1"):
-        plan = make_planner("greedy", reward=reward).plan(target, max(AT), Brush(), masks=masks)
-        canvas, done, cells = blank(1, 128, 128).contiguous(), 0, []
+    base = make_planner("greedy")
+    for name, planner in (("without blocking-in", replace(base, blocking=BlockIn(strokes=0))), ("default", base)):
+        p = paint_image(photo, planner, PaintOptions()).painting
+        h = round(CELL * p.canvas.aspect)
+        cells = []
         for n in AT:
-            paint_in_place(canvas, plan.ctrl[:, done:n].float(), plan.rgb[:, done:n].float(), Brush())
-            done = n
-            img = (canvas[0].clamp(0, 1).permute(1, 2, 0).numpy() * 255 + 0.5).astype(np.uint8)
-            img = cv2.resize(img, None, fx=SCALE, fy=SCALE, interpolation=cv2.INTER_NEAREST)
-            cells.append(label(img, f"{reward}, {n}"))
+            canvas = np.full((h, CELL, 3), 255, np.uint8)
+            draw_strokes(canvas, p.ctrl[:n], p.rgb[:n], np.asarray(p.widths)[:n] / 2, CELL)
+            cells.append(label(canvas, f"{name}, {n}"))
         rows.append(np.concatenate(cells, axis=1))
     return np.concatenate(rows, axis=0)
 
