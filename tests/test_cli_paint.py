@@ -246,7 +246,7 @@ def test_help_names_choices_defaults_and_puts_expert_options_apart():
     assert "greedy|policy|search" in text and "l2|l1|cm-l2|cm-l1" in text
     assert all(name in text for name in BUNDLED)
     assert "<bool>" not in text and "<int" not in text and "<str>" not in text.split("Options")[1]
-    assert "5 for greedy and policy" in text and "./<photo name>/" in text and "[default: 200]" in text
+    assert "5 for greedy and policy" in text and "./<photo name>/" in text and "[default: (200)]" in text
     panels = re.findall(r"╭─ ([^─]+) ─", text)
     assert [p.strip() for p in panels] == ["Arguments", "Options", "Sizes and tiles",
                                            "Expert: greedy and policy planners"]

@@ -30,8 +30,8 @@ from brushbot.planners.tiling import Strokes, plan_tiled
 class PaintOptions:
     strokes: int = 200
     """Strokes on the whole canvas."""
-    tiles: int = 5
-    """Tiles across the width for the finer pass (1 = no tiling)."""
+    tiles: int | None = None
+    """Tiles across the width for the finer pass (1 = no tiling; None: :func:`default_tiles`)."""
     tile_strokes: int = 125
     """Strokes per tile."""
     colors: int = 10
@@ -44,6 +44,12 @@ class PaintOptions:
     passes: tuple[BrushPass, ...] = ()
     """Brush passes, coarse to fine (``planners/passes.py``), in place of ``strokes`` and the
     tiles: the widest brush on the whole canvas, finer ones where the content and faces are."""
+
+
+def default_tiles(planner: Planner) -> int:
+    """The paper's 125 + 25 × 125 for the bundle painters; none for the search planner, whose
+    whole-canvas strokes already take seconds each batch."""
+    return 1 if planner.name == "search" else 5
 
 
 @dataclass
@@ -86,7 +92,8 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
     paints = np.array([p.rgb for p in palette]) if palette else None
     # A user's mask weights the effort: tiles wholly outside its white part get no finer pass.
     skip = 0.05 if own_mask else None
-    strokes = plan_tiled(planner, target, opts.brush, opts.strokes, opts.tile_strokes, opts.tiles,
+    tiles = opts.tiles if opts.tiles is not None else default_tiles(planner)
+    strokes = plan_tiled(planner, target, opts.brush, opts.strokes, opts.tile_strokes, tiles,
                          mask=mask, progress=progress, palette=paints, skip_tiles_below=skip)
     info = {"planner": planner.name, "seed": opts.seed, "brushbot": __version__, "px": [w, h],
             "strokes_whole": strokes.whole, "tiles": strokes.tiles,

@@ -40,7 +40,7 @@ def paint(
                                   "arm), its brushes coarse to fine, within --minutes; robot run paints it as is."),
     minutes: float = typer.Option(None, "--minutes", min=1.0, metavar="MIN", show_default="60",
                                   help="With --arm: the job's time budget, mixing and brush changes included."),
-    colors: int = typer.Option(10, "--colors", "-k", min=0, max=64, metavar="K",
+    colors: int = typer.Option(None, "--colors", "-k", min=0, max=64, metavar="K", show_default="10",
                                help="Paints, chosen from the photo before planning; every stroke is planned "
                                     "in one of them (0 = continuous colour)."),
     planner: PlannerName = typer.Option(None, "--planner", show_default="policy when --policy is given, else greedy",
@@ -68,7 +68,8 @@ def paint(
     tile_strokes: int = typer.Option(None, "--tile-strokes", min=0, metavar="N", rich_help_panel=SIZES,
                                      show_default="125",
                                      help="Strokes per tile."),
-    size: int = typer.Option(512, "--size", min=32, max=4096, metavar="PX", rich_help_panel=SIZES,
+    size: int = typer.Option(None, "--size", min=32, max=4096, metavar="PX", rich_help_panel=SIZES,
+                             show_default="512",
                              help="Working width of the photo in pixels."),
     width_mm: float = typer.Option(None, "--width-mm", min=1.0, metavar="MM", rich_help_panel=SIZES,
                                    show_default="200; with --arm the arm's sheet", help="Physical canvas width."),
@@ -104,7 +105,7 @@ def paint(
         raise InputError("--minutes is the time budget of an --arm plan")
     if arm:
         given = [f for f, v in (("--strokes", strokes), ("--tiles", tiles), ("--tile-strokes", tile_strokes),
-                                ("--width-mm", width_mm)) if v is not None]
+                                ("--width-mm", width_mm), ("--mask", mask)) if v is not None]
         if given:
             raise InputError("--arm plans its strokes, brushes and sheet from the time budget; drop "
                              + ", ".join(given))
@@ -117,27 +118,25 @@ def paint(
     from brushbot.painter import PaintOptions, paint_image, rendered_mse, source_meta
     from brushbot.planners.bundles import BundleSettings
     from brushbot.planners.masking import user_mask
-    from brushbot.planners.registry import DEFAULT_REWARD, make_planner
+    from brushbot.planners.registry import make_planner, masked_reward
     from brushbot.render.export import render_painting
     from brushbot.render.gif import write_gif
     from brushbot.render.svg import to_svg
 
     image = source.image
     h0, w0 = image.shape[:2]
-    own_mask = user_mask(mask, (max(1, round(size * h0 / w0)), size)) if mask is not None else None
-    if own_mask is not None and name != "policy":
-        base = reward_name or DEFAULT_REWARD[name]
-        reward_name = base if base.startswith("cm-") else f"cm-{base}"  # a mask weights the same loss
+    given = {"strokes": strokes, "tiles": tiles, "tile_strokes": tile_strokes, "colors": colors, "size": size,
+             "width_mm": width_mm, "seed": seed}
+    opts = PaintOptions(**{k: v for k, v in given.items() if v is not None})  # the rest: the library's defaults
+    own_mask = user_mask(mask, (max(1, round(opts.size * h0 / w0)), opts.size)) if mask is not None else None
+    if own_mask is not None:
+        reward_name = masked_reward(name, reward_name)  # a mask weights the same loss
     given = {"late_bundle": late_bundle, "middle_bundle": middle_bundle}
     bundles = BundleSettings(samples=samples, **{k: v for k, v in given.items() if v is not None})
     plan = make_planner(name, reward=reward_name, policy=policy, seed=seed, bundles=bundles)
     if own_mask is not None and not plan.uses_mask:
         raise InputError(f"--mask needs a policy that reads a content mask (cm-l1, cm-l2); {plan.policy_name} "
                          "does not")
-    tiles = tiles if tiles is not None else (1 if name == "search" else 5)
-    opts = PaintOptions(strokes=200 if strokes is None else strokes, tiles=tiles,
-                        tile_strokes=125 if tile_strokes is None else tile_strokes, colors=colors, size=size,
-                        width_mm=200.0 if width_mm is None else width_mm, seed=seed)
     meta = {**source_meta(source), "source_path": str(photo), "reward": plan.reward,
             "policy": plan.policy_name if name == "policy" else None,
             **({"samples": samples} if samples > 1 else {}), "command": "brushbot paint" + (" --arm" if arm else "")}
@@ -146,9 +145,7 @@ def paint(
         if arm:
             from brushbot.arm_plan import ArmBudget, plan_for_arm
 
-            if own_mask is not None:
-                raise InputError("--mask does not apply to --arm plans (the content mask and faces place the brushes)")
-            job = plan_for_arm(image, plan, opts, ArmBudget(minutes=60.0 if minutes is None else minutes),
+            job = plan_for_arm(image, plan, opts, ArmBudget(**({} if minutes is None else {"minutes": minutes})),
                                progress=update, meta=meta)
             result = job.result
         else:

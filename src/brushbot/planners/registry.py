@@ -43,6 +43,15 @@ def make_planner(name: str, *, reward: str | None = None, policy: str | None = N
     return PolicyPlanner.from_name(policy or DEFAULT_POLICY, settings, name=label or name)
 
 
+def masked_reward(name: str, reward: str | None) -> str | None:
+    """The reward a planner paints for with the user's own mask: the cm- form of the same loss
+    (a policy paints for its own)."""
+    if name == "policy":
+        return reward
+    base = reward or DEFAULT_REWARD[name]
+    return base if base.startswith("cm-") else f"cm-{base}"
+
+
 def planner_from_name(spec: str, seed: int = 0, **search: Any) -> Planner:
     """A planner from one name: ``greedy`` / ``greedy:<reward>``, ``search`` / ``search:<reward>``
     (``search`` sizes its search by ``search``), or a bundled policy name or .pt file."""
