@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from types import FrameType
 
@@ -150,16 +151,22 @@ def _stopped(job: Job, done: int) -> typer.Exit:
     return typer.Exit(EXIT_INTERRUPTED)
 
 
+def _strokes_before(job: Job) -> int:
+    return sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= job.journal.done)
+
+
 def _execute(job: Job, port: str, resume: bool, yes: bool = False) -> None:
     try:
         link = connect(port)  # an Uno resets on open: up to 9 s of waiting for its banner
     except KeyboardInterrupt:
-        raise _stopped(job, sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= job.journal.done)) \
-            from None
+        raise _stopped(job, _strokes_before(job)) from None
+    if not resume:  # only now: a mistyped port must not overwrite the job saved before
+        job.journal.save()
     progress = Progress(TextColumn("painting"), BarColumn(), MofNCompleteColumn(),
                         TextColumn("strokes · ETA {task.fields[eta]}"), console=console,
                         transient=False)
-    task = progress.add_task("paint", total=job.est.strokes, eta=fmt_time(job.est.total_s))
+    rest_s = float(job.est.step_s[job.journal.done:].sum())
+    task = progress.add_task("paint", total=job.est.strokes, completed=_strokes_before(job), eta=fmt_time(rest_s))
     ui = ConsoleUI(job, link.ser, progress, task, yes=yes)
 
     def on_sigint(signum: int, frame: FrameType | None) -> None:
@@ -192,6 +199,15 @@ def _execute(job: Job, port: str, resume: bool, yes: bool = False) -> None:
                   f"({result.retransmits} retransmissions, {result.recoveries} recoveries)")
 
 
+def _compiling(make: Callable[[], Job]) -> Job:
+    """Compile a job; Ctrl-C meanwhile says that nothing moved and nothing was saved."""
+    try:
+        return make()
+    except KeyboardInterrupt:
+        console.print("\nstopped by Ctrl-C while compiling the plan: nothing moved, no job saved")
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+
+
 def _main_thread() -> bool:
     import threading
 
@@ -216,7 +232,7 @@ def run_cmd(
     """Paint a plan: preflight, mixing prompts, progress; Ctrl-C pauses at the next brush-up."""
     if port is None and not dry_run:
         raise typer.BadParameter("--port is required (see `brushbot robot ports`)", param_hint="--port")
-    job = prepare(strokes, calibration, port or "-", _options(group, budget))
+    job = _compiling(lambda: prepare(strokes, calibration, port or "-", _options(group, budget)))
     _preflight(job, port or "-")
     console.print(_estimate_table(job))
     console.print(_prompts_table(job))
@@ -238,7 +254,6 @@ def run_cmd(
         if not ok:
             console.print("nothing moved: run `brushbot robot calibrate --port PORT` first")
             raise typer.Exit(2)
-    job.journal.save()
     _execute(job, port, resume=False, yes=yes)
 
 
@@ -248,7 +263,7 @@ def resume_cmd(
     yes: bool = typer.Option(False, "--yes", "-y", help="Answer every prompt as done."),
 ) -> None:
     """Go on with the saved job where the arm last confirmed a move."""
-    job = reopen()
+    job = _compiling(reopen)
     j = job.journal
     if j.state == "done":
         console.print("the saved job is already finished")

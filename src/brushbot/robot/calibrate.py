@@ -22,6 +22,7 @@ from brushbot.robot.errors import DeviceError
 from brushbot.robot.fit import MIN_TOUCHES, Touch, fit_touches
 from brushbot.robot.link import Link
 from brushbot.robot.protocol import ERR_HELD
+from brushbot.robot.why_unreachable import why_unreachable
 
 JOG = {"w": (1, 0, 0), "s": (-1, 0, 0), "a": (0, 1, 0), "d": (0, -1, 0), "r": (0, 0, 1), "f": (0, 0, -1)}
 STEPS_MM = (0.1, 0.5, 1.0, 5.0, 20.0)
@@ -84,7 +85,8 @@ class Calibrator:
         else:
             ik = kinematics.inverse_at_tilt(self.cal, target[None, :], self.tilt)
         if not ik.ok[0]:
-            return f"unreachable: {np.round(target, 1).tolist()}"
+            why = why_unreachable(self.cal, target) if self.tilt is None else f"not at a {self.tilt:g}° tilt"
+            return f"unreachable: {np.round(target, 1).tolist()}: {why}"
         angles = ik.servo[0]
         pre = angles.copy()
         for i in PLAY_JOINTS:  # come from the approach side, or from the other where a limit is near

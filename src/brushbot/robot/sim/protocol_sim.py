@@ -1,7 +1,7 @@
 """pyserial URL handler: ``serial.serial_for_url("sim://name?…")`` opens a simulated Braccio.
 
 Register with ``brushbot.robot.sim.protocol_sim.install()`` (the transport does it). Options:
-``png=PATH`` (where the sheet is saved on close; an existing PNG is painted on),
+``png=PATH`` (where the sheet is saved at every brush lift and on close; an existing PNG is painted on),
 ``pots=#hex,#hex…`` (paint in each pot), ``px_per_mm``, ``brush_mm``, ``reset_on_open=0|1``
 (an Uno resets when the port opens; default 1), the fault options of :class:`Faults`, and the
 arm's build: ``cal=PATH`` (default: the user's saved calibration, so the simulated sheet and

@@ -91,6 +91,7 @@ class World:
                                        "resets": 0, "disconnects": 0}
         self.dips_per_pot: dict[int, int] = {}
         self._station: str | None = None
+        self._unsaved = False  # painted since the PNG was last written
 
     # --- physics ---------------------------------------------------------------------------
     def _as_built(self, v: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -135,6 +136,8 @@ class World:
         self._stations(tips)
         if touch.any():
             self._paint(uv, touch, complete)
+        if self._unsaved and not touch[-1] and self.png is not None:
+            self.save()  # at every brush lift: a simulator that dies loses at most one stroke
 
     def _stations(self, tips: np.ndarray) -> None:
         *pots, water, towel = self.stations
@@ -173,6 +176,7 @@ class World:
         if not loaded:
             self.events["dry_mm"] += int(round(length))
             return
+        self._unsaved = True
         self.left_mm -= length
         color = _hex_rgb(self.paint)  # type: ignore[arg-type]
         shift = 4
@@ -202,6 +206,8 @@ class World:
         if target is None:
             return None
 
+        if path is None:
+            self._unsaved = False
         with atomic_path(target) as tmp:
             cv2.imwrite(str(tmp), cv2.cvtColor(self.image, cv2.COLOR_RGB2BGR))
         write_text(self._pots_path(target), json.dumps({"pot_colors": self.pot_colors}) + "\n")
