@@ -1,13 +1,16 @@
 """How well touch calibration lands the brush on a simulated Braccio built with errors.
 
-    python benchmarks/bench_robot_calibration.py [--backlash 0.5]
+    python benchmarks/bench_robot_calibration.py [--backlash 0.5] [--unmodelled]
 
 The arm: 5 % gain error on shoulder and elbow, horns 1–2° off, the brush 20 mm longer than the
 calibration believes, 0.5° of play (ArmErrors.typical). A simulated human jogs the tip onto each
 mark until it is within 0.2 mm (fitting after the first five marks, and again after all nine);
 then the calibration sends the tip to a 9 × 9 grid over a 190 mm canvas (serpentine, so the play
 reverses) and the real tip's worst height and in-plane errors are printed: for the three corners
-alone (offsets only), and for 5 and 9 marks with the fit.
+alone (offsets only), and for 5 and 9 marks with the fit. ``--unmodelled``: the same arm with
+errors the fit does not model as such (upper arm +3 mm, forearm −3 mm, base +2 mm, 2° of play,
+0.5° of shoulder sag at full reach) over a sheet whose far edge is 2 mm higher; 9 marks; then the
+same with the second mark touched 10 mm beside it: the fit must name it and leave nothing to save.
 """
 
 from __future__ import annotations
@@ -44,32 +47,46 @@ def landing(world: World, link: object, cal: calib.Calibration, side: float = 19
         ik = kinematics.inverse(cal, pl.to_robot(np.array(uv))[None])
         if not ik.ok[0]:
             continue
-        link.move(comp.command(ik.servo[0]), 20.0, 1.0)  # type: ignore[attr-defined]
+        if not link.move(comp.command(ik.servo[0]), 20.0, 1.0).ok:  # type: ignore[attr-defined]
+            raise RuntimeError(f"the arm refused the move to {uv}")
         if i:
             dz.append(abs(float(world.sheet.height_above(world.last_tip))))
             dxy.append(float(np.linalg.norm(world.sheet.to_canvas(world.last_tip) - np.add(uv, margin))))
     return max(dz), max(dxy)
 
 
-def run(keys: str, errors: ArmErrors) -> str:
+def tilted(paper: calib.Paper, rise_mm: float) -> calib.Paper:
+    """The sheet with its far edge ``rise_mm`` higher than its near edge (a tilted board)."""
+    up = lambda v, dz: (v[0], v[1], v[2] + dz)  # noqa: E731
+    return replace(paper, tl=up(paper.tl, rise_mm), tr=up(paper.tr, rise_mm))
+
+
+def run(keys: str, errors: ArmErrors, true_paper: calib.Paper = PAPER, bad: int | None = None) -> str:
     nominal = calib.Calibration(paper=PAPER)
-    world = World(cal=nominal, errors=errors, true_paper=PAPER)
+    world = World(cal=nominal, errors=errors, true_paper=true_paper)
     protocol_sim.register("bench", world)
     link = connect("sim://bench")
     c = Calibrator(nominal, link)
     w, h = c.sheet_mm
     msg = "three corners, offsets only"
+    n = 0
     for k in keys:
         if k == "F":  # fit now: the marks after it are jogged to with the better model
             msg = c.key("F")
             continue
         frac = MARKS[k] if k != "e" else EDGE_MIDDLES[c.edge_i % 4]
         try:
-            touch_mark(c, world, (frac[0] * w, frac[1] * h))
+            touch_mark(c, world, (frac[0] * w + 10.0 * (n == bad), frac[1] * h))
         except RuntimeError:  # out of this arm's reach: a user skips that mark too
             c.edge_i += k == "e"
             continue
         c.key(k)
+        n += 1
+    if bad is not None:
+        link.ser.close()  # type: ignore[attr-defined]
+        protocol_sim.forget("bench")
+        saved = "nothing to save" if c.key("q").startswith("not saved") else "q would SAVE this fit"
+        return f"{len(c.touches)} marks, mark {bad + 1} touched 10 mm off: {c.refused or msg}; {saved}"
     dz, dxy = landing(world, link, c.cal)
     link.ser.close()  # type: ignore[attr-defined]
     protocol_sim.forget("bench")
@@ -79,7 +96,13 @@ def run(keys: str, errors: ArmErrors) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--backlash", type=float, default=0.5)
+    ap.add_argument("--unmodelled", action="store_true", help="links ±3 mm, 2° play, 0.5° sag, the sheet "
+                    "tilted 2 mm: errors the fit does not model")
     args = ap.parse_args()
+    if args.unmodelled:  # the far corners last: the uncalibrated model cannot reach them
+        print(run("bnceeeeFtyF", ArmErrors.unmodelled(), tilted(PAPER, 2.0)))
+        print(run("bnceeeeFtyF", ArmErrors.unmodelled(), tilted(PAPER, 2.0), bad=1))
+        return
     errors = replace(ArmErrors.typical(), backlash_deg=args.backlash)
     print(run("tyb", errors))
     print(run("tybncF", errors))

@@ -14,6 +14,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
 from brushbot.cli.robot_console import ConsoleUI, console, fmt_time, swatch
+from brushbot.core.errors import FormatError
 from brushbot.robot import brush_check
 from brushbot.robot import calibration as calib
 from brushbot.robot.compiler import CompileOptions
@@ -297,13 +298,15 @@ def calibrate_cmd(
     calibration: Path | None = typer.Option(None, "--calibration", help="File to update (default: saved)."),
     sheet: str | None = typer.Option(None, "--sheet", help="Sheet size WxH in mm, for the touched marks "
                                      "(default: the calibrated sheet's)."),
+    fresh: bool = typer.Option(False, "--fresh", help="Start over from the built-in defaults, "
+                               "ignoring what is saved (q saves over it)."),
 ) -> None:
     """Jog the brush with keys, touch marks on the sheet (then F fits tool, joints and heights),
     mark pots, water, towel and park. Ctrl-C parks the arm and quits without saving (exit 130)."""
     from brushbot.robot.calibrate import HELP, Calibrator, pattern_strokes
 
     sheet_mm = _sheet_size(sheet)
-    cal = calib.load(calibration)
+    cal = _start_calibration(calibration, fresh)
     link = connect(port)
     c: Calibrator | None = None
     interrupted = False
@@ -334,6 +337,19 @@ def calibrate_cmd(
         raise typer.Exit(EXIT_INTERRUPTED)
     if c is not None and c.save:
         console.print(f"saved {calib.save(c.cal, calibration)}")
+
+
+def _start_calibration(path: Path | None, fresh: bool) -> calib.Calibration:
+    """What calibrating starts from: the saved calibration, or the defaults when asked to start
+    over or when the saved one cannot be read (calibrating is how a user repairs it)."""
+    if fresh:
+        return calib.Calibration()
+    try:
+        return calib.load(path)
+    except FormatError as exc:
+        console.print(f"[yellow]the saved calibration cannot be used ({exc}); starting from the built-in "
+                      "defaults (q saves over it)[/]")
+        return calib.Calibration()
 
 
 def _paint_pattern(cal: calib.Calibration, link: object, ctrl_mm: np.ndarray) -> None:

@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from brushbot.robot.calibration import JOINTS, Calibration
+from brushbot.robot.calibration import JOINTS, LIMITS, Calibration
 
 #: Servo index of each joint that gets compensation.
 PLAY_JOINTS = (0, 3)
 #: Smaller changes than this (degrees) keep the previous direction.
 STILL_DEG = 0.005
+LO = np.array([lo for lo, _ in LIMITS])
+HI = np.array([hi for _, hi in LIMITS])
 
 
 class Compensator:
@@ -35,4 +37,5 @@ class Compensator:
             d = t - self.prev
             self.dir = np.where(np.abs(d) > STILL_DEG, np.sign(d), self.dir)
         self.prev = t.copy()
-        return tuple(float(v) for v in np.round(t + self.half * self.dir, 2))
+        # Near a servo limit the overshoot is clipped: the firmware refuses a command past it.
+        return tuple(float(v) for v in np.round(np.clip(t + self.half * self.dir, LO, HI), 2))

@@ -20,6 +20,7 @@ from brushbot.robot.backlash import PLAY_JOINTS
 from brushbot.robot.calibration import LIMITS, Calibration, Paper
 from brushbot.robot.errors import DeviceError
 from brushbot.robot.fit import MIN_TOUCHES, Touch, fit_touches
+from brushbot.robot.fit_check import check
 from brushbot.robot.link import Link
 from brushbot.robot.protocol import ERR_HELD
 from brushbot.robot.why_unreachable import why_unreachable
@@ -29,7 +30,7 @@ STEPS_MM = (0.1, 0.5, 1.0, 5.0, 20.0)
 HELP = ("w/s ±x  a/d ±y  r/f up/down  [ ] step size  g/G gripper  |  touch the sheet's marks: t top-left  "
         "y top-right  b bottom-left  n bottom-right  c centre  e next edge middle, then F fits  |  "
         "k press depth (below the last touch)  E edit a setting  |  1–9 pot  W water  T towel  P park  |  "
-        "x test pattern  q save+quit  Q quit")
+        "x test pattern  X start over  q save+quit  Q quit")
 #: Settings key E can change, with their allowed range.
 EDITABLE = {"brush_mm": (0.5, 50.0), "tool_mm": (30.0, 300.0), "press_mm": (0.0, 10.0),
             "rim_mm": (0.0, 150.0), "clearance_mm": (2.0, 100.0), "max_tilt_deg": (0.0, 60.0),
@@ -38,11 +39,19 @@ EDITABLE = {"brush_mm": (0.5, 50.0), "tool_mm": (30.0, 300.0), "press_mm": (0.0,
 #: Sheet marks as fractions of its width and height (u toward top-right, v toward bottom-left).
 MARKS = {"t": (0.0, 0.0), "y": (1.0, 0.0), "b": (0.0, 1.0), "n": (1.0, 1.0), "c": (0.5, 0.5)}
 EDGE_MIDDLES = ((0.5, 0.0), (1.0, 0.5), (0.5, 1.0), (0.0, 0.5))
+MARK_NAMES = {(0.0, 0.0): "top-left corner, key t", (1.0, 0.0): "top-right corner, key y",
+              (0.0, 1.0): "bottom-left corner, key b", (1.0, 1.0): "bottom-right corner, key n",
+              (0.5, 0.5): "centre, key c", (0.5, 0.0): "top edge middle, key e",
+              (1.0, 0.5): "right edge middle, key e", (0.5, 1.0): "bottom edge middle, key e",
+              (0.0, 0.5): "left edge middle, key e"}
+#: Heights (mm) the brush tries to rise by before parking, highest first: near the edge of its
+#: reach the arm cannot lift far, and parking must not drag the brush across the sheet.
+LIFTS_MM = (None, 40.0, 20.0, 10.0, 5.0)
 SPEED = 20.0
 #: Every jog ends with the base and the wrist turning the same way by at least this much (degrees),
 #: so each touch knows which side of their play they rest on; the side alternates between touches
 #: so the fit can measure the play.
-OVERSHOOT_DEG = 1.0
+OVERSHOOT_DEG = 3.0
 #: Brush tilt for a second and third touch of a mark (key v): the same point reached with other
 #: shoulder and elbow angles.
 TILT_DEG = 15.0
@@ -53,6 +62,9 @@ DEFAULT_WATCHDOG_MS = 5000
 class Calibrator:
     def __init__(self, cal: Calibration, link: Link, sheet_mm: tuple[float, float] | None = None) -> None:
         self.cal, self.link = cal, link
+        self.start_cal = cal
+        #: Why the last fit was refused ("" when none was): saving waits until a fit is accepted.
+        self.refused = ""
         self.sheet_mm = sheet_mm or (cal.paper.width_mm, cal.paper.height_mm)
         self.touches: dict[tuple[float, ...], Touch] = {}  # by mark fraction (and tilt)
         self.edge_i = 0
@@ -145,14 +157,36 @@ class Calibrator:
                 + (" — F fits" if len(self.touches) >= MIN_TOUCHES else ""))
 
     def fit(self) -> str:
-        """Fit tool length, offsets, gains, sheet and heights to the touches; show the residual."""
+        """Fit tool length, offsets, gains, sheet and heights to the touches; show each mark's
+        residual; refuse a fit that names a bad mark or cannot be a Braccio."""
+        touches = list(self.touches.values())
         try:
-            result = fit_touches(self.cal, list(self.touches.values()), *self.sheet_mm)
+            result = fit_touches(self.cal, touches, *self.sheet_mm)
         except ValueError as exc:
             return str(exc)
+        keys = list(self.touches)
+        verdict = check(self.cal, touches, result, *self.sheet_mm, [self._mark_name(k) for k in keys])
+        if not verdict.ok:
+            self.refused = verdict.lines[-1]
+            if verdict.bad_mark is not None and keys[verdict.bad_mark][:2] in EDGE_MIDDLES:
+                self.edge_i = EDGE_MIDDLES.index(keys[verdict.bad_mark][:2])  # e touches it next
+            return "\n".join(verdict.lines)
+        self.refused = ""
         old, self.cal = self.cal, self._remap(self.cal, result.cal)
         self.tip = kinematics.forward(self.cal, np.asarray(self.link.status().angles))
-        return result.summary() + ("" if old.pots == self.cal.pots else "; stations kept where they were marked")
+        return "\n".join([result.summary() + ("" if old.pots == self.cal.pots else
+                                               "; stations kept where they were marked"), *verdict.lines])
+
+    @staticmethod
+    def _mark_name(key: tuple[float, ...]) -> str:
+        name = MARK_NAMES.get((key[0], key[1]), f"({key[0]:g}, {key[1]:g})")
+        return name if len(key) == 2 else f"{name}, tilted {key[2]:g}°"
+
+    def start_over(self) -> str:
+        """Forget every touch and fit: back to the calibration this session started from."""
+        self.touches, self.edge_i, self.refused, self.last_touch_z = {}, 0, "", None
+        self.cal = self.start_cal
+        return "started over: no marks touched; " + self.goto(self.tip)
 
     @staticmethod
     def _remap(old: Calibration, new: Calibration) -> Calibration:
@@ -166,9 +200,12 @@ class Calibrator:
         return replace(new, pots=vec[:n], water=vec[n], towel=vec[n + 1], park=vec[n + 2])
 
     def finish(self) -> str:
-        """Park (slowly, brush up first) and give the firmware its watchdog back."""
-        up = self.tip + [0.0, 0.0, max(0.0, self.cal.park[2] - self.tip[2])]
-        self.goto(up)
+        """Park (slowly, brush up first, as high as the arm reaches there) and give the firmware
+        its watchdog back."""
+        for lift in LIFTS_MM:
+            dz = max(0.0, self.cal.park[2] - self.tip[2]) if lift is None else lift
+            if self.goto(self.tip + [0.0, 0.0, dz]).startswith("tip at"):
+                break
         msg = self.goto(np.asarray(self.cal.park, dtype=np.float64))
         self.link.command("W", DEFAULT_WATCHDOG_MS)
         return "parked" if msg.startswith("tip at") else msg
@@ -219,6 +256,10 @@ class Calibrator:
         if k == "x":
             self.pattern = True
             return "test pattern: a square and its diagonals, 10 mm inside the sheet"
+        if k == "X":
+            return self.start_over()
+        if k == "q" and self.refused:
+            return f"not saved: {self.refused} (Q quits without saving)"
         if k in ("q", "Q"):
             self.done, self.save = True, k == "q"
             return "saving" if self.save else "quit without saving"

@@ -12,6 +12,7 @@ map (warped paper, a soft pad underneath); the rest is the residual shown to the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -25,7 +26,11 @@ GAIN_JOINTS = ("base", "shoulder", "elbow", "wrist")
 #: How far the fit may stray from the nominal arm without evidence: the prior's standard
 #: deviations, against a touch's ~0.2 mm (tool mm, offsets degrees, gains).
 TOUCH_MM = 0.2
-PRIOR = {"tool": 100.0, "offset": 30.0, "gain": 0.3, "play": 1.0}
+PRIOR = {"tool": 100.0, "offset": 30.0, "gain": 0.3, "play": 1.0, "link": 5.0}
+#: Link lengths fitted beside the tool (a Braccio's parts are off by millimetres) — only from
+#: more equations (3 per touch) than parameters, so fewer marks cannot trade a link for a touch.
+LINKS = ("upper_arm_mm", "forearm_mm", "base_height_mm")
+N_PARAMS = 19
 #: Joints whose play is fitted from the direction each touch approached from (see backlash.py).
 PLAY_JOINTS = ("base", "wrist")
 MIN_TOUCHES = 4
@@ -44,6 +49,9 @@ class FitResult:
     cal: Calibration
     residual_mm: np.ndarray  #: per touch, distance left between the fitted tip and its mark
     height_mm: np.ndarray  #: per touch, the part of it along the sheet normal (→ height map)
+    #: per touch, how far its mark lies from where a fit of the other touches puts it (mm): a
+    #: badly touched mark is pulled toward by the fit, so its own residual hides what this shows
+    loo_mm: np.ndarray
 
     def summary(self) -> str:
         inplane = np.sqrt(np.maximum(self.residual_mm**2 - self.height_mm**2, 0.0))
@@ -87,7 +95,8 @@ def _arm(cal: Calibration, x: np.ndarray) -> Calibration:
         joints[n] = replace(joints[n], gain=float(x[4 + i]))
     for i, n in enumerate(PLAY_JOINTS):
         joints[n] = replace(joints[n], backlash_deg=float(abs(x[14 + i])))
-    return replace(cal, joints=joints, arm=replace(cal.arm, tool_mm=float(x[0])))
+    links = {n: float(x[16 + i]) for i, n in enumerate(LINKS)}
+    return replace(cal, joints=joints, arm=replace(cal.arm, tool_mm=float(x[0]), **links))
 
 
 def _real_servo(s: np.ndarray, dirs: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -110,24 +119,21 @@ def fit_touches(cal: Calibration, touches: list[Touch], width_mm: float, height_
                    *(cal.joints[n].gain for n in GAIN_JOINTS)])
     sigma = np.array([PRIOR["tool"], *[PRIOR["offset"]] * 3, *[PRIOR["gain"]] * 4])
     play0 = np.array([cal.joints[n].backlash_deg for n in PLAY_JOINTS])
+    links0 = np.array([getattr(cal.arm, n) for n in LINKS])
+    link_sigma = PRIOR["link"] if 3 * len(touches) > N_PARAMS else 1e-3  # held at the nominal
     rv, t = _kabsch(uv, kinematics.forward(cal, s))
-    x = np.concatenate([x0, rv, t, play0 if dirs.any() else [0.0, 0.0]])
+    x = np.concatenate([x0, rv, t, play0 if dirs.any() else [0.0, 0.0], links0])
 
     def resid(x: np.ndarray) -> np.ndarray:
         tips = kinematics.forward(_arm(cal, x), _real_servo(s, dirs, x))
         marks = uv @ _rot(x[8:11]).T + x[11:14]
         return np.concatenate([((tips - marks) / TOUCH_MM).ravel(), (x[:8] - x0) / sigma,
-                               (x[14:] - play0) / PRIOR["play"]])
+                               (x[14:16] - play0) / PRIOR["play"], (x[16:] - links0) / link_sigma])
 
     r = resid(x)
     lam = 1e-3
     for _ in range(iterations):
-        jac = np.empty((len(r), len(x)))
-        for k in range(len(x)):
-            h = 1e-6 * max(1.0, abs(x[k]))
-            d = np.zeros_like(x)
-            d[k] = h
-            jac[:, k] = (resid(x + d) - resid(x - d)) / (2 * h)
+        jac = _jacobian(resid, x, len(r))
         g = jac.T @ jac
         step = np.linalg.solve(g + lam * np.diag(np.diag(g) + 1e-12), -jac.T @ r)
         r_new = resid(x + step)
@@ -145,4 +151,27 @@ def fit_touches(cal: Calibration, touches: list[Touch], width_mm: float, height_
     dz = d @ normal
     hmap = tuple((float(u), float(v), float(z)) for (u, v, _), z in zip(uv, dz, strict=True))
     paper = Paper(corner(0, 0), corner(width_mm, 0), corner(0, height_mm), height_map=hmap)
-    return FitResult(replace(arm, paper=paper), np.linalg.norm(d, axis=1), dz)
+    loo = _leave_one_out(_jacobian(resid, x, len(r)), r, len(touches)) * TOUCH_MM
+    return FitResult(replace(arm, paper=paper), np.linalg.norm(d, axis=1), dz, loo)
+
+
+def _jacobian(resid: Callable[[np.ndarray], np.ndarray], x: np.ndarray, m: int) -> np.ndarray:
+    jac = np.empty((m, len(x)))
+    for k in range(len(x)):
+        h = 1e-6 * max(1.0, abs(x[k]))
+        d = np.zeros_like(x)
+        d[k] = h
+        jac[:, k] = (resid(x + d) - resid(x - d)) / (2 * h)
+    return jac
+
+
+def _leave_one_out(jac: np.ndarray, r: np.ndarray, n: int) -> np.ndarray:
+    """Per touch, the size of its residual had the fit not seen it (the linearised deletion
+    residual ``(I − H_ii)⁻¹ r_i`` of its three rows; the priors keep ``I − H_ii`` invertible)."""
+    cov = np.linalg.inv(jac.T @ jac)
+    out = np.empty(n)
+    for i in range(n):
+        rows = slice(3 * i, 3 * i + 3)
+        h = jac[rows] @ cov @ jac[rows].T
+        out[i] = float(np.linalg.norm(np.linalg.solve(np.eye(3) - h + 1e-9 * np.eye(3), r[rows])))
+    return out

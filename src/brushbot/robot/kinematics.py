@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brushbot.robot.calibration import LIMITS, Calibration
+from brushbot.robot.calibration import JOINTS, LIMITS, Calibration
 
 #: Keep joints this far inside their servo limits, so rounding never lands outside.
 MARGIN_DEG = 0.5
@@ -83,9 +83,10 @@ def _solve(cal: Calibration, pts: np.ndarray, tilt_deg: np.ndarray) -> tuple[np.
     q = np.degrees(np.stack([yaw, np.pi / 2 - phi1, q2, phi2 - phi3], axis=-1))
     servo = cal.model_to_servo(q)
     ok = reach.copy()
-    for i in range(4):
+    for i, name in enumerate(JOINTS[:4]):
         lo, hi = LIMITS[i]
-        ok &= (servo[..., i] >= lo + MARGIN_DEG) & (servo[..., i] <= hi - MARGIN_DEG)
+        m = max(MARGIN_DEG, cal.joints[name].backlash_deg)  # room for the backlash overshoot
+        ok &= (servo[..., i] >= lo + m) & (servo[..., i] <= hi - m)
     return servo, ok
 
 

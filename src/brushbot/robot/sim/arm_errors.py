@@ -20,6 +20,7 @@ from brushbot.robot.calibration import JOINTS, Calibration
 
 #: Model joints (base, shoulder, elbow, wrist): which carry the arm's weight.
 GRAVITY = (False, True, True, False)
+SAG_REACH_MM = 300.0
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,12 @@ class ArmErrors:
     offset_deg: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  #: true − calibrated
     tool_mm: float = 0.0  #: true − calibrated tool length
     backlash_deg: float = 0.0  #: total play of each joint
+    #: true − nominal length of the upper arm, the forearm and the base height (mm): the fit
+    #: does not model these, so they stay as unmodelled errors
+    link_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: The shoulder droops under the arm's weight by this much at SAG_REACH_MM of horizontal
+    #: reach, in proportion to the reach (a flexible horn and gear train; not modelled by the fit)
+    sag_deg: float = 0.0
 
     @classmethod
     def typical(cls) -> ArmErrors:
@@ -37,7 +44,8 @@ class ArmErrors:
 
     @classmethod
     def from_query(cls, q: dict[str, list[str]]) -> ArmErrors:
-        base = cls.typical() if q.get("errors", ["none"])[0] == "typical" else cls()
+        kind = q.get("errors", ["none"])[0]
+        base = {"typical": cls.typical, "unmodelled": cls.unmodelled}.get(kind, cls)()
 
         def four(name: str, default: tuple[float, ...]) -> tuple[float, float, float, float]:
             if name not in q:
@@ -47,9 +55,19 @@ class ArmErrors:
                 raise ValueError(f"{name} needs 4 numbers (base, shoulder, elbow, wrist)")
             return (v[0], v[1], v[2], v[3])
 
+        links = tuple(float(x) for x in q["links"][0].split(",")) if "links" in q else base.link_mm
+        if len(links) != 3:
+            raise ValueError("links needs 3 numbers (upper arm, forearm, base height errors in mm)")
         return cls(gain=four("gain", base.gain), offset_deg=four("offset", base.offset_deg),
                    tool_mm=float(q.get("tool_err", [base.tool_mm])[0]),
-                   backlash_deg=float(q.get("backlash", [base.backlash_deg])[0]))
+                   backlash_deg=float(q.get("backlash", [base.backlash_deg])[0]),
+                   link_mm=(links[0], links[1], links[2]), sag_deg=float(q.get("sag", [base.sag_deg])[0]))
+
+    @classmethod
+    def unmodelled(cls) -> ArmErrors:
+        """:meth:`typical` plus what the calibration does not model: links off by up to 3 mm, 2° of
+        play, 0.5° of shoulder sag at full reach."""
+        return replace(cls.typical(), backlash_deg=2.0, link_mm=(3.0, -3.0, 2.0), sag_deg=0.5)
 
     @property
     def none(self) -> bool:
@@ -61,7 +79,21 @@ class ArmErrors:
         for i, name in enumerate(JOINTS[:4]):
             j = joints[name]
             joints[name] = replace(j, gain=j.gain * self.gain[i], offset_deg=j.offset_deg + self.offset_deg[i])
-        return replace(cal, joints=joints, arm=replace(cal.arm, tool_mm=cal.arm.tool_mm + self.tool_mm))
+        a = cal.arm
+        arm = replace(a, tool_mm=a.tool_mm + self.tool_mm, upper_arm_mm=a.upper_arm_mm + self.link_mm[0],
+                      forearm_mm=a.forearm_mm + self.link_mm[1], base_height_mm=a.base_height_mm + self.link_mm[2])
+        return replace(cal, joints=joints, arm=arm)
+
+    def droop(self, cal: Calibration, q: np.ndarray) -> np.ndarray:
+        """Model angles ``(N, 4)`` with the shoulder bent further forward by the sag."""
+        if self.sag_deg == 0.0:
+            return q
+        from brushbot.robot.kinematics import forward_model
+
+        reach = np.hypot(*forward_model(cal, q)[..., :2].T).T
+        out = q.copy()
+        out[..., 1] += self.sag_deg * reach / SAG_REACH_MM
+        return out
 
 
 class Play:

@@ -5,8 +5,8 @@ Register with ``brushbot.robot.sim.protocol_sim.install()`` (the transport does 
 ``pots=#hex,#hex…`` (paint in each pot), ``px_per_mm``, ``brush_mm``, ``reset_on_open=0|1``
 (an Uno resets when the port opens; default 1), the fault options of :class:`Faults`, and the
 arm's build: ``cal=PATH`` (default: the user's saved calibration, so the simulated sheet and
-pots are where the user marked them) and the error model of :class:`ArmErrors` (``errors=typical``,
-``gain=``, ``offset=``, ``tool_err=``, ``backlash=``).
+pots are where the user marked them) and the error model of :class:`ArmErrors` (``errors=typical``
+or ``errors=unmodelled``, ``gain=``, ``offset=``, ``tool_err=``, ``backlash=``, ``links=``, ``sag=``).
 Worlds live per name for the life of the process, so a test can reconnect to the same sheet.
 """
 

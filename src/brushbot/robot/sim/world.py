@@ -110,7 +110,7 @@ class World:
         if self.errors.none:
             return kinematics.forward(self.cal, deg)
         q = self.true.servo_to_model(deg.reshape(-1, 6))
-        q = self.play.apply(q, kinematics.lean(self.true, q))
+        q = self.errors.droop(self.true, self.play.apply(q, kinematics.lean(self.true, q)))
         return kinematics.forward_model(self.true, q).reshape(np.shape(deg)[:-1] + (3,))
 
     def sweep(self, path_cdeg: np.ndarray, complete: bool = True) -> None:
