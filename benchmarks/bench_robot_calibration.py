@@ -24,12 +24,12 @@ from brushbot.core.brush import Canvas
 from brushbot.robot import calibration as calib
 from brushbot.robot import kinematics
 from brushbot.robot.backlash import Compensator
-from brushbot.robot.calibrate import EDGE_MIDDLES, MARKS, Calibrator
+from brushbot.robot.calibrate import Calibrator
 from brushbot.robot.job import connect
 from brushbot.robot.placement import place
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.arm_errors import ArmErrors
-from brushbot.robot.sim.touch import touch_mark
+from brushbot.robot.sim.touch import touch_session
 from brushbot.robot.sim.world import World
 
 #: The default sheet 10 mm farther out: the longer real brush cannot reach its near edge middle.
@@ -67,21 +67,7 @@ def run(keys: str, errors: ArmErrors, true_paper: calib.Paper = PAPER, bad: int 
     protocol_sim.register("bench", world)
     link = connect("sim://bench")
     c = Calibrator(nominal, link)
-    w, h = c.sheet_mm
-    msg = "three corners, offsets only"
-    n = 0
-    for k in keys:
-        if k == "F":  # fit now: the marks after it are jogged to with the better model
-            msg = c.key("F")
-            continue
-        frac = MARKS[k] if k != "e" else EDGE_MIDDLES[c.edge_i % 4]
-        try:
-            touch_mark(c, world, (frac[0] * w + 10.0 * (n == bad), frac[1] * h))
-        except RuntimeError:  # out of this arm's reach: a user skips that mark too
-            c.edge_i += k == "e"
-            continue
-        c.key(k)
-        n += 1
+    msg = touch_session(c, world, keys, bad) or "three corners, offsets only"
     if bad is not None:
         link.ser.close()  # type: ignore[attr-defined]
         protocol_sim.forget("bench")

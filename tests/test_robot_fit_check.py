@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from brushbot.robot import calibration as calib
-from brushbot.robot.calibrate import EDGE_MIDDLES, MARKS, Calibrator
+from brushbot.robot.calibrate import EDGE_MIDDLES, Calibrator
 from brushbot.robot.fit_check import implausible
 from brushbot.robot.job import connect
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.arm_errors import ArmErrors
-from brushbot.robot.sim.touch import touch_mark
+from brushbot.robot.sim.touch import touch_mark, touch_session
 from brushbot.robot.sim.world import World
 
 #: The default sheet 10 mm farther out, its far edge 2 mm up (a tilted board).
@@ -36,21 +36,7 @@ def _touch_all(name: str, keys: str, bad: int | None = None,
     protocol_sim.register(name, world)
     link = connect(f"sim://{name}")
     c = Calibrator(nominal, link)
-    w, h = c.sheet_mm
-    n = 0
-    for k in keys:
-        if k == "F":
-            c.key("F")
-            continue
-        frac = MARKS[k] if k != "e" else EDGE_MIDDLES[c.edge_i % 4]
-        uv = (frac[0] * w + (off[0] if n == bad else 0.0), frac[1] * h + (off[1] if n == bad else 0.0))
-        try:
-            touch_mark(c, world, uv)
-        except RuntimeError:  # out of this arm's reach: a user skips that mark too
-            c.edge_i += k == "e"
-            continue
-        c.key(k)
-        n += 1
+    touch_session(c, world, keys, bad, off)
     return world, link, c
 
 

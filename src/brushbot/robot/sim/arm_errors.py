@@ -99,9 +99,18 @@ class ArmErrors:
 class Play:
     """Backlash state: where each joint really is, given the commanded model angles so far."""
 
-    def __init__(self, backlash_deg: float) -> None:
-        self.half = backlash_deg / 2.0
+    def __init__(self, backlash_deg: float | tuple[float, float, float, float]) -> None:
+        """``backlash_deg``: total play of every joint, or of each model joint."""
+        self.half_j = np.broadcast_to(np.asarray(backlash_deg, dtype=np.float64) / 2.0, (4,)).copy()
+        self.half = float(self.half_j.max())
         self.actual: np.ndarray | None = None
+
+    @classmethod
+    def of(cls, cal: Calibration) -> Play:
+        """The play a calibration measured (half play in servo degrees on base and wrist)."""
+        j = cal.joints
+        return cls((2 * j["base"].backlash_deg * j["base"].gain, 0.0, 0.0,
+                    2 * j["wrist"].backlash_deg * j["wrist"].gain))
 
     def apply(self, q: np.ndarray, lean: np.ndarray) -> np.ndarray:
         """Real model angles ``(N, 4)`` along a path of commanded ones; ``lean`` ``(N, 4)`` is the
@@ -110,13 +119,14 @@ class Play:
             return q
         out = q.copy()
         for i, loaded in enumerate(GRAVITY):
+            half = float(self.half_j[i])
             if loaded:
-                out[:, i] = q[:, i] + self.half * lean[:, i]
+                out[:, i] = q[:, i] + half * lean[:, i]
                 continue
             a = q[0, i] if self.actual is None else self.actual[i]
             col = out[:, i]
             for k in range(len(q)):  # the play operator: move only when pushed past half the play
-                a = min(max(a, q[k, i] - self.half), q[k, i] + self.half)
+                a = min(max(a, q[k, i] - half), q[k, i] + half)
                 col[k] = a
         self.actual = out[-1].copy()
         return out

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from brushbot.robot.calibrate import Calibrator
+from brushbot.robot.calibrate import EDGE_MIDDLES, MARKS, Calibrator
 from brushbot.robot.sim.world import World
 
 HOVER_MM = 5.0
@@ -32,3 +32,26 @@ def touch_mark(c: Calibrator, world: World, uv: tuple[float, float], eye_mm: flo
         else:
             raise RuntimeError(f"the simulated human could not reach mark {uv}")
     return tuple(float(a) for a in c.link.status().angles)
+
+
+def touch_session(c: Calibrator, world: World, keys: str, bad: int | None = None,
+                  off_mm: tuple[float, float] = (10.0, 0.0)) -> str:
+    """A whole calibration by the simulated human: each key of ``keys`` touches that mark (``F``
+    fits); the touch number ``bad`` lands ``off_mm`` beside its mark. A mark out of the arm's
+    reach is skipped, as a user skips it. Returns what the last fit said ("" without one)."""
+    w, h = c.sheet_mm
+    n, said = 0, ""
+    for k in keys:
+        if k == "F":
+            said = c.key("F")
+            continue
+        frac = MARKS[k] if k != "e" else EDGE_MIDDLES[c.edge_i % 4]
+        dx, dy = off_mm if n == bad else (0.0, 0.0)
+        try:
+            touch_mark(c, world, (frac[0] * w + dx, frac[1] * h + dy))
+        except RuntimeError:
+            c.edge_i += k == "e"
+            continue
+        c.key(k)
+        n += 1
+    return said

@@ -4,10 +4,12 @@ The world outlives connections (a reset or an unplugged cable does not wipe the 
 what happened so tests can check it: every move made while touching the sheet, dips, water dunks,
 towel wipes, dry strokes and smears.
 
-``cal`` is the user's calibration: where the host believes the sheet and the stations are. With
-an error model (:class:`ArmErrors`) the arm moves as one built differently; the sheet and the
-stations then lie where that arm's tip really was when the user marked them (or at ``true_paper``,
-a sheet placed by hand), so the PNG shows what the real arm would paint with this calibration.
+``cal`` is the user's calibration: where the host believes the sheet and the stations are.
+Without an error model the arm is the one the calibration describes — its play, its sheet warped
+as its height map says — so a preview shows what the user's arm paints. With an error model
+(:class:`ArmErrors`: what the calibration did not capture) the arm moves as one built
+differently; the sheet and the stations then lie where that arm's tip really was when the user
+marked them (or at ``true_paper``, a sheet placed by hand).
 """
 
 from __future__ import annotations
@@ -66,9 +68,9 @@ class World:
 
     def __post_init__(self) -> None:
         self.true = self.errors.true_cal(self.cal)
-        self.play = Play(self.errors.backlash_deg)
-        self.paper = self.true_paper or Paper(*(self._as_built(v) for v in
-                                                (self.cal.paper.tl, self.cal.paper.tr, self.cal.paper.bl)))
+        self.play = Play.of(self.cal) if self.errors.none else Play(self.errors.backlash_deg)
+        as_built = Paper(*(self._as_built(v) for v in (self.cal.paper.tl, self.cal.paper.tr, self.cal.paper.bl)))
+        self.paper = self.true_paper or (self.cal.paper if self.errors.none else as_built)
         self.stations = [*(self._as_built(v) for v in self.cal.pots), self._as_built(self.cal.water),
                          self._as_built(self.cal.towel)]
         p = self.paper
@@ -107,7 +109,7 @@ class World:
         """Tip positions along a path of commanded centidegrees, through the servos' tick
         quantisation and (with errors) the real arm's gains, offsets, tool and play."""
         deg = servo.ticks_to_deg(servo.cdeg_to_ticks(cdeg))
-        if self.errors.none:
+        if self.errors.none and self.play.half == 0.0:
             return kinematics.forward(self.cal, deg)
         q = self.true.servo_to_model(deg.reshape(-1, 6))
         q = self.errors.droop(self.true, self.play.apply(q, kinematics.lean(self.true, q)))
@@ -126,8 +128,8 @@ class World:
             path = np.concatenate(pieces)
         tips = self.tip(path)
         self.last_tip = tips[-1].copy()
-        height = self.sheet.height_above(tips)
         uv = self.sheet.to_canvas(tips)
+        height = self.sheet.height_above(tips) - self.sheet.surface(uv)  # above the (warped) sheet
         p, m = self.paper, self.brush_mm / 2  # a brush centred on the edge still touches
         on_sheet = ((uv[:, 0] >= -m) & (uv[:, 0] <= p.width_mm + m)
                     & (uv[:, 1] >= -m) & (uv[:, 1] <= p.height_mm + m))
