@@ -61,8 +61,12 @@ def test_calibrate_at_human_pace_then_parks(monkeypatch: pytest.MonkeyPatch) -> 
     cal = calib.Calibration()
     c = Calibrator(cal, link)
     before = _tip(link, cal)
+    world = protocol_sim.entry("slow")["world"]
+    held = world.last_tip.copy()
     protocol_sim.entry("slow")["fw"].skew += 60.0  # the board idles for 60 s
     link.ser.read(0)  # the board's main loop runs (its watchdog would fire here)
+    assert not protocol_sim.entry("slow")["fw"].held and np.allclose(world.last_tip, held), \
+        "the watchdog lifted the brush while the user was thinking (W 0 not sent, or ignored)"
     assert c.key("w").startswith("tip at"), "the arm refused a key after a minute's thought"
     after = _tip(link, cal)
     assert np.linalg.norm(after - before - [5.0, 0.0, 0.0]) < 0.5
@@ -70,6 +74,9 @@ def test_calibrate_at_human_pace_then_parks(monkeypatch: pytest.MonkeyPatch) -> 
     assert c.finish() == "parked"
     assert np.linalg.norm(_tip(link, cal) - np.asarray(cal.park)) < 0.5
     assert protocol_sim.entry("slow")["fw"].wd_ms == 5000  # the watchdog is back for painting
+    protocol_sim.entry("slow")["fw"].skew += 60.0
+    link.ser.read(0)
+    assert protocol_sim.entry("slow")["fw"].held  # and it fires again
     link.ser.close()
     protocol_sim.forget("slow")
 
