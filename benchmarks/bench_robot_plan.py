@@ -127,9 +127,8 @@ def plan_row(path: str, cal: calib.Calibration, sim: bool, photo: str | None) ->
           f"brushes = {len(e.strokes_per_color) * len(e.strokes_per_brush)}")
     if sim:
         clock, world = simulate(painting, cal, plan, e, "bench")
-        moving = e.total_s - e.link_s
-        print(f"  simulator clock {mm_ss(clock)}; estimate's moving time {mm_ss(moving)} "
-              f"({moving / clock - 1:+.1%}); with the link {mm_ss(e.total_s)} ({e.total_s / clock - 1:+.1%})")
+        print(f"  simulator clock {mm_ss(clock)} (its wire in virtual time); estimate {mm_ss(e.total_s)} "
+              f"({e.total_s / clock - 1:+.1%}), of it link round trips {mm_ss(e.link_s)}")
         if photo:
             sheet = world.canvas_image(painting.canvas)
             print(f"  sheet MSE against the photo {mse(sheet, photo_at(photo, sheet)):.4f}")

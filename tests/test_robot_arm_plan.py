@@ -63,7 +63,7 @@ def test_a_plan_on_the_profiles_canvas_paints_end_to_end_and_the_estimate_keeps_
     est = prepare(path, None, "-", CompileOptions(), journal_path=env / "j.json").est
     assert est.brush_changes == len(prof.brushes_mm) - 1 and "put the 2.5 mm brush in the gripper" in r.output
     arm_s = protocol_sim.entry(name)["fw"].skew  # the simulated arm's clock (no link delays)
-    assert abs(est.total_s - est.link_s - arm_s) <= 0.10 * arm_s, (est.total_s, est.link_s, arm_s)
+    assert abs(est.total_s - arm_s) <= 0.10 * arm_s, (est.total_s, arm_s)  # the link included
     protocol_sim.forget(name)
 
 

@@ -110,10 +110,8 @@ def test_a_three_brush_plan_paints_end_to_end_on_the_simulator_with_yes(env: Pat
     assert r.output.count("--yes: done") == len(prepare(env, None, "-", CompileOptions()).plan.prompts)
     assert "put the 5 mm brush in the gripper" in r.output and "prompts" in r.output
     job = prepare(env, None, "-", CompileOptions(), journal_path=env.parent / "j.json")
-    arm_s = protocol_sim.entry("three")["fw"].skew  # the simulated arm's own clock (no link delays)
-    moving = job.est.total_s - job.est.link_s
-    assert abs(moving - arm_s) <= 0.10 * arm_s, (moving, arm_s)
-    assert job.est.total_s >= arm_s  # the real arm also waits for the link
+    arm_s = protocol_sim.entry("three")["fw"].skew  # the simulated arm's clock (its wire in virtual time)
+    assert abs(job.est.total_s - arm_s) <= 0.10 * arm_s, (job.est.total_s, arm_s)
     protocol_sim.forget("three")
 
 

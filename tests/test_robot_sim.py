@@ -49,11 +49,14 @@ def env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 
 class AutoUI:
-    """The test's stand-in for the human: fills pots when asked, never pauses."""
+    """The test's stand-in for the human: fills pots when asked; presses Ctrl-C when the progress
+    bar reaches each of ``pause_at`` units (the request stands until the pause menu shows)."""
 
-    def __init__(self, ser: object, pause_at: int = -1, choices: tuple[str, ...] = ()) -> None:
+    def __init__(self, ser: object, pause_at: tuple[int, ...] = (), choices: tuple[str, ...] = ()) -> None:
         self.ser, self.asked, self.units = ser, [], 0
         self.pause_at, self.choices = pause_at, list(choices)
+        self.wants_pause = False
+        self.paused_at: list[int] = []
 
     def change_brush(self, brush_mm: float) -> None:
         self.asked.append((-1, -1, 0.0, None))
@@ -72,11 +75,14 @@ class AutoUI:
 
     def progress(self, *a: object) -> None:
         self.units += 1
+        self.wants_pause |= self.units in self.pause_at
 
     def pause_requested(self) -> bool:
-        return self.units == self.pause_at and bool(self.choices)
+        return self.wants_pause and bool(self.choices)
 
     def pause_menu(self) -> str:
+        self.wants_pause = False
+        self.paused_at.append(self.units)
         return self.choices.pop(0)
 
     def note(self, text: str) -> None:
@@ -232,11 +238,12 @@ def test_pause_menu_skip_redip_and_park(env: Path) -> None:
     protocol_sim.register("pause", world)
     job = prepare(env, None, "sim://pause", CompileOptions())
     link = connect("sim://pause")
-    ui = AutoUI(link.ser, pause_at=12, choices=("redip", "skip", "park"))
+    ui = AutoUI(link.ser, pause_at=(12, 20, 30), choices=("redip", "skip", "park"))
     runner = Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, ui, job.est.step_s)
-    ui.pause_requested = lambda: ui.units in (12, 20, 30) and bool(ui.choices)  # type: ignore[method-assign]
     with pytest.raises(Paused):
         runner.run()
+    # at most one unit later: the moves already sent ahead finish the unit they are in first
+    assert all(0 <= b - a <= 1 for a, b in zip((12, 20, 30), ui.paused_at, strict=True)), ui.paused_at
     link.ser.close()
     j = reopen().journal
     assert j.state == "paused" and len(j.skipped) == 1

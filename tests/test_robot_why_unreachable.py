@@ -7,9 +7,9 @@ import numpy as np
 from brushbot.robot import calibration as calib
 from brushbot.robot.calibrate import Calibrator
 from brushbot.robot.job import connect
-from brushbot.robot.why_unreachable import why_unreachable
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.world import World
+from brushbot.robot.why_unreachable import why_unreachable
 
 
 def test_reasons_name_the_cause() -> None:

@@ -113,7 +113,7 @@ def _preflight(job: Job, port: str) -> None:
               f"({sum(e.cleans.values()) / max(e.strokes, 1):.2f} cleans a stroke)")
     pace = e.strokes / max(e.total_s / 60, 1e-9)
     t.add_row("estimated time", f"{fmt_time(e.total_s)} of arm time ({pace:.1f} strokes/min; "
-              f"{fmt_time(e.link_s)} of it serial round trips, which sim:// does not spend) + about "
+              f"{fmt_time(e.link_s)} of it serial round trips) + about "
               f"{fmt_time(e.human_s)} at prompts")
     t.add_row("arm time split", " · ".join(f"{k} {fmt_time(e.split_s.get(k, 0.0))}" for k in SPLIT))
     t.add_row("port", port)
@@ -356,7 +356,7 @@ def _paint_pattern(cal: calib.Calibration, link: object, ctrl_mm: np.ndarray) ->
     from brushbot.core.brush import Brush, Canvas
     from brushbot.core.painting import Painting
     from brushbot.robot.compiler import compile_plan
-    from brushbot.robot.estimate import step_times
+    from brushbot.robot.link_timing import step_times
 
     w, h = cal.paper.width_mm, cal.paper.height_mm
     p = Painting.from_arrays(Canvas(w, h / w), Brush(width=2.0 / w, max_length=100.0 / w),

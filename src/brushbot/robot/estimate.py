@@ -1,4 +1,5 @@
-"""Time and material estimates from a compiled plan, using the firmware's own move timing.
+"""Time and material estimates from a compiled plan, using the firmware's own move timing and the
+serial link's (link_timing: a round trip only where a move cannot be sent ahead).
 
 The arm's time splits by what it is doing: painting (brush down), travel (brush up between
 strokes), dips, cleans and prompts (parking for the human). The human's own time at prompts is not
@@ -12,8 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from brushbot.robot import pots, servo
+from brushbot.robot import pots
 from brushbot.robot.brushes import dip_ml
+from brushbot.robot.link_timing import LinkTiming, sent_ahead, step_times
 from brushbot.robot.plan import Plan
 
 #: Seconds a person needs at each kind of prompt (mix a paint, put a set-aside pot back, change
@@ -26,12 +28,6 @@ SPLIT = ("painting", "travel", "dips", "cleans", "prompts")
 def paint_ml(length_mm: float, dips: int, brush_mm: float) -> float:
     """Millilitres of paint to mix for one colour painted with one brush (whole ml)."""
     return pots.paint_ml(length_mm * brush_mm, dips * dip_ml(brush_mm))
-
-
-#: Round-trip and settling time per command on a 115200-baud link (measured order of magnitude).
-#: A stroke's painting steps are queued on the board behind the one before (runner._feed), so
-#: they start in the frame after it ends: no round trip.
-COMMAND_OVERHEAD_S = 0.015
 
 
 @dataclass(frozen=True)
@@ -51,26 +47,13 @@ class Estimate:
     restores: int = 0  #: prompts that put a set-aside pot back
     brush_changes: int = 0
     strokes_per_brush: dict[float, int] = field(default_factory=dict)  #: brush width mm → strokes
-    link_s: float = 0.0  #: of ``total_s``, the serial round trips (:data:`COMMAND_OVERHEAD_S`);
-    #: a simulated arm answers at once, so its clock counts ``total_s - link_s``
+    link_s: float = 0.0  #: of ``total_s``, the serial round trips where a move cannot be sent
+    #: ahead (the simulator's wire spends them too)
 
     @property
     def job_s(self) -> float:
         """Arm time plus the person's time at prompts: what a time budget is spent on."""
         return self.total_s + self.human_s
-
-
-def step_times(plan: Plan, start_cdeg: tuple[int, ...] = servo.BOOT_CDEG) -> np.ndarray:
-    cdeg = np.round(plan.servo * 100).astype(np.int64)
-    out = np.zeros(len(plan.steps))
-    prev = np.asarray(start_cdeg, dtype=np.int64)
-    for k, s in enumerate(plan.steps):
-        if s.kind == "prompt":
-            continue
-        queued = s.kind == "paint"
-        out[k] = servo.move_frames(prev, cdeg[k], s.speed) * servo.FRAME_S + (0.0 if queued else COMMAND_OVERHEAD_S)
-        prev = cdeg[k]
-    return out
 
 
 def split(plan: Plan, step_s: np.ndarray) -> dict[str, float]:
@@ -111,5 +94,5 @@ def estimate(plan: Plan) -> Estimate:
         prompts=sum(1 for u in plan.units if u.kind == "prompt") - brush_changes, split_s=split(plan, t), human_s=human,
         mixes=asked.count("mix"), restores=asked.count("restore"), brush_changes=brush_changes,
         strokes_per_brush=by_brush,
-        link_s=COMMAND_OVERHEAD_S * sum(1 for s in plan.steps if s.kind not in ("prompt", "paint")),
+        link_s=LinkTiming().round_trip_s * int(sum(s.kind != "prompt" for s in plan.steps) - sent_ahead(plan).sum()),
     )

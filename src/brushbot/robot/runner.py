@@ -1,4 +1,10 @@
-"""Running a compiled plan on an arm: one acknowledged move at a time, journaled, resumable.
+"""Running a compiled plan on an arm: every move streamed into the board's queue, journaled,
+resumable.
+
+Moves are sent ahead — travel, dips and cleans as well as painting — so the board starts each in
+the frame after the one before instead of idling a round trip per move. Sending ahead stops at a
+prompt (a human mixes paint), before a skipped stroke, and at the end of a unit once the user has
+asked to pause, so the pause menu always comes with the brush up.
 
 After any interruption — a resume, a hold by the firmware's watchdog, a pause-menu detour — the
 arm is first brought back by a short *recovery* path (lift, re-dip, travel high) to exactly where
@@ -101,13 +107,23 @@ class Runner:
         j.save()
         return RunResult(self._strokes_done(), self.link.retransmits, self.recoveries)
 
+    def _may_send_ahead(self, nxt: int) -> bool:
+        """Whether step ``nxt`` may go to the board before the step before it is acknowledged."""
+        plan = self.plan
+        if nxt >= len(plan.steps) or plan.steps[nxt].kind == "prompt":
+            return False
+        u = plan.units[plan.steps[nxt].unit]
+        if nxt == u.start and (self.ui.pause_requested() or (
+                u.kind == "stroke" and int(self.painting.ids[u.stroke]) in self.journal.skipped)):
+            return False
+        return True
+
     def _feed(self, k: int, sent: list[tuple[int, int]]) -> list[tuple[int, int]]:
-        """Send step ``k`` (unless already sent) and, inside a stroke, the painting steps after it,
-        keeping up to QUEUE moves on the board so the brush never waits between waypoints."""
+        """Send step ``k`` (unless already sent) and the steps after it, keeping up to QUEUE moves
+        on the board so it never waits for the host between moves."""
         plan, j = self.plan, self.journal
         nxt = sent[-1][0] + 1 if sent else k
-        while nxt == k or (nxt < len(plan.steps) and len(sent) < QUEUE
-                           and plan.steps[nxt].kind == "paint" and plan.steps[nxt].unit == plan.steps[k].unit):
+        while nxt == k or (len(sent) < QUEUE and self._may_send_ahead(nxt)):
             j.log_send(nxt, next_seq(self.link.seq))  # did it finish? after a fault, ask the board
             st = plan.steps[nxt]
             seq = self.link.send_move(self.play.command(plan.servo[nxt]), st.speed, float(self.step_s[nxt]))
@@ -153,7 +169,7 @@ class Runner:
             k = self._commit(k + 1, force=k + 1 == u.end)
             if k == u.end:
                 self._progress(k)
-                if self.ui.pause_requested():
+                if not sent and self.ui.pause_requested():  # (moves sent ahead finish their unit first)
                     k = self._pause(k)
         return k
 

@@ -1,9 +1,10 @@
 """The firmware's behaviour in Python (mirrors firmware/main.c line for line where it matters).
 
 Moves run in virtual time: a move completes within the call that delivered it, the world being
-swept through every 20 ms frame, and the virtual clock advancing by the move's duration. So the
-firmware's move queue never holds anything here, and queued moves follow each other without a
-dwell, as they do on the board.
+swept through every 20 ms frame, and the virtual clock advancing by the move's duration. A move
+that arrives (``arrival_s``, set by the simulated wire) before the ones ahead of it have finished
+waits in the queue and follows them without a dwell, as on the board; one that arrives with the
+queue full is refused (``err 5``), as motion.c does.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 from brushbot.robot import servo
 from brushbot.robot.calibration import LIMITS
 from brushbot.robot.protocol import (
+    ERR_BUSY,
     ERR_HELD,
     ERR_ORDER,
     ERR_RANGE,
@@ -24,6 +26,7 @@ from brushbot.robot.protocol import (
     ERR_UNKNOWN,
     MAX_LINE,
     PROTOCOL_VERSION,
+    QUEUE,
 )
 from brushbot.robot.sim.world import World
 
@@ -51,7 +54,8 @@ class Firmware:
     def __init__(self, world: World, emit: Callable[[str], None],
                  clock: Callable[[], float] = time.monotonic) -> None:
         self.world, self.emit, self.clock = world, emit, clock
-        self.skew = 0.0  # virtual seconds spent moving
+        self.skew = 0.0  # virtual seconds spent moving (and idling for the wire)
+        self.arrival_s: float | None = None  # board time the line being handled arrived
         self.boot()
 
     def now(self) -> float:
@@ -66,6 +70,7 @@ class Firmware:
         self.wd_ms = DEFAULT_WATCHDOG_MS
         self.lift = np.zeros(6, dtype=np.int64)
         self.last_activity = self.now()
+        self.spans: list[tuple[float, float]] = []  # (start, end) board times of recent host moves
         self.buf = b""
         self.emit(f"brushbot-braccio fw={FIRMWARE_VERSION} proto={PROTOCOL_VERSION}")
 
@@ -175,8 +180,13 @@ class Firmware:
         if not 10 <= speed10 <= 3600:
             self.emit(f"err {seq} {ERR_RANGE} speed 1..360")
             return
+        if self.arrival_s is not None and sum(a > self.arrival_s for a, _ in self.spans) >= QUEUE:
+            self.emit(f"err {seq} {ERR_BUSY} queue full")
+            return
         self.last_accepted = seq
+        start = self.skew
         self._run(target, speed10 / 10.0, fraction)
+        self.spans = [*self.spans[-(2 * QUEUE):], (start, self.skew)]
         if fraction >= 1.0:
             self.last_done = seq
             self.recent = [*self.recent[-(RECENT - 1):], seq]

@@ -7,6 +7,8 @@ Register with ``brushbot.robot.sim.protocol_sim.install()`` (the transport does 
 arm's build: ``cal=PATH`` (default: the user's saved calibration, so the simulated sheet and
 pots are where the user marked them) and the error model of :class:`ArmErrors` (``errors=typical``
 or ``errors=unmodelled``, ``gain=``, ``offset=``, ``tool_err=``, ``backlash=``, ``links=``, ``sag=``).
+The wire is modelled in virtual time (:class:`LinkClock`, ``entry(name)["link"]``): a host that
+waits for each reply before sending the next move makes the board idle a round trip per move.
 Worlds live per name for the life of the process, so a test can reconnect to the same sheet.
 """
 
@@ -21,6 +23,7 @@ from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 from brushbot.robot.sim.arm_errors import ArmErrors
 from brushbot.robot.sim.device import Firmware
 from brushbot.robot.sim.faults import Faults
+from brushbot.robot.sim.link_clock import LinkClock
 from brushbot.robot.sim.world import World
 
 #: name → (world, faults, firmware or None, options)
@@ -35,7 +38,7 @@ def install() -> None:
 def register(name: str, world: World, faults: Faults | None = None, reset_on_open: bool = True) -> None:
     """Put a prepared world behind ``sim://name`` (tests use this to inspect it afterwards)."""
     _REGISTRY[name] = {"world": world, "faults": faults or Faults(), "fw": None, "moves": 0,
-                       "reset_on_open": reset_on_open}
+                       "reset_on_open": reset_on_open, "link": LinkClock()}
 
 
 def entry(name: str) -> dict:
@@ -83,6 +86,7 @@ class Serial(SerialBase):
         self.entry = _REGISTRY[name]
         self.name = name
         self._out = bytearray()
+        self.entry["link"].dropped()  # what the last connection left unread is gone
         self._pending: list[tuple[float, bytes]] = []
         self._dead = False
         self._deaf = False
@@ -118,6 +122,11 @@ class Serial(SerialBase):
         pass
 
     # --- the far end ---------------------------------------------------------------------------
+    def _put(self, line: bytes) -> None:
+        """A line into the host's input buffer, stamped with the board time it left at."""
+        self._out += line
+        self.entry["link"].emitted(len(line), getattr(self.entry["fw"], "skew", 0.0))
+
     def _emit(self, text: str) -> None:
         """A line from the firmware, passed through the fault injector."""
         f: Faults = self.entry["faults"]
@@ -128,11 +137,11 @@ class Serial(SerialBase):
         if is_reply and f.hit(f.garbage):
             line = f.corrupt(line[:-1]) + b"\n"
         if f.hit(f.noise):
-            self._out += f.corrupt(b"noise!!") + b"\n"
+            self._put(f.corrupt(b"noise!!") + b"\n")
         if is_reply and f.hit(f.latency):
             self._pending.append((time.monotonic() + f.latency_s, line))
             return
-        self._out += line
+        self._put(line)
 
     def _before_line(self, line: bytes) -> bool:
         """Decide the fate of one command line before the firmware sees it."""
@@ -164,6 +173,7 @@ class Serial(SerialBase):
     def _pull_cable(self) -> None:
         self._dead = True
         self._out.clear()
+        self.entry["link"].dropped()
         self._pending.clear()
         self.entry["world"].events["disconnects"] += 1
         self.entry["fw"].emit = lambda text: None  # nobody is listening any more
@@ -180,7 +190,7 @@ class Serial(SerialBase):
         due = [p for p in self._pending if p[0] <= now]
         self._pending = [p for p in self._pending if p[0] > now]
         for _, line in due:
-            self._out += line
+            self._put(line)
 
     # --- pyserial API ---------------------------------------------------------------------------
     @property
@@ -199,18 +209,30 @@ class Serial(SerialBase):
             if self._out or time.monotonic() >= deadline:
                 break
             time.sleep(min(0.002, max(0.0, deadline - time.monotonic())))
+        size = min(size, self.entry["link"].heard_by_now(len(self._out)))
         data = bytes(self._out[:size])
         del self._out[:size]
+        self.entry["link"].read(len(data), self.entry["fw"].skew)
         return data
 
     def write(self, data: bytes) -> int:
         self._check()
-        self.entry["fw"].receive(bytes(data), self._before_line)
+        fw: Firmware = self.entry["fw"]
+        clock: LinkClock = self.entry["link"]
+        arrival = clock.arrival(len(data))
+        parts = data.split()
+        if len(parts) >= 2 and parts[1] == b"M" and parts[0].isdigit() and int(parts[0]) != fw.last_done:
+            fw.skew += clock.move_arrived(arrival, fw.skew)
+        else:
+            fw.skew = max(fw.skew, arrival)  # the board idled until the line came
+        fw.arrival_s = arrival
+        fw.receive(bytes(data), self._before_line)
         return len(data)
 
     def reset_input_buffer(self) -> None:
         self._check()
         self._out.clear()
+        self.entry["link"].dropped()
 
     def reset_output_buffer(self) -> None:
         self._check()
