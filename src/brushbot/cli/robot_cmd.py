@@ -13,6 +13,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
+from brushbot.cli.robot_camera import markers_cmd, pass_logger
 from brushbot.cli.robot_console import ConsoleUI, console, fmt_time, swatch
 from brushbot.core.errors import FormatError
 from brushbot.robot import brush_check
@@ -32,6 +33,9 @@ EXIT_INTERRUPTED = 130
 
 def register(app: typer.Typer) -> None:
     app.add_typer(robot_app, name="robot")
+
+
+robot_app.command("markers")(markers_cmd)
 
 
 # --- ports ---------------------------------------------------------------------------------------
@@ -156,7 +160,8 @@ def _strokes_before(job: Job) -> int:
     return sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= job.journal.done)
 
 
-def _execute(job: Job, port: str, resume: bool, yes: bool = False) -> None:
+def _execute(job: Job, port: str, resume: bool, yes: bool = False, camera: str | None = None) -> None:
+    after_pass = pass_logger(camera, job)  # a camera that cannot be opened fails before anything moves
     try:
         link = connect(port)  # an Uno resets on open: up to 9 s of waiting for its banner
     except KeyboardInterrupt:
@@ -176,8 +181,8 @@ def _execute(job: Job, port: str, resume: bool, yes: bool = False) -> None:
         ui.interrupted = True
 
     old = signal.signal(signal.SIGINT, on_sigint) if _main_thread() else None
-    job.journal.port = port
-    runner = Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, ui, job.est.step_s)
+    job.journal.port, job.journal.camera = port, camera
+    runner = Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, ui, job.est.step_s, after_pass)
     try:
         with progress:
             result = runner.run(resume=resume)
@@ -229,6 +234,8 @@ def run_cmd(
                                           "or simulator options like 'gain=1,1.05,0.95,1&tool_err=20'."),
     yes: bool = typer.Option(False, "--yes", "-y", help="Answer every prompt as done (scripted and "
                              "simulated runs: the simulator mixes the paints itself)."),
+    camera: str | None = typer.Option(None, "--camera", help="Photograph the sheet after each pass: a "
+                                      "webcam's index (0), a stream URL, or simcam://NAME for sim://NAME."),
 ) -> None:
     """Paint a plan: preflight, mixing prompts, progress; Ctrl-C pauses at the next brush-up."""
     if port is None and not dry_run:
@@ -255,13 +262,14 @@ def run_cmd(
         if not ok:
             console.print("nothing moved: run `brushbot robot calibrate --port PORT` first")
             raise typer.Exit(2)
-    _execute(job, port, resume=False, yes=yes)
+    _execute(job, port, resume=False, yes=yes, camera=camera)
 
 
 @robot_app.command("resume")
 def resume_cmd(
     port: str | None = typer.Option(None, "--port", help="Port to use (default: the job's)."),
     yes: bool = typer.Option(False, "--yes", "-y", help="Answer every prompt as done."),
+    camera: str | None = typer.Option(None, "--camera", help="Camera to use (default: the job's)."),
 ) -> None:
     """Go on with the saved job where the arm last confirmed a move."""
     job = _compiling(reopen)
@@ -271,7 +279,7 @@ def resume_cmd(
         return
     done = sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= j.done)
     console.print(f"resuming {j.strokes_path}: {done} of {job.est.strokes} strokes done")
-    _execute(job, port or j.port, resume=True, yes=yes)
+    _execute(job, port or j.port, resume=True, yes=yes, camera=camera or j.camera)
 
 
 # --- calibrate ---------------------------------------------------------------------------------

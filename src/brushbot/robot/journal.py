@@ -60,6 +60,9 @@ class Journal:
     #: moves sent but not acknowledged at the last fault, in order: ``{"step", "seq"}`` each
     inflight: list[dict[str, int]] | None = None
     message: str = ""
+    camera: str | None = None  #: photographs the sheet after each pass (robot run --camera)
+    #: one entry per photographed pass: step, strokes, photo/canvas/difference files, mse (camera/)
+    photos: list[dict[str, Any]] = field(default_factory=list)
     updated: float = 0.0
     path: str = ""
 

@@ -3,8 +3,9 @@ resumable.
 
 Moves are sent ahead — travel, dips and cleans as well as painting — so the board starts each in
 the frame after the one before instead of idling a round trip per move. Sending ahead stops at a
-prompt (a human mixes paint), before a skipped stroke, and at the end of a unit once the user has
-asked to pause, so the pause menu always comes with the brush up.
+prompt (a human mixes paint), before a skipped stroke, at the end of a unit once the user has
+asked to pause, so the pause menu always comes with the brush up, and — with a camera — after
+each clean, so the sheet is photographed with the arm still over the water or the towel.
 
 After any interruption — a resume, a hold by the firmware's watchdog, a pause-menu detour — the
 arm is first brought back by a short *recovery* path (lift, re-dip, travel high) to exactly where
@@ -14,6 +15,7 @@ the plan continues, so no acknowledged step is ever repeated and no stroke is pa
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -63,8 +65,10 @@ class RunResult:
 
 class Runner:
     def __init__(self, plan: Plan, painting: Painting, cal: Calibration, opts: CompileOptions,
-                 link: Link, journal: Journal, ui: RunnerUI, step_s: np.ndarray) -> None:
+                 link: Link, journal: Journal, ui: RunnerUI, step_s: np.ndarray,
+                 after_pass: Callable[[int], object] | None = None) -> None:
         self.plan, self.painting, self.cal, self.opts = plan, painting, cal, opts
+        self.after_pass = after_pass  # called with the step reached after each clean and at the end
         self.link, self.journal, self.ui, self.step_s = link, journal, ui, step_s
         self.placement = place(cal, painting.canvas)
         self.play = Compensator(cal)  # backlash: overshoot by the play in the direction of motion
@@ -94,6 +98,8 @@ class Runner:
                 self._confirm_pots(k)
                 k = self._recover(k)
             k = self._loop(k)
+            if self.after_pass is not None:
+                self.after_pass(k)
         except DeviceError as exc:
             j.state, j.message = "fault", str(exc)
             j.faults += 1
@@ -113,6 +119,8 @@ class Runner:
         if nxt >= len(plan.steps) or plan.steps[nxt].kind == "prompt":
             return False
         u = plan.units[plan.steps[nxt].unit]
+        if nxt == u.start and self.after_pass is not None and plan.units[plan.steps[nxt - 1].unit].kind == "clean":
+            return False
         if nxt == u.start and (self.ui.pause_requested() or (
                 u.kind == "stroke" and int(self.painting.ids[u.stroke]) in self.journal.skipped)):
             return False
@@ -169,6 +177,8 @@ class Runner:
             k = self._commit(k + 1, force=k + 1 == u.end)
             if k == u.end:
                 self._progress(k)
+                if self.after_pass is not None and u.kind == "clean" and k < n:
+                    self.after_pass(k)
                 if not sent and self.ui.pause_requested():  # (moves sent ahead finish their unit first)
                     k = self._pause(k)
         return k
