@@ -65,8 +65,9 @@ def photograph(world: World, layout: MarkerLayout = MarkerLayout(), model: Camer
     w, h = model.size
     src = np.float32([[0, 0], [tex.shape[1], 0], [tex.shape[1], tex.shape[0]], [0, tex.shape[0]]])
     dst = np.float32([[fx * w, fy * h] for fx, fy in model.quad])
+    table = np.asarray(model.table_rgb, np.float32) * np.asarray(model.paper_rgb, np.float32) / 255.0**2
     img = cv2.warpPerspective(tex, cv2.getPerspectiveTransform(src, dst), (w, h), flags=cv2.INTER_LINEAR,
-                              borderValue=tuple(float(c) / 255.0 for c in model.table_rgb))
+                              borderValue=tuple(float(c) for c in table))
     yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
     r2 = ((xx - w / 2) / (w / 2)) ** 2 / 2 + ((yy - h / 2) / (h / 2)) ** 2 / 2  # 1 at the corners
     light = (1.0 - model.vignette * r2) * (1.0 - model.side_falloff * (1.0 - xx / w))
