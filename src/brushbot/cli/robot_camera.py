@@ -1,5 +1,5 @@
-"""`brushbot robot markers` and the camera of `robot run --camera`: the printable marker page, and
-the per-pass photo log that reports each pass on the terminal."""
+"""The camera's commands: `robot markers` (the page to print), `robot stroke-test` (measure the
+brush from a photographed test sheet), and the per-pass photo log of `robot run --camera`."""
 
 from __future__ import annotations
 
@@ -50,3 +50,83 @@ def markers_cmd(
         Image.fromarray(page).save(tmp, dpi=(300, 300))
     console.print(f"wrote {out}: 8 markers, black squares {layout.marker_mm:g} mm; tape each "
                   f"{layout.gap_mm:g} mm outside the sheet's corner or edge it is labelled with")
+
+
+class _StrokeTestUI:
+    """The stroke test's only prompt: dark paint in the pot (the simulator's human fills it)."""
+
+    def __init__(self, link_serial: object) -> None:
+        self.fill = getattr(link_serial, "fill_pot", None)
+        self.asked = False
+
+    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
+                previous: str | None = None) -> None:
+        if self.fill is not None:
+            self.fill(pot, hex_color)
+        elif not self.asked:
+            typer.prompt(f"Put a dark paint ({hex_color} or similar) in pot {pot + 1} and a blank sheet "
+                         "down, then press Enter", default="", show_default=False)
+        self.asked = True
+
+    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
+        pass
+
+    def progress(self, *args: object) -> None:
+        pass
+
+    def pause_requested(self) -> bool:
+        return False
+
+    def pause_menu(self) -> str:
+        return "continue"
+
+    def note(self, text: str) -> None:
+        console.print(text)
+
+
+def stroke_test_cmd(
+    port: str = typer.Option(..., "--port", help="Serial port or URL of the arm."),
+    camera: str = typer.Option(..., "--camera", help="Webcam index, stream URL or simcam://NAME."),
+    calibration: Path | None = typer.Option(None, "--calibration", help="Calibration JSON (default: saved)."),
+    out: Path | None = typer.Option(None, "--out", help="Stroke model JSON (default: stroke-model.json "
+                                    "next to the saved calibration)."),
+    width: float | None = typer.Option(None, "--width", help="With --save: the stroke width wanted (mm; "
+                                       "default the calibration's brush width)."),
+    save: bool = typer.Option(False, "--save", help="Set the calibration's press depth for that width and "
+                              "its paint budget to the measured run-out."),
+) -> None:
+    """Paint test strokes (press depths, one long run from a dip), photograph them, fit the brush."""
+    from dataclasses import replace
+
+    from brushbot.robot import calibration as calib
+    from brushbot.robot import stroke_test
+    from brushbot.robot.camera.rectify import rectify
+    from brushbot.robot.camera.source import open_camera
+    from brushbot.robot.camera.stroke_fit import fit
+    from brushbot.robot.job import connect
+
+    cal = calib.load(calibration)
+    sheet = stroke_test.layout(cal)
+    take = open_camera(camera)
+    link = connect(port)
+    try:
+        stroke_test.paint(sheet, cal, link, _StrokeTestUI(link.ser))
+    finally:
+        link.ser.close()
+    photo = take()
+    r = rectify(photo, cal.paper.width_mm, cal.paper.height_mm, px_per_mm=5.0)
+    model = fit(r.sheet, 5.0, sheet)
+    target = out or calib.config_dir() / "stroke-model.json"
+    model.save(target)
+    with atomic_path(target.with_suffix(".jpg")) as tmp:
+        Image.fromarray(photo[..., ::-1]).save(tmp, quality=90)
+    console.print("press mm  " + " ".join(f"{v:5.2f}" for v in model.press_mm))
+    console.print("width mm  " + " ".join(f"{v:5.2f}" for v in model.width_mm))
+    console.print(f"thinning {model.thin_per_mm * 100:.3f} % per mm painted; one dip covers {model.run_out_mm:.0f} mm "
+                  f"(calibration: {cal.paint_budget_mm:.0f} mm); model: {target}")
+    if save:
+        w = width if width is not None else cal.brush_mm
+        new = replace(cal, press_mm=round(model.press_for(w), 2), brush_mm=w, paint_budget_mm=model.run_out_mm)
+        path = calib.save(new, calibration)
+        console.print(f"saved {path}: press {new.press_mm:.2f} mm for {w:g} mm strokes, "
+                      f"a dip every {new.paint_budget_mm:.0f} mm")

@@ -13,7 +13,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
-from brushbot.cli.robot_camera import markers_cmd, pass_logger
+from brushbot.cli.robot_camera import markers_cmd, pass_logger, stroke_test_cmd
 from brushbot.cli.robot_console import ConsoleUI, console, fmt_time, swatch
 from brushbot.core.errors import FormatError
 from brushbot.robot import brush_check
@@ -36,6 +36,7 @@ def register(app: typer.Typer) -> None:
 
 
 robot_app.command("markers")(markers_cmd)
+robot_app.command("stroke-test")(stroke_test_cmd)
 
 
 # --- ports ---------------------------------------------------------------------------------------

@@ -6,7 +6,8 @@ Register with ``brushbot.robot.sim.protocol_sim.install()`` (the transport does 
 (an Uno resets when the port opens; default 1), the fault options of :class:`Faults`, and the
 arm's build: ``cal=PATH`` (default: the user's saved calibration, so the simulated sheet and
 pots are where the user marked them) and the error model of :class:`ArmErrors` (``errors=typical``
-or ``errors=unmodelled``, ``gain=``, ``offset=``, ``tool_err=``, ``backlash=``, ``links=``, ``sag=``).
+or ``errors=unmodelled``, ``gain=``, ``offset=``, ``tool_err=``, ``backlash=``, ``links=``, ``sag=``);
+``paint=real`` lays paint through :class:`PaintModel` (width from press depth, thinning, skipping).
 The wire is modelled in virtual time (:class:`LinkClock`, ``entry(name)["link"]``): a host that
 waits for each reply before sending the next move makes the board idle a round trip per move.
 Worlds live per name for the life of the process, so a test can reconnect to the same sheet.
@@ -24,6 +25,7 @@ from brushbot.robot.sim.arm_errors import ArmErrors
 from brushbot.robot.sim.device import Firmware
 from brushbot.robot.sim.faults import Faults
 from brushbot.robot.sim.link_clock import LinkClock
+from brushbot.robot.sim.paint_model import PaintModel
 from brushbot.robot.sim.world import World
 
 #: name → (world, faults, firmware or None, options)
@@ -61,6 +63,8 @@ def _world_from_query(q: dict[str, list[str]]) -> World:
     for k in ("px_per_mm", "brush_mm", "capacity_mm"):
         if k in q:
             kw[k] = float(q[k][0])
+    if q.get("paint", [""])[0] == "real":
+        kw["paint_model"] = PaintModel()
     return World(**kw)
 
 

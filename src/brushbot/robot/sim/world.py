@@ -27,6 +27,7 @@ from brushbot.robot import kinematics, servo
 from brushbot.robot.calibration import Calibration, Paper
 from brushbot.robot.placement import place
 from brushbot.robot.sim.arm_errors import ArmErrors, Play
+from brushbot.robot.sim.paint_model import PaintModel
 
 #: Tip within this height of a surface counts as touching it (bristles bend).
 TOUCH_MM = 0.3
@@ -52,6 +53,7 @@ class PaintMove:
     complete: bool  # the whole move touched and ran to its end
     loaded: bool  # the brush carried paint
     color: str | None = None  # the paint on the brush (hex), None when it was clean
+    press_mm: float = 0.0  # median depth of the tip below the sheet's surface while touching
 
 
 @dataclass
@@ -65,6 +67,9 @@ class World:
     png: Path | None = None
     errors: ArmErrors = field(default_factory=ArmErrors)
     true_paper: Paper | None = None
+    #: How real paint goes on (width from press depth, thinning, skipping); None: an opaque capsule
+    #: ``brush_mm`` wide whenever the brush touches.
+    paint_model: PaintModel | None = None
 
     def __post_init__(self) -> None:
         self.true = self.errors.true_cal(self.cal)
@@ -79,6 +84,7 @@ class World:
         w = int(round(p.width_mm * self.px_per_mm))
         h = int(round(p.height_mm * self.px_per_mm))
         self.image = np.full((h, w, 3), 255, np.uint8)
+        self._grain = self.paint_model.grain((h, w)) if self.paint_model is not None else None
         if self.png is not None and Path(self.png).exists():
             old = cv2.imread(str(self.png), cv2.IMREAD_COLOR)
             if old is not None and old.shape == self.image.shape:
@@ -137,7 +143,7 @@ class World:
         self.events["smears"] += int(np.any(height < -5.0))  # driven into the table
         self._stations(tips)
         if touch.any():
-            self._paint(uv, touch, complete)
+            self._paint(uv, touch, complete, TOUCH_MM - height)
         if self._unsaved and not touch[-1] and self.png is not None:
             self.save()  # at every brush lift: a simulator that dies loses at most one stroke
 
@@ -168,19 +174,24 @@ class World:
         else:
             self.events["wipes"] += 1
 
-    def _paint(self, uv: np.ndarray, touch: np.ndarray, complete: bool) -> None:
+    def _paint(self, uv: np.ndarray, touch: np.ndarray, complete: bool, press: np.ndarray) -> None:
         idx = np.nonzero(touch)[0]
         seg = uv[idx]
         length = float(np.linalg.norm(np.diff(seg, axis=0), axis=1).sum()) if len(seg) > 1 else 0.0
         loaded = self.paint is not None and self.left_mm > 0
         self.moves.append(PaintMove(seg[0].copy(), seg[-1].copy(), complete and bool(touch[-1])
-                                    and bool(touch.all()), loaded, self.paint))
+                                    and bool(touch.all()), loaded, self.paint,
+                                    float(np.median(press[idx])) - TOUCH_MM))
         if not loaded:
             self.events["dry_mm"] += int(round(length))
             return
         self._unsaved = True
-        self.left_mm -= length
         color = _hex_rgb(self.paint)  # type: ignore[arg-type]
+        if self.paint_model is not None:
+            self._lay(seg, press[idx], color)
+            self.left_mm -= length
+            return
+        self.left_mm -= length
         shift = 4
         scale = self.px_per_mm * (1 << shift)
         r = int(round(self.brush_mm / 2 * scale))
@@ -191,6 +202,31 @@ class World:
         for (x0, y0), (x1, y1) in zip(pts[keep][:-1], pts[keep][1:], strict=True):
             cv2.line(self.image, (int(x0), int(y0)), (int(x1), int(y1)), color,
                      max(1, int(round(self.brush_mm * self.px_per_mm))), cv2.LINE_8, shift)
+
+    def _lay(self, seg: np.ndarray, press: np.ndarray, color: tuple[int, int, int]) -> None:
+        """Paint one touched stretch through the paint model: each point's mark as wide as its
+        press and the load left there, taken where the paper's grain is under the coverage."""
+        m: PaintModel = self.paint_model  # type: ignore[assignment]
+        run = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(seg, axis=0), axis=1))])
+        load = (self.left_mm - run) / self.capacity_mm
+        radius = m.width_mm(press, load) / 2 * self.px_per_mm - 0.5  # a filled circle covers 2r + 1 px
+        cover = float(m.coverage(load).mean())
+        if cover <= 0.0:
+            return
+        px = seg * self.px_per_mm - 0.5
+        h, w = self.image.shape[:2]
+        r_max = int(np.ceil(radius.max())) + 1
+        x0, y0 = (max(0, int(np.floor(v)) - r_max) for v in px.min(0))
+        x1, y1 = (int(np.ceil(v)) + r_max + 1 for v in px.max(0))
+        x1, y1 = min(w, x1), min(h, y1)
+        if x1 <= x0 or y1 <= y0:
+            return
+        mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        shift = 4
+        for (x, y), r in zip(np.round((px - [x0, y0]) * (1 << shift)).astype(np.int64), radius, strict=True):
+            cv2.circle(mask, (int(x), int(y)), int(round(max(r, 0.0) * (1 << shift))), 1, -1, cv2.LINE_8, shift)
+        take = (mask > 0) & (self._grain[y0:y1, x0:x1] < cover)  # type: ignore[index]
+        self.image[y0:y1, x0:x1][take] = color
 
     # --- output ----------------------------------------------------------------------------
     def canvas_image(self, canvas: Canvas) -> np.ndarray:

@@ -1,0 +1,76 @@
+"""The test sheet `robot stroke-test` paints: one stroke per press depth, each after its own dip,
+and a long run of strokes from a single dip, so a photo shows how wide the brush paints at each
+press and how far one dip goes (camera/stroke_fit.py measures both).
+
+The sheet is the canvas (sheet millimetres throughout). Press rows lie on the left, the long run
+on the right.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from brushbot.core.brush import Brush, Canvas
+from brushbot.core.painting import Painting, PaletteColor
+from brushbot.robot.calibration import Calibration
+from brushbot.robot.compiler import CompileOptions, compile_plan
+from brushbot.robot.errors import UnreachableError
+from brushbot.robot.estimate import estimate
+from brushbot.robot.journal import Journal
+from brushbot.robot.link import Link
+from brushbot.robot.runner import Runner, RunnerUI
+
+#: Press depths tried (mm below the sheet's surface), one stroke each.
+DEPTHS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.4, 1.8, 2.4, 3.0)
+ROW_MM = 14.0  #: spacing of the strokes
+PRESS_X = (10.0, 70.0)  #: where the press strokes run (sheet mm)
+RUN_X = (90.0, 190.0)  #: where the long run's strokes run
+RUN_STROKES = 9  #: strokes of the long run (9 × 100 mm from one dip)
+TOP_MM = 12.0  #: the first row's height on the sheet
+#: The test paint: any dark colour reads well against white paper (this is what the prompt shows).
+INK_RGB = (0.12, 0.23, 0.58)
+
+
+@dataclass(frozen=True)
+class TestSheet:
+    """Where each test stroke is (sheet mm), and what was pressed."""
+
+    width_mm: float
+    height_mm: float
+    rows_y: tuple[float, ...]  #: press stroke i at height rows_y[i]
+    depths: tuple[float, ...]
+    run_y: tuple[float, ...]  #: long-run strokes, painted in this order from one dip
+    run_press_mm: float
+
+
+def layout(cal: Calibration) -> TestSheet:
+    w, h = cal.paper.width_mm, cal.paper.height_mm
+    rows = tuple(TOP_MM + ROW_MM * i for i in range(max(len(DEPTHS), RUN_STROKES)))
+    need = (RUN_X[1] + PRESS_X[0], rows[-1] + TOP_MM)
+    if w < need[0] or h < need[1]:
+        raise UnreachableError(f"the stroke test needs a sheet of at least {need[0]:.0f} × {need[1]:.0f} mm; "
+                               f"the calibrated one is {w:.0f} × {h:.0f} mm")
+    return TestSheet(w, h, rows[: len(DEPTHS)], DEPTHS, rows[:RUN_STROKES], cal.press_mm)
+
+
+def _painting(sheet: TestSheet, ys: tuple[float, ...], x: tuple[float, float]) -> Painting:
+    w = sheet.width_mm
+    pts = np.array([[[x[0], y], [(x[0] + x[1]) / 2, y], [x[1], y]] for y in ys]) / w
+    n = len(ys)
+    ink = PaletteColor(INK_RGB, 1.0)
+    return Painting.from_arrays(Canvas(w, sheet.height_mm / w), Brush(width=2.0 / w, max_length=120.0 / w),
+                                pts, np.tile(INK_RGB, (n, 1)), color=np.zeros(n, int), palette=[ink])
+
+
+def paint(sheet: TestSheet, cal: Calibration, link: Link, ui: RunnerUI) -> None:
+    """Paint the test sheet: each press stroke from a fresh dip, then the long run from one dip."""
+    jobs = [(_painting(sheet, (y,), PRESS_X), replace(cal, press_mm=d)) for y, d in zip(sheet.rows_y, sheet.depths,
+                                                                                         strict=True)]
+    jobs.append((_painting(sheet, sheet.run_y, RUN_X), cal))
+    for painting, c in jobs:
+        plan = compile_plan(painting, c, CompileOptions(paint_budget_mm=1e9))  # one dip per job
+        scratch = Journal("", "", None, c.sha256(), "", {}, len(plan.steps), path=os.devnull)
+        Runner(plan, painting, c, CompileOptions(), link, scratch, ui, estimate(plan).step_s).run()
