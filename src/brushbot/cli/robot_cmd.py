@@ -313,10 +313,12 @@ def calibrate_cmd(
     """Jog the brush with keys, touch marks on the sheet (then F fits tool, joints and heights),
     mark pots, water, towel and park. Ctrl-C parks the arm and quits without saving (exit 130)."""
     from brushbot.robot.calibrate import HELP, Calibrator, pattern_strokes
+    from brushbot.robot.sim.tip_view import tip_against_marks
 
     sheet_mm = _sheet_size(sheet)
     cal = _start_calibration(calibration, fresh)
     link = connect(port)
+    world = getattr(link.ser, "entry", {}).get("world")
     c: Calibrator | None = None
     interrupted = False
     try:
@@ -326,6 +328,8 @@ def calibrate_cmd(
         while not c.done:
             k = _read_key()
             console.print(c.edit(typer.prompt("setting and value")) if k == "E" else c.key(k))
+            if world is not None:  # the simulator: show what the user's eyes would see
+                console.print(f"[dim]{tip_against_marks(world)}[/]")
             if c.pattern:
                 c.pattern = False
                 try:
