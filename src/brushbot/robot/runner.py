@@ -119,7 +119,7 @@ class Runner:
         if nxt >= len(plan.steps) or plan.steps[nxt].kind == "prompt":
             return False
         u = plan.units[plan.steps[nxt].unit]
-        if nxt == u.start and self.after_pass is not None and plan.units[plan.steps[nxt - 1].unit].kind == "clean":
+        if nxt == u.start > 0 and self.after_pass is not None and plan.units[plan.steps[nxt - 1].unit].kind == "clean":
             return False
         if nxt == u.start and (self.ui.pause_requested() or (
                 u.kind == "stroke" and int(self.painting.ids[u.stroke]) in self.journal.skipped)):
