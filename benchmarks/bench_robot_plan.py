@@ -6,8 +6,8 @@ estimate against the simulator's clock; and the stroke-order trade-off (cleans a
 
 Each plan is compiled for the calibration (default: the saved one, else the built-in arm). With
 ``--sim`` it is painted on ``sim://`` (every prompt answered as done) and the simulated arm's clock
-is compared with the estimate's moving time (the simulator answers at once, so the serial round
-trips the estimate adds for a real link are left out of the comparison). With ``--photo`` (one per
+is compared with the estimate (the simulator's wire runs in virtual time, so it spends the serial
+round trips the estimate counts where a move cannot be sent ahead). With ``--photo`` (one per
 plan) the painted sheet's MSE against the photo is printed. ``--orders`` compares the orders inside
 a brush pass: the planned order, the colour order (the default, exact occlusion) and ``--group``
 windows (colour runs inside windows of N planned strokes, occlusion ignored); the picture's change

@@ -62,9 +62,10 @@ def test_resume_starts_the_bar_where_the_job_stopped(env: Path, monkeypatch: pyt
     seen: list[float] = []
     real_start = robot_console.ConsoleUI.__init__
 
-    def spy(self: robot_console.ConsoleUI, job: object, ser: object, progress: object, task: int) -> None:
+    def spy(self: robot_console.ConsoleUI, job: object, ser: object, progress: object, task: int,
+            **kw: object) -> None:
         seen.append(progress.tasks[0].completed)  # type: ignore[attr-defined]
-        real_start(self, job, ser, progress, task)  # type: ignore[arg-type]
+        real_start(self, job, ser, progress, task, **kw)  # type: ignore[arg-type]
 
     monkeypatch.setattr(robot_cmd.ConsoleUI, "__init__", spy)
     r = CliRunner().invoke(_app(), ["robot", "resume"], input="\n" * 20)

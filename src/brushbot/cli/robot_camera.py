@@ -57,6 +57,7 @@ class _StrokeTestUI:
 
     def __init__(self, link_serial: object) -> None:
         self.fill = getattr(link_serial, "fill_pot", None)
+        self.sim_brush = getattr(link_serial, "change_brush", None)
         self.asked = False
 
     def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
@@ -70,6 +71,13 @@ class _StrokeTestUI:
 
     def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
         pass
+
+    def change_brush(self, brush_mm: float) -> None:
+        if self.sim_brush is not None:
+            self.sim_brush(brush_mm)
+        else:
+            typer.prompt(f"Put the {brush_mm:g} mm brush in the gripper, then press Enter", default="",
+                         show_default=False)
 
     def progress(self, *args: object) -> None:
         pass

@@ -44,6 +44,7 @@ class TestSheet:
     depths: tuple[float, ...]
     run_y: tuple[float, ...]  #: long-run strokes, painted in this order from one dip
     run_press_mm: float
+    brush_mm: float  #: the calibrated brush's width: the strokes are planned for it, so it paints them
 
 
 def layout(cal: Calibration) -> TestSheet:
@@ -53,7 +54,7 @@ def layout(cal: Calibration) -> TestSheet:
     if w < need[0] or h < need[1]:
         raise UnreachableError(f"the stroke test needs a sheet of at least {need[0]:.0f} × {need[1]:.0f} mm; "
                                f"the calibrated one is {w:.0f} × {h:.0f} mm")
-    return TestSheet(w, h, rows[: len(DEPTHS)], DEPTHS, rows[:RUN_STROKES], cal.press_mm)
+    return TestSheet(w, h, rows[: len(DEPTHS)], DEPTHS, rows[:RUN_STROKES], cal.press_mm, cal.brush_mm)
 
 
 def _painting(sheet: TestSheet, ys: tuple[float, ...], x: tuple[float, float]) -> Painting:
@@ -61,7 +62,7 @@ def _painting(sheet: TestSheet, ys: tuple[float, ...], x: tuple[float, float]) -
     pts = np.array([[[x[0], y], [(x[0] + x[1]) / 2, y], [x[1], y]] for y in ys]) / w
     n = len(ys)
     ink = PaletteColor(INK_RGB, 1.0)
-    return Painting.from_arrays(Canvas(w, sheet.height_mm / w), Brush(width=2.0 / w, max_length=120.0 / w),
+    return Painting.from_arrays(Canvas(w, sheet.height_mm / w), Brush(width=sheet.brush_mm / w, max_length=120.0 / w),
                                 pts, np.tile(INK_RGB, (n, 1)), color=np.zeros(n, int), palette=[ink])
 
 
