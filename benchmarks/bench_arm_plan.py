@@ -104,7 +104,7 @@ def simulate(painting: Painting, cal: calib.Calibration) -> tuple[np.ndarray, fl
         protocol_sim.forget("bench-arm")
     cleans, dips = sum(est.cleans.values()), sum(est.dips.values())
     info = {"strokes": est.strokes, "per_brush": {f"{w:g}": n for w, n in sorted(est.strokes_per_brush.items())},
-            "arm_s": est.total_s, "moving_s": est.total_s - est.link_s, "job_s": est.total_s + est.human_s,
+            "arm_s": est.total_s, "job_s": est.total_s + est.human_s,
             "split": {k: est.split_s[k] for k in SPLIT}, "dips": dips, "cleans": cleans,
             "mixes": est.mixes, "restores": est.restores, "brush_changes": est.brush_changes,
             "paints": len(est.strokes_per_color)}
@@ -156,7 +156,7 @@ def summary(rows: list[dict], label: str, base: dict[str, float]) -> None:
     mean = {k: float(np.mean([r[k] for r in done])) for k in ("strokes", "arm_s", "job_s", "dips", "cleans",
                                                                "mixes", "restores", "mse")}
     ratios = [r["mse"] / base[r["photo"]] for r in done if r["photo"] in base]
-    est = [r["moving_s"] / r["clock_s"] - 1 for r in done]
+    est = [r["arm_s"] / r["clock_s"] - 1 for r in done]
     per_brush: dict[str, list[int]] = {}
     for r in done:
         for w, n in r["per_brush"].items():
@@ -168,7 +168,7 @@ def summary(rows: list[dict], label: str, base: dict[str, float]) -> None:
     print("- arm time split: " + ", ".join(f"{k} {mm_ss(v)}" for k, v in split.items()))
     print(f"- dips {mean['dips']:.0f}, cleans {mean['cleans']:.0f} ({mean['cleans'] / mean['strokes']:.2f} a stroke), "
           f"mixes {mean['mixes']:.1f}, set-aside pots put back {mean['restores']:.1f}")
-    print(f"- estimate's moving time against the simulator's clock: {np.mean(est):+.1%} "
+    print(f"- estimated arm time against the simulator's clock (its wire included): {np.mean(est):+.1%} "
           f"(worst {max(est, key=abs):+.1%})")
     print(f"- sheet MSE {mean['mse']:.4f}" + (f"; against the baseline's sheet {np.median(ratios):.2f}x median "
                                                f"(n = {len(ratios)})" if ratios else ""))
