@@ -41,3 +41,12 @@ def options_from(*configs: type) -> Callable[[F], F]:
 def split_options(options: dict, *configs: type) -> list:
     """``options`` (as the command received them) as one instance of each config."""
     return [config(**{f.name: options[f.name] for f in cli_fields(config)}) for config in configs]
+
+
+def field_option(config: type, name: str) -> typer.models.OptionInfo:
+    """One field of ``config`` as a typer option, for a command whose other options are written out."""
+    f = next(f for f in cli_fields(config) if f.name == name)
+    meta = f.metadata
+    default = None if f.default is dataclasses.MISSING else f.default
+    return typer.Option(default, f"--{f.name.replace('_', '-')}", *meta["flags"], help=meta["help"],
+                        min=meta["min"], max=meta["max"], show_default=default is not None)

@@ -8,8 +8,11 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
+
+from brushbot.cli.config_options import field_option
+from brushbot.cluster.config import ClusterConfig
 
 #: Piped output gets a wide table rather than rich's 80-column default (which truncates it).
 console = Console(highlight=False, width=None if sys.stdout.isatty() else 150)
@@ -35,10 +38,18 @@ def evaluate_command(
                               "slower: ~30 ms per canvas)."),
     search_candidates: int = typer.Option(192, "--search-candidates", min=1, hidden=True),
     search_rounds: int = typer.Option(3, "--search-rounds", min=0, hidden=True),
+    workers: int | None = field_option(ClusterConfig, "workers"),
+    cluster: str | None = field_option(ClusterConfig, "cluster"),
 ) -> None:
     """Paint every image with every planner and record MSE, PSNR, SSIM, content-weighted MSE and the
     MTCNN face probability along the stroke sequence; write evaluation.csv, summary.json,
-    face_detection.png (the paper's Fig. 11), errors.png and grids/ (strokes × planners)."""
+    face_detection.png (the paper's Fig. 11), errors.png and grids/ (strokes × planners).
+
+    Each planner × batch of --batch images is a shard, kept in OUTPUT/shards/ as it completes: the
+    same command again goes on where it stopped. Shards run on all cores (with the cluster
+    extra), on --workers N processes, or on a Dask cluster (--cluster)."""
+    from brushbot.cluster.engine import engine_for
+    from brushbot.cluster.store import ShardStore
     from brushbot.evaluate.feature_distance import LABEL
     from brushbot.evaluate.images import list_images, load_targets
     from brushbot.evaluate.outputs import write_csv, write_grids, write_summary
@@ -47,6 +58,7 @@ def evaluate_command(
     from brushbot.evaluate.summary import summarise
     from brushbot.planners.registry import planner_from_name
 
+    engine = engine_for(ClusterConfig(workers=workers, cluster=cluster))
     names = [n.strip() for n in policies.split(",") if n.strip()]
     if not names:
         raise typer.BadParameter("--policies needs at least one name")
@@ -58,12 +70,14 @@ def evaluate_command(
                      grid_samples=grid_samples, haar=haar)
     console.print(f"evaluating {len(names)} planner(s) on {len(paths)} images from {images}, "
                   f"{strokes} strokes")
-    with Progress(TextColumn("{task.description:>10}"), BarColumn(), MofNCompleteColumn(),
-                  TimeElapsedColumn(), console=console) as bar:
-        tasks = {n: bar.add_task(n, total=len(paths)) for n in names}
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), TimeRemainingColumn(), console=console) as bar:
+        task = bar.add_task("paintings (planner × image)", total=len(paths) * len(names))
         result = evaluate(planners, targets, [p.name for p in paths], cfg,
-                          progress=lambda n, done, total: bar.update(tasks[n], completed=done))
-    output.mkdir(parents=True, exist_ok=True)
+                          progress=lambda done, total: bar.update(task, completed=done, total=total),
+                          engine=engine, store=ShardStore(output / "shards"))
+    if result.reused_shards:
+        console.print(f"reused {result.reused_shards} finished shard(s) from {output}/shards")
     write_csv(result, output / "evaluation.csv")
     write_summary(result, output / "summary.json", "brushbot " + shlex.join(sys.argv[1:]))
     plot_face_detection(result, output / "face_detection.png")

@@ -12,7 +12,7 @@ import numpy as np
 
 from brushbot.core.atomic import atomic_open, atomic_path, write_text
 from brushbot.evaluate.feature_distance import LABEL as FEATURE_LABEL
-from brushbot.evaluate.runner import HAAR, EvalResult, grid_strokes, metric_names
+from brushbot.evaluate.result import HAAR, EvalResult, grid_strokes, metric_names
 from brushbot.evaluate.summary import face_within, mean_curve, summarise
 
 

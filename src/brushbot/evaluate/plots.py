@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from brushbot.core.atomic import atomic_path
-from brushbot.evaluate.runner import EvalResult
+from brushbot.evaluate.result import EvalResult
 from brushbot.evaluate.summary import face_within, mean_curve
 
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brushbot.evaluate.runner import EvalResult
+from brushbot.evaluate.result import EvalResult
 
 #: Stroke budgets the summary table reports face detection for.
 FACE_BUDGETS = (50, 100, 200)
