@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from brushbot.cluster.config import INSTALL_HINT, ClusterConfig, cores
+from brushbot.cluster.worker import single_threaded
 from brushbot.core.errors import InputError
 
 #: A shard may be tried twice: a second exception, or a second worker dying under it, fails it.
@@ -61,16 +62,6 @@ class SerialEngine:
                     break
             else:
                 yield Outcome(key, error=error)
-
-
-def single_threaded(fn: Callable[[Any], Any], task: Any) -> Any:
-    """Runs on a worker: one torch/OpenCV thread per task, so N workers use N cores, not N²."""
-    import cv2
-    import torch
-
-    torch.set_num_threads(1)
-    cv2.setNumThreads(1)
-    return fn(task)
 
 
 class DaskEngine:

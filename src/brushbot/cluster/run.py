@@ -84,11 +84,23 @@ def run_shards(fn: Callable[[Any], Arrays], shards: list[Shard], store: Store, e
     return out
 
 
+#: A failure message names this many shards (the first by key) with their errors, then a count.
+NAMED = 3
+#: ... each error cut to this many characters (Dask's KilledWorker message alone is ~400).
+ERROR_CHARS = 160
+
+
+def _short(error: str) -> str:
+    return error if len(error) <= ERROR_CHARS else error[: ERROR_CHARS - 1] + "…"
+
 
 def require_all(run: ShardRun, what: str) -> None:
-    """Raise :class:`ShardsFailed` naming each failed shard and its error."""
+    """Raise :class:`ShardsFailed` naming the failed shards and their errors, in one line."""
     if run.failed:
-        lines = "; ".join(f"{k}: {e}" for k, e in sorted(run.failed.items()))
+        failed = sorted(run.failed.items())
+        lines = "; ".join(f"{k}: {_short(e)}" for k, e in failed[:NAMED])
+        if len(failed) > NAMED:
+            lines += f"; and {len(failed) - NAMED} more"
         kept = len(run.results)
         raise ShardsFailed(f"{len(run.failed)} {what} shard(s) failed twice ({lines}); the {kept} finished "
                            "shard(s) are kept: run the same command again to retry the rest")

@@ -3,7 +3,9 @@
 Round 1 paints its images with the greedy planner (the map's own picks); each further round paints
 new images with the policy trained so far and labels the states it makes (DAgger), and the ranker
 is retrained on everything. Each round's labelled states are kept in the run folder
-(``states-<round>.pt``), so a run stopped between rounds goes on from its last finished one;
+(``states-<round>.pt``), so a run stopped between rounds goes on from its last finished one; within
+a round, each batch of paintings is a shard (``learning/distill_shards.py``) kept in ``shards/``
+as it completes, painted and labelled on the workers of ``engine`` (this process by default);
 ``history.json`` and ``curves.png`` hold each epoch's held-out ranking.
 """
 
@@ -19,13 +21,17 @@ import torch
 from brushbot import __version__
 from brushbot.agent.actor import Actor
 from brushbot.agent.policy_file import save_policy
+from brushbot.cluster.engine import serial
+from brushbot.cluster.run import EngineFactory
+from brushbot.cluster.store import ShardStore
 from brushbot.core.atomic import atomic_path, write_text
 from brushbot.core.errors import InputError
 from brushbot.evaluate.images import list_images, load_targets
 from brushbot.learning.config import DistillConfig
 from brushbot.learning.curves import plot_distill
 from brushbot.learning.distill import train_ranker
-from brushbot.learning.distill_data import FIELDS, Labelled, collect
+from brushbot.learning.distill_data import FIELDS, Labelled
+from brushbot.learning.distill_shards import PER_SHARD, collect_shards
 from brushbot.objectives.losses import uses_mask
 from brushbot.planners.greedy.painter import GreedyPainter, greedy_spec
 
@@ -47,9 +53,12 @@ def _load_states(path: Path) -> Labelled:
 
 
 def run_distill(cfg: DistillConfig, data: Path, out: Path, status: Status | None = None,
-                on_epoch: Callable[[dict], None] | None = None) -> Path:
-    """Run every round of ``cfg`` on images of ``data``, writing into ``out``; returns the
-    policy's path (``out/policy.pt``)."""
+                on_epoch: Callable[[dict], None] | None = None, engine: EngineFactory = serial,
+                per_shard: int = PER_SHARD) -> Path:
+    """Run every round of ``cfg`` on images of ``data``, writing into ``out``, painting and
+    labelling ``per_shard`` paintings a shard on ``engine``'s workers; returns the policy's path
+    (``out/policy.pt``). Raises :class:`~brushbot.cluster.run.ShardsFailed` when a shard failed
+    twice (the finished ones stay in ``out/shards``)."""
     say = status or (lambda *_: None)
     files = list_images(data, cfg.paintings * cfg.rounds)
     if len(files) < cfg.paintings * cfg.rounds:
@@ -79,9 +88,10 @@ def run_distill(cfg: DistillConfig, data: Path, out: Path, status: Status | None
             # round 1: the greedy planner on the policy's own map (its grid), as its ranker starts
             grid = actor.placement.propose.grid
             painter = GreedyPainter(spec.strokes_per_step, cfg.brush, grid).to(cfg.device) if r == 0 else actor
-            part = collect(painter, actor.placement, targets, masks, spec, cfg.reward, cfg.strokes,
-                           first_painting=r * cfg.paintings, seed=cfg.seed,
-                           progress=lambda i, n, r=r: say(f"round {r + 1}: painting and labelling", i, n))
+            part = collect_shards(painter, actor.placement, targets, masks, spec, cfg.reward, cfg.strokes,
+                                  first_painting=r * cfg.paintings, seed=cfg.seed, engine=engine,
+                                  per_shard=per_shard, store=ShardStore(out / "shards"),
+                                  progress=lambda i, n, r=r: say(f"round {r + 1}: painting and labelling", i, n))
             with atomic_path(path, suffix=".pt") as tmp:
                 torch.save(part.as_dict(), tmp)
         data_so_far = part if data_so_far is None else data_so_far.join(part)
