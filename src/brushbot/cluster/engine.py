@@ -138,11 +138,15 @@ def open_engine(cfg: ClusterConfig, shards: int) -> Iterator[Engine]:
 @contextlib.contextmanager
 def local_cluster(n: int) -> Iterator[Any]:
     """A Dask cluster of ``n`` single-threaded worker processes (each restarted by its nanny if
-    it dies), its scheduler inside this process; quiet unless something fails."""
+    it dies), its scheduler inside this process; quiet unless something fails. The workers'
+    statistical profiler (a thread walking the task's stack every 10 ms, for the dashboard this
+    cluster does not serve) is off: one pair of l1 shards run at once took 10.2 s without it
+    against 11.3 s with it."""
     import dask
     from distributed import Client, LocalCluster
 
-    with dask.config.set({"distributed.scheduler.allowed-failures": TRIES - 1}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": TRIES - 1,
+                          "distributed.worker.profile.enabled": False}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
         try:
