@@ -8,12 +8,10 @@ from __future__ import annotations
 
 import torch
 
+from brushbot.objectives.losses import mse  # the one definition; psnr and the runner's scores use it
+
 #: SSIM constants of Wang et al. 2004 for data in [0, 1].
 _C1, _C2 = 0.01**2, 0.03**2
-
-
-def mse(canvas: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-    return (canvas - target).pow(2).flatten(1).mean(1)
 
 
 def psnr(canvas: torch.Tensor, target: torch.Tensor, floor: float = 1e-10) -> torch.Tensor:
