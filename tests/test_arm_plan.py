@@ -59,7 +59,7 @@ def env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 def test_paint_arm_then_robot_run_paints_landscape_and_portrait(env: Path, h: int, w: int,
                                                                  sheet: tuple[float, float], capsys) -> None:  # noqa: ANN001
     photo = _photo(env / "photo.png", h, w)
-    code = run_guarded(get_app(), ["paint", str(photo), "--arm", "--minutes", "30", "--size", "128", "-k", "4",
+    code = run_guarded(get_app(), ["paint", str(photo), "--arm", "--minutes", "20", "--size", "96", "-k", "3",
                                    "-o", str(env / "plan"), "--json", "-q"])
     out = capsys.readouterr()
     assert code == 0, out.err
@@ -67,7 +67,7 @@ def test_paint_arm_then_robot_run_paints_landscape_and_portrait(env: Path, h: in
     assert (round(plan.canvas.width_mm, 1), round(plan.canvas.height_mm, 1)) == pytest.approx(sheet, abs=1.0)
     widths = sorted({round(float(v) * plan.canvas.width_mm, 2) for v in plan.widths}, reverse=True)
     assert widths == [10.0, 5.0, 2.5]
-    assert abs(json.loads(out.out)["arm"]["job_s"] - 1800) <= FIT * 1800  # the budget, prompts included
+    assert abs(json.loads(out.out)["arm"]["job_s"] - 1200) <= FIT * 1200  # the budget, prompts included
     r = CliRunner().invoke(_app(), ["robot", "run", str(env / "plan" / "strokes.json"), "--port",
                                f"sim://arm{h}?png={env / 'sheet.png'}", "--yes"])
     assert r.exit_code == 0, r.output
