@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from brushbot.arm_plan import FIT, ArmBudget, brush_passes
+from brushbot.arm_plan import FIT, MIN_PASS, ArmBudget, brush_passes
 from brushbot.cli.app import get_app
 from brushbot.cli.errors import run_guarded
 from brushbot.core import strokes_file
@@ -31,6 +31,14 @@ def test_the_budget_after_the_prompts_is_split_over_the_brushes_by_their_price()
     assert PROFILE.seconds(tuple(p.strokes for p in passes)) == pytest.approx(3600, abs=5)
     more = brush_passes(PROFILE, ArmBudget(minutes=120))
     assert all(b.strokes > 2 * a.strokes for a, b in zip(passes, more, strict=True))
+
+
+def test_a_short_budget_leaves_the_finest_brushes_out():
+    short = brush_passes(PROFILE, ArmBudget(minutes=22))  # 720 s of strokes
+    assert [p.width for p in short] == [0.05, 0.025]  # 0.2 of 720 s buys 72 strokes of 2.5 mm: too few
+    assert all(p.strokes >= MIN_PASS for p in short)
+    shortest = brush_passes(PROFILE, ArmBudget(minutes=12))
+    assert [p.width for p in shortest] == [0.05] and shortest[0].strokes == int(120 / 4.0)
 
 
 def test_a_budget_the_prompts_alone_use_up_is_refused_with_what_would_do():

@@ -28,6 +28,10 @@ if TYPE_CHECKING:
 #: Share of the stroke time each brush gets, widest first (renormalised over the brushes a
 #: calibration has).
 TIME_SHARES = (0.5, 0.3, 0.2)
+#: A finer brush is picked up only when every brush of the job gets this many strokes: a short
+#: budget spent on three brushes leaves each too few to cover anything (astronaut, 30 min: 162
+#: strokes over three brushes, sheet MSE 0.0318, against 0.0178 for 200 strokes of the widest).
+MIN_PASS = 100
 
 
 @dataclass(frozen=True)
@@ -40,19 +44,23 @@ class ArmBudget:
 
 def brush_passes(profile: ArmProfile, budget: ArmBudget) -> tuple[BrushPass, ...]:
     """Strokes per brush: the budget after the fixed time, split over the brushes by
-    :attr:`ArmBudget.shares` and divided by each brush's seconds per stroke."""
+    :attr:`ArmBudget.shares` and divided by each brush's seconds per stroke; the finest brushes
+    are left out while any brush would get fewer than :data:`MIN_PASS` strokes."""
     left = budget.minutes * 60.0 - profile.fixed_s
     if left <= 0:
         need = math.ceil(profile.fixed_s / 60.0) + 1
         raise InputError(f"--minutes {budget.minutes:g} leaves no time for strokes: mixing the paints and changing "
                          f"brushes take about {profile.fixed_s / 60:.0f} min; give --minutes {need} or more, or "
                          "fewer paints (-k)")
-    n = len(profile.brushes_mm)
-    shares = list(budget.shares[:n]) + [0.0] * max(0, n - len(budget.shares))
-    total = sum(shares) or 1.0
     width_mm = profile.sheet_mm[0]
-    return tuple(BrushPass(width=b / width_mm, strokes=int(left * s / total / cost))
-                 for b, s, cost in zip(profile.brushes_mm, shares, profile.stroke_s, strict=True))
+    for n in range(len(profile.brushes_mm), 0, -1):  # the finest brush goes first when the time is short
+        shares = (list(budget.shares[:n]) + [0.0] * max(0, n - len(budget.shares)))[:n]
+        total = sum(shares) or 1.0
+        counts = [int(left * s / total / cost) for s, cost in zip(shares, profile.stroke_s[:n], strict=True)]
+        if n == 1 or min(counts) >= MIN_PASS:
+            return tuple(BrushPass(width=b / width_mm, strokes=k)
+                         for b, k in zip(profile.brushes_mm[:n], counts, strict=True))
+    raise AssertionError("unreachable")
 
 
 def arm_options(base: PaintOptions, aspect: float, budget: ArmBudget,
