@@ -75,7 +75,7 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
     h, w = target.shape[:2]
     canvas = Canvas(width_mm=opts.width_mm, aspect=h / w)
     if opts.passes:
-        strokes, brush, paints, palette = _plan_in_passes(target, planner, opts, mask, progress)
+        strokes, brush, palette = _plan_in_passes(target, planner, opts, mask, progress)
         info = {"planner": planner.name, "seed": opts.seed, "brushbot": __version__, "px": [w, h],
                 "strokes_whole": strokes.whole, "tiles": 0, "strokes_per_tile": 0,
                 "passes": [{"width": p.width, "strokes": p.strokes} for p in opts.passes], **(meta or {})}
@@ -115,7 +115,7 @@ def _finish(canvas: Canvas, brush: Brush, strokes: Strokes, info: dict[str, Any]
 
 
 def _plan_in_passes(target: np.ndarray, planner: Planner, opts: PaintOptions, mask: np.ndarray | None,
-                    progress: Progress | None) -> tuple[Strokes, Brush, np.ndarray | None, list[PaletteColor]]:
+                    progress: Progress | None) -> tuple[Strokes, Brush, list[PaletteColor]]:
     """Brush passes: the focus (content mask and faces) places the finer brushes and weights the
     choice of paints, so a face gets its own skin tones."""
     from brushbot.planners.focus import face_boxes, face_map, focus_map
@@ -131,7 +131,7 @@ def _plan_in_passes(target: np.ndarray, planner: Planner, opts: PaintOptions, ma
     strokes, _ = plan_passes(planner, target, list(opts.passes), focus=focus,
                              mask=content if planner.uses_mask else None, palette=paints, progress=progress)
     widest = max(p.width for p in opts.passes)
-    return strokes, Brush(width=widest, max_length=opts.brush.max_length), paints, palette
+    return strokes, Brush(width=widest, max_length=opts.brush.max_length), palette
 
 
 def source_meta(photo: Photo) -> dict[str, str]:

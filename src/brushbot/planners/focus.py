@@ -13,7 +13,9 @@ import numpy as np
 
 from brushbot.objectives.losses import paint_weight
 
-#: A face pixel's focus, times what the content mask alone gives it.
+#: A face pixel's focus is 1 + this times what the content mask alone gives it. On the 16 pilot
+#: photos with people (paint --arm plans, rendered): a face on 4 (mean p 0.30) with 4, on 2
+#: (0.21) with 0, on 4 (but MSE 1.2 x) with 10.
 FACE_GAIN = 4.0
 #: Face boxes are grown by this share of their size on each side (hair line, chin, ears).
 FACE_MARGIN = 0.15
