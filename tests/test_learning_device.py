@@ -120,12 +120,12 @@ def test_a_distill_run_paints_labels_and_trains_on_the_device(tmp_path, monkeypa
     """`brushbot distill --device cuda`: the paintings, their labels and the ranker's training on
     the device (a CPU tensor mixed in raises), the labelled states and the policy in CPU tensors."""
     from brushbot.agent.policy_file import load_policy
-    from brushbot.learning import distill_run
+    from brushbot.learning import distill_run, distill_shards
     from brushbot.learning.config import DistillConfig
     from test_learning_distill import small_images
 
     where = {}
-    collect, train = distill_run.collect, distill_run.train_ranker
+    collect, train = distill_shards.collect, distill_run.train_ranker
 
     def collecting(painter, placement, targets, *args, **kwargs):
         where.setdefault("targets", on_gpu(targets))
@@ -137,7 +137,7 @@ def test_a_distill_run_paints_labels_and_trains_on_the_device(tmp_path, monkeypa
         where.setdefault("states", any(on_gpu(t) for t in data.as_dict().values()))
         return train(ranker, data, **kwargs)
 
-    monkeypatch.setattr(distill_run, "collect", collecting)
+    monkeypatch.setattr(distill_shards, "collect", collecting)  # each shard paints in this process
     monkeypatch.setattr(distill_run, "train_ranker", training)
     cfg = DistillConfig(reward=reward, strokes=55, paintings=2, rounds=2, epochs=1, batch=2, hold_every=2,
                         device="cuda")
