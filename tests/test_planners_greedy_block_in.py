@@ -30,7 +30,7 @@ def test_the_phase_is_at_most_its_share_of_a_pass():
     assert [b.count(n) for n in (0, 1, 60, 200, 1000)] == [0, 0, 30, 100, 100]
     assert BlockIn(strokes=0).count(200) == 0
     m = torch.tensor([0.0, 0.5, 1.0, 1.5])
-    assert torch.allclose(b.weights(m), torch.tensor([0.0, 0.25, 1.0, 1.0]))
+    assert torch.allclose(b.weights(m), torch.tensor([0.0, 0.5, 1.0, 1.0]) ** b.gamma)
 
 
 def test_blocked_in_strokes_go_where_the_mask_is_and_the_rest_fill_the_canvas():
@@ -50,11 +50,12 @@ def test_the_phase_is_the_bundles_planned_for_the_sharper_mask_with_no_floor():
     plan = planner.plan(target, 40, Brush(), masks=mask)
     spec = greedy_spec(Brush(), True)
     n = planner.blocking.count(40)
+    b = planner.blocking
     first = plan_bundles(GreedyPainter(spec.strokes_per_step, Brush(), planner.grid), spec, "cm-l1",
-                         BundleSettings(mask_floor=0.0), target, n, masks=mask**2)
+                         BundleSettings(mask_floor=0.0, middle_bundle=b.middle_bundle), target, n, masks=mask**b.gamma)
     assert torch.equal(plan.ctrl[:, :n], first.ctrl)
     floored = plan_bundles(GreedyPainter(spec.strokes_per_step, Brush(), planner.grid), spec, "cm-l1",
-                           BundleSettings(), target, n, masks=mask**2)
+                           BundleSettings(middle_bundle=b.middle_bundle), target, n, masks=mask**b.gamma)
     assert not torch.equal(floored.ctrl, first.ctrl)
 
 

@@ -84,7 +84,8 @@ def paint(
                                                  "trained with 5",
                                     help="Strokes placed together per step from stroke 80 of its 200 on."),
     middle_bundle: int = typer.Option(None, "--middle-bundle", min=1, max=40, metavar="N", rich_help_panel=EXPERT,
-                                      show_default="greedy and l2 policy 5, other policies 10; 10 on tiles",
+                                      show_default="greedy 2 while blocking in, then 5; l2 policy 5, other "
+                                                   "policies 10; 10 on tiles",
                                       help="Strokes placed together per step from stroke 30 until the late bundles."),
 ) -> None:
     """Paint PHOTO: plan brush strokes and write strokes.json and painting.png into ./<photo name>/."""

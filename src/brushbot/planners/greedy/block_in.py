@@ -3,16 +3,17 @@
 The bundles' gain maps weight every pixel by the content mask raised to a floor of 0.25, so the
 first strokes chase the largest plain errors (hair edges, the background) and a face reads late.
 A painter blocks in the subject first. For its first strokes the planner paints for a sharper
-mask with no floor (the mask squared: eyes, mouth and the face's masses, where VGG-16 looks
-most), then the rest of the painting as before, over what the first strokes laid. Nothing else
-changes, so the phase costs what the bundles cost.
+mask with no floor (the mask to the power 2.5: eyes, mouth and the face's masses, where VGG-16
+looks most), in smaller bundles from its stroke 30, then the rest of the painting as before,
+over what the first strokes laid.
 
-Measured on 96 ``faces/train`` (128², 200 strokes, continuous colour; ``benchmarks/
-study_blocking_in.py``), against the same planner without the phase: median strokes to MTCNN's
-first detection 75 → 60–62.5, faces found by 50 strokes 20 % → 33 %, MSE@200 unchanged. Also
-tried and dropped: a search optimiser for the first 50 strokes (one stroke at a time, 48 curved
-candidates, exact scores; 29 % found by 50, median 75, 4.7× the time) and fitting them to a
-blurred photo (value masses first; 8–15 % found by 50).
+On the first 200 ``faces/val`` (128², 200 strokes, continuous colour; docs/RESULTS.md,
+``benchmarks/study_blocking_in.py``), against the same planner without the phase: faces found by
+50 strokes 35.0 % against 20.0 %, median first detection 60 against 70, MSE@200 0.98 ×; 1.34 ×
+the time at 128², 1.04 × on the 512-px paint. Chosen on ``faces/train`` pilots; also tried and
+dropped there: the mask squared with bundles of 5 (33 % by 50, median 60), powers 1.5 and 3, a
+search optimiser for the first 50 strokes (48 curved candidates a stroke, exact scores; 29 %,
+median 75, 4.7 × the time) and a blurred photo as their target (value masses first; 8–15 %).
 """
 
 from __future__ import annotations
@@ -30,10 +31,13 @@ class BlockIn:
     """Strokes of the blocking-in phase at most ..."""
     share: float = 0.5
     """... and at most this share of a pass, so a short painting still covers its background."""
-    gamma: float = 2.0
+    gamma: float = 2.5
     """The content mask is raised to this power while blocking in: the most salient parts first."""
     mask_floor: float = 0.0
     """The mask's floor while blocking in (0: pixels the mask leaves out wait for later strokes)."""
+    middle_bundle: int = 2
+    """Strokes placed together from stroke 30 of the phase on: fewer at a time, so each lands on
+    what the ones before it left (the bundles' own is 5)."""
 
     def count(self, strokes: int) -> int:
         """How many of a pass of ``strokes`` are blocked in."""

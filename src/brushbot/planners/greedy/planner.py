@@ -50,7 +50,9 @@ class GreedyPlanner:
 
                 masks = content_masks(targets)
             total, inner = strokes, progress
-            early = replace(self.settings, mask_floor=self.blocking.mask_floor)
+            given = self.settings.middle_bundle  # the user's own wins
+            early = replace(self.settings, mask_floor=self.blocking.mask_floor,
+                            middle_bundle=self.blocking.middle_bundle if given is None else given)
             first = plan_bundles(painter, spec, self.reward, early, targets, n, masks=self.blocking.weights(masks),
                                  palette=palette, progress=None if inner is None else (lambda i, _k: inner(i, total)))
             canvas = first.canvas
