@@ -39,41 +39,12 @@ from brushbot.robot.job import connect
 from brushbot.robot.journal import Journal
 from brushbot.robot.runner import Runner
 from brushbot.robot.sim import protocol_sim
+from brushbot.robot.sim.human import SimulatedHuman
 from brushbot.robot.sim.world import World
 
 ROOT = Path(__file__).resolve().parents[1]
 NATURAL = ROOT.parent / "shared" / "data" / "natural" / "train"
 DETECTOR = MTCNNConfig(image_size=400, min_face=20.0)
-
-
-class YesUI:
-    """The simulated person: every prompt done at once (paints mixed, brushes changed)."""
-
-    def __init__(self, ser: object) -> None:
-        self.ser = ser
-
-    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
-                previous: str | None = None) -> None:
-        self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
-
-    def change_brush(self, brush_mm: float) -> None:
-        self.ser.change_brush(brush_mm)  # type: ignore[attr-defined]
-
-    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
-        for pot, _, hex_color in pots:
-            self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
-
-    def progress(self, *a: object) -> None:
-        pass
-
-    def pause_requested(self) -> bool:
-        return False
-
-    def pause_menu(self) -> str:
-        return "continue"
-
-    def note(self, text: str) -> None:
-        pass
 
 
 def people(n: int, detector: MTCNN) -> list[Path]:
@@ -97,7 +68,7 @@ def simulate(painting: Painting, cal: calib.Calibration) -> tuple[np.ndarray, fl
     journal = Journal(strokes_path="-", strokes_sha256="", calibration_path=None, calibration_sha256=cal.sha256(),
                       port="sim://bench-arm", options={}, total_steps=len(plan.steps), path="/dev/null")
     try:
-        Runner(plan, painting, cal, CompileOptions(), link, journal, YesUI(link.ser), est.step_s).run()
+        Runner(plan, painting, cal, CompileOptions(), link, journal, SimulatedHuman(link.ser), est.step_s).run()
         clock = float(protocol_sim.entry("bench-arm")["fw"].skew)
     finally:
         link.ser.close()

@@ -58,7 +58,7 @@ def picture(out: Path) -> None:
     from brushbot.robot.job import connect, prepare
     from brushbot.robot.runner import Runner
     from brushbot.robot.sim import protocol_sim
-    from brushbot.robot.sim.preview import _AutoUI
+    from brushbot.robot.sim.human import SimulatedHuman
 
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["BRUSHBOT_STATE_DIR"] = str(Path(tmp) / "state")
@@ -71,7 +71,8 @@ def picture(out: Path) -> None:
         world = World()
         protocol_sim.register("pic", world, reset_on_open=False)
         link = connect("sim://pic")
-        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, _AutoUI(link.ser), job.est.step_s).run()
+        human = SimulatedHuman(link.ser)
+        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, human, job.est.step_s).run()
         link.ser.close()
     photo = photograph(world)
     p = job.cal.paper

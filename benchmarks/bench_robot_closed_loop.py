@@ -39,8 +39,8 @@ from brushbot.robot.runner import Runner
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.arm_errors import ArmErrors
 from brushbot.robot.sim.camera import photograph
+from brushbot.robot.sim.human import SimulatedHuman
 from brushbot.robot.sim.paint_model import PaintModel
-from brushbot.robot.sim.preview import _AutoUI
 from brushbot.robot.sim.touch import touch_session
 from brushbot.robot.sim.world import World
 
@@ -84,7 +84,7 @@ def run(target: np.ndarray, cal: calib.Calibration, passes: int, strokes: int, s
     def paint_and_look(painting: object) -> np.ndarray:
         plan = compile_plan(painting, cal, CompileOptions())  # type: ignore[arg-type]
         scratch = Journal("", "", None, cal.sha256(), "", {}, len(plan.steps), path=os.devnull)
-        Runner(plan, painting, cal, CompileOptions(), link, scratch, _AutoUI(link.ser),  # type: ignore[arg-type]
+        Runner(plan, painting, cal, CompileOptions(), link, scratch, SimulatedHuman(link.ser),  # type: ignore[arg-type]
                estimate(plan).step_s).run()
         shot[0] += 1
         r = rectify(photograph(world, shot=shot[0]), cal.paper.width_mm, cal.paper.height_mm)

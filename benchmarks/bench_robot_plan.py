@@ -35,39 +35,10 @@ from brushbot.robot.ordering import travel_length
 from brushbot.robot.plan import Plan
 from brushbot.robot.runner import Runner
 from brushbot.robot.sim import protocol_sim
+from brushbot.robot.sim.human import SimulatedHuman
 from brushbot.robot.sim.world import World
 
 RENDER_PX = 400
-
-
-class YesUI:
-    """The simulated person: every prompt done at once (paints mixed, brushes changed)."""
-
-    def __init__(self, ser: object) -> None:
-        self.ser = ser
-
-    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
-                previous: str | None = None) -> None:
-        if pot >= 0:
-            self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
-
-    def change_brush(self, brush_mm: float) -> None:
-        self.ser.change_brush(brush_mm)  # type: ignore[attr-defined]
-
-    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
-        pass
-
-    def progress(self, *a: object) -> None:
-        pass
-
-    def pause_requested(self) -> bool:
-        return False
-
-    def pause_menu(self) -> str:
-        return "continue"
-
-    def note(self, text: str) -> None:
-        pass
 
 
 def mm_ss(s: float) -> str:
@@ -97,7 +68,7 @@ def simulate(painting: Painting, cal: calib.Calibration, plan: Plan, est: Estima
                       calibration_sha256=cal.sha256(), port=f"sim://{name}", options={},
                       total_steps=len(plan.steps), path="/dev/null")
     try:
-        Runner(plan, painting, cal, CompileOptions(), link, journal, YesUI(link.ser), est.step_s).run()
+        Runner(plan, painting, cal, CompileOptions(), link, journal, SimulatedHuman(link.ser), est.step_s).run()
         clock = float(protocol_sim.entry(name)["fw"].skew)
     finally:
         link.ser.close()

@@ -27,7 +27,7 @@ from brushbot.robot.compiler import CompileOptions
 from brushbot.robot.job import connect, prepare
 from brushbot.robot.runner import Runner
 from brushbot.robot.sim import protocol_sim
-from brushbot.robot.sim.preview import _AutoUI
+from brushbot.robot.sim.human import SimulatedHuman
 from brushbot.robot.sim.world import World
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,7 +43,8 @@ def paint_on_sim(strokes: Path, queue: int) -> tuple[float, float, float, int]:
     clock.queued = clock.idle = 0
     saved, runner_mod.QUEUE = runner_mod.QUEUE, queue
     try:
-        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, _AutoUI(link.ser), job.est.step_s).run()
+        human = SimulatedHuman(link.ser)
+        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, human, job.est.step_s).run()
     finally:
         runner_mod.QUEUE = saved
         link.ser.close()

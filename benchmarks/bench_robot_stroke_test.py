@@ -26,8 +26,8 @@ from brushbot.robot.camera.stroke_fit import StrokeModel, fit
 from brushbot.robot.job import connect
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.camera import CameraModel, photograph
+from brushbot.robot.sim.human import SimulatedHuman
 from brushbot.robot.sim.paint_model import PaintModel
-from brushbot.robot.sim.preview import _AutoUI
 from brushbot.robot.sim.world import TOUCH_MM, World
 
 
@@ -38,7 +38,7 @@ def one(seed: int) -> tuple[StrokeModel, StrokeModel, World]:
     link = connect("sim://bench-st")
     sheet = stroke_test.layout(cal)
     try:
-        stroke_test.paint(sheet, cal, link, _AutoUI(link.ser))
+        stroke_test.paint(sheet, cal, link, SimulatedHuman(link.ser))
     finally:
         link.ser.close()
         protocol_sim.forget("bench-st")

@@ -25,8 +25,8 @@ from brushbot.robot.journal import Journal
 from brushbot.robot.runner import Runner
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.camera import photograph
+from brushbot.robot.sim.human import SimulatedHuman
 from brushbot.robot.sim.paint_model import PaintModel
-from brushbot.robot.sim.preview import _AutoUI
 from brushbot.robot.sim.world import World
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,7 +41,8 @@ def _paint(target: np.ndarray, passes: int, seen: list[np.ndarray]) -> float:
     def paint_and_look(painting: Painting) -> np.ndarray:
         plan = compile_plan(painting, cal, CompileOptions())
         scratch = Journal("", "", None, cal.sha256(), "", {}, len(plan.steps), path=os.devnull)
-        Runner(plan, painting, cal, CompileOptions(), link, scratch, _AutoUI(link.ser), estimate(plan).step_s).run()
+        human = SimulatedHuman(link.ser)
+        Runner(plan, painting, cal, CompileOptions(), link, scratch, human, estimate(plan).step_s).run()
         r = rectify(photograph(world, shot=len(seen)), cal.paper.width_mm, cal.paper.height_mm)
         seen.append(crop_canvas(r.sheet, r.px_per_mm, (cal.paper.width_mm, cal.paper.height_mm), (190.0, 190.0)))
         return seen[-1]

@@ -15,7 +15,7 @@ from brushbot.robot.compiler import CompileOptions
 from brushbot.robot.job import connect, prepare
 from brushbot.robot.runner import Runner
 from brushbot.robot.sim import protocol_sim
-from brushbot.robot.sim.preview import _AutoUI
+from brushbot.robot.sim.human import SimulatedHuman
 from brushbot.robot.sim.world import World
 from test_robot_sim import example
 
@@ -32,7 +32,8 @@ def test_every_move_streams_and_the_eta_matches_the_board(tmp_path: Path, monkey
     t0, clock = entry["fw"].skew, entry["link"]
     clock.queued = clock.idle = 0
     try:
-        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, _AutoUI(link.ser), job.est.step_s).run()
+        human = SimulatedHuman(link.ser)
+        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, human, job.est.step_s).run()
     finally:
         link.ser.close()
         protocol_sim.forget("stream")

@@ -183,7 +183,7 @@ class Calibrator:
         return name if len(key) == 2 else f"{name}, tilted {key[2]:g}°"
 
     def start_over(self) -> str:
-        """Forget every touch and fit: back to the calibration this session started from."""
+        """Forget every touch and fit: back to the calibration this calibration run started from."""
         self.touches, self.edge_i, self.refused, self.last_touch_z = {}, 0, "", None
         self.cal = self.start_cal
         return "started over: no marks touched; " + self.goto(self.tip)

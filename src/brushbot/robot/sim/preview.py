@@ -12,36 +12,7 @@ from brushbot.robot.job import Job, connect
 from brushbot.robot.journal import Journal
 from brushbot.robot.runner import Runner
 from brushbot.robot.sim import protocol_sim
-
-
-class _AutoUI:
-    """The simulated human: fills each pot as asked, never pauses."""
-
-    def __init__(self, ser: object) -> None:
-        self.ser = ser
-
-    def ask_mix(self, color: int, hex_color: str, share: float, pot: int, ml: float = 0.0,
-                previous: str | None = None) -> None:
-        self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
-
-    def change_brush(self, brush_mm: float) -> None:
-        self.ser.change_brush(brush_mm)  # type: ignore[attr-defined]
-
-    def confirm_pots(self, pots: list[tuple[int, int, str]]) -> None:
-        for pot, _, hex_color in pots:
-            self.ser.fill_pot(pot, hex_color)  # type: ignore[attr-defined]
-
-    def progress(self, *args: object) -> None:
-        pass
-
-    def pause_requested(self) -> bool:
-        return False
-
-    def pause_menu(self) -> str:
-        return "continue"
-
-    def note(self, text: str) -> None:
-        pass
+from brushbot.robot.sim.human import SimulatedHuman
 
 
 def preview(job: Job, png: str | Path, errors: str | None = None) -> Path:
@@ -60,7 +31,8 @@ def preview(job: Job, png: str | Path, errors: str | None = None) -> Path:
     link = connect(f"sim://{name}?{query}")
     scratch = Journal(**{**job.journal.__dict__, "path": os.devnull})  # the real journal stays untouched
     try:
-        Runner(job.plan, job.painting, job.cal, job.opts, link, scratch, _AutoUI(link.ser), job.est.step_s).run()
+        human = SimulatedHuman(link.ser)
+        Runner(job.plan, job.painting, job.cal, job.opts, link, scratch, human, job.est.step_s).run()
     finally:
         link.ser.close()
         protocol_sim.forget(name)
