@@ -12,6 +12,10 @@ the sheet and count as painted without a face). ``--people N`` adds the first N 
 ``natural/train`` in which MTCNN finds a face (the photos with people). Prints a row per plan
 and a table per budget: strokes per brush, arm time split, dips, cleans, prompts, estimate
 against the simulator's clock, sheet MSE and faces found.
+
+``--errors`` paints on an arm built unlike its calibration, as ``bench_robot_closed_loop.py`` does
+(links ±3 mm, 2° of play, sag, gain and horn errors, a 20 mm longer brush, the sheet tilted 2 mm),
+after calibrating it from 9 simulated touches; every plan is made for that fitted calibration.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
+from bench_robot_closed_loop import NOMINAL, PAPER, fitted_calibration, tilted  # a sibling script
 
 from brushbot.arm_plan import ArmBudget, plan_for_arm
 from brushbot.core.image_io import load_image
@@ -39,6 +44,7 @@ from brushbot.robot.job import connect
 from brushbot.robot.journal import Journal
 from brushbot.robot.runner import Runner
 from brushbot.robot.sim import protocol_sim
+from brushbot.robot.sim.arm_errors import ArmErrors
 from brushbot.robot.sim.human import SimulatedHuman
 from brushbot.robot.sim.world import World
 
@@ -58,11 +64,17 @@ def people(n: int, detector: MTCNN) -> list[Path]:
     return out
 
 
-def simulate(painting: Painting, cal: calib.Calibration) -> tuple[np.ndarray, float, dict]:
-    """Paint on a fresh simulated arm: the canvas part of its sheet (RGB), its clock (s), the estimate."""
+def simulate(painting: Painting, cal: calib.Calibration, errors: bool = False) -> tuple[np.ndarray, float, dict]:
+    """Paint on a fresh simulated arm: the canvas part of its sheet (RGB), its clock (s), the estimate.
+    With ``errors`` the arm is ``bench_robot_closed_loop``'s (its nominal arm built with unmodelled
+    errors, the sheet tilted), and ``cal`` is what touching its marks fitted."""
     plan = compile_plan(painting, cal, CompileOptions())
     est = estimate(plan)
-    world = World(cal=cal, px_per_mm=2.0, brush_mm=cal.brush_mm)
+    if errors:
+        world = World(cal=NOMINAL, errors=ArmErrors.unmodelled(), true_paper=tilted(PAPER, 2.0), px_per_mm=2.0,
+                      brush_mm=cal.brush_mm)
+    else:
+        world = World(cal=cal, px_per_mm=2.0, brush_mm=cal.brush_mm)
     protocol_sim.register("bench-arm", world)
     link = connect("sim://bench-arm")
     journal = Journal(strokes_path="-", strokes_sha256="", calibration_path=None, calibration_sha256=cal.sha256(),
@@ -91,7 +103,7 @@ def look(sheet: np.ndarray, photo: np.ndarray, detector: MTCNN) -> tuple[float, 
 
 
 def run_one(path: Path, label: str, cal: calib.Calibration, detector: MTCNN, minutes: float | None,
-            sheets: Path | None = None) -> dict:
+            sheets: Path | None = None, errors: bool = False) -> dict:
     """One plan: the baseline (``minutes`` None) or `paint --arm --minutes M`, painted and looked at."""
     photo = load_image(path)
     t = time.perf_counter()
@@ -102,7 +114,7 @@ def run_one(path: Path, label: str, cal: calib.Calibration, detector: MTCNN, min
                                 calibration=cal).result.painting
     row = {"photo": path.name, "plan": label, "plan_s": time.perf_counter() - t, "painted": False, "face": 0.0}
     try:
-        sheet, clock, info = simulate(painting, cal)
+        sheet, clock, info = simulate(painting, cal, errors)
     except UnreachableError as exc:
         return {**row, "error": str(exc)[:80]}
     p, err = look(sheet, photo, detector)
@@ -154,17 +166,18 @@ def main() -> None:
     ap.add_argument("--baseline", action="store_true")
     ap.add_argument("-o", "--out", type=Path, default=None, help="rows as JSON")
     ap.add_argument("--sheets", type=Path, default=None, help="save each simulated sheet here")
+    ap.add_argument("--errors", action="store_true", help="an arm built unlike its calibration, calibrated by touch")
     args = ap.parse_args()
     torch.set_num_threads(1)
     detector = MTCNN(DETECTOR)
     photos = list(args.photos) + people(args.skip + args.people, detector)[args.skip:] if args.people else args.photos
-    cal = calib.load(None)
+    cal = fitted_calibration() if args.errors else calib.load(None)
     rows: list[dict] = []
     for path in photos:
         if args.baseline:
-            rows.append(run_one(path, "baseline", cal, detector, None, args.sheets))
+            rows.append(run_one(path, "baseline", cal, detector, None, args.sheets, args.errors))
         for m in (float(x) for x in args.minutes.split(",")):
-            rows.append(run_one(path, f"{m:g} min", cal, detector, m, args.sheets))
+            rows.append(run_one(path, f"{m:g} min", cal, detector, m, args.sheets, args.errors))
         for r in rows[-(len(args.minutes.split(",")) + args.baseline):]:
             print(f"{r['photo']:>14} {r['plan']:>9}: " + (f"{r['strokes']} strokes, job {mm_ss(r['job_s'])}, "
                   f"cleans {r['cleans']}, face {r['face']:.2f}, MSE {r['mse']:.4f}" if r["painted"] else

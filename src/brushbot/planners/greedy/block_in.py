@@ -13,7 +13,9 @@ On the first 200 ``faces/val`` (128², 200 strokes, continuous colour; docs/RESU
 the time at 128², 1.04 × on the 512-px paint. Chosen on ``faces/train`` pilots; also tried and
 dropped there: the mask squared with bundles of 5 (33 % by 50, median 60), powers 1.5 and 3, a
 search optimiser for the first 50 strokes (48 curved candidates a stroke, exact scores; 29 %,
-median 75, 4.7 × the time) and a blurred photo as their target (value masses first; 8–15 %).
+median 75, 4.7 × the time), a blurred photo as their target (value masses first; 8–15 %), MTCNN's
+landmarks or face box raised in the phase's mask (medians 55–60 against 55), each bundle painted
+three ways with the best kept (median 65) and bundles of 1 (55).
 """
 
 from __future__ import annotations
