@@ -15,7 +15,7 @@ dropped there: the mask squared with bundles of 5 (33 % by 50, median 60), power
 search optimiser for the first 50 strokes (48 curved candidates a stroke, exact scores; 29 %,
 median 75, 4.7 × the time), a blurred photo as their target (value masses first; 8–15 %), MTCNN's
 landmarks or face box raised in the phase's mask (medians 55–60 against 55), each bundle painted
-three ways with the best kept (median 65) and bundles of 1 (55).
+three ways with the best kept (median 65), no exact round (65) and bundles of 1 (55).
 """
 
 from __future__ import annotations
