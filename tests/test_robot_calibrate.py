@@ -84,7 +84,7 @@ def test_calibrate_at_human_pace_then_parks(monkeypatch: pytest.MonkeyPatch) -> 
 def test_calibrate_cli_ctrl_c_parks_and_exits_130(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from typer.testing import CliRunner
 
-    from brushbot.cli import robot_cmd
+    from brushbot.cli import robot_calibrate, robot_cmd
 
     monkeypatch.setenv("BRUSHBOT_CONFIG_DIR", str(tmp_path))
     protocol_sim.register("cc", World(), reset_on_open=False)
@@ -96,7 +96,7 @@ def test_calibrate_cli_ctrl_c_parks_and_exits_130(tmp_path: Path, monkeypatch: p
             raise KeyboardInterrupt
         return k
 
-    monkeypatch.setattr(robot_cmd, "_read_key", key)
+    monkeypatch.setattr(robot_calibrate, "_read_key", key)
     r = CliRunner().invoke(robot_cmd.robot_app, ["calibrate", "--port", "sim://cc"])
     assert r.exit_code == 130, r.output
     assert "parked" in r.output and "not saved" in r.output

@@ -100,14 +100,14 @@ def test_calibrate_runs_whatever_is_saved_and_can_start_over(tmp_path: Path,
                                                               monkeypatch: pytest.MonkeyPatch) -> None:
     from typer.testing import CliRunner
 
-    from brushbot.cli import robot_cmd
+    from brushbot.cli import robot_calibrate, robot_cmd
 
     monkeypatch.setenv("BRUSHBOT_CONFIG_DIR", str(tmp_path))
     doc = calib.Calibration().to_dict()
     doc["joints"]["base"]["gain"] = 0.10  # what a mistouched fit once saved
     calib.default_path().write_text(json.dumps(doc))
     protocol_sim.register("locked", World(), reset_on_open=False)
-    monkeypatch.setattr(robot_cmd, "_read_key", iter("wq").__next__)
+    monkeypatch.setattr(robot_calibrate, "_read_key", iter("wq").__next__)
     r = CliRunner().invoke(robot_cmd.robot_app, ["calibrate", "--port", "sim://locked"])
     assert r.exit_code == 0, r.output
     out = " ".join(r.output.split())  # (rich wraps long lines)
@@ -115,7 +115,7 @@ def test_calibrate_runs_whatever_is_saved_and_can_start_over(tmp_path: Path,
     assert calib.load() == calib.Calibration()  # q saved the defaults it started from
     moved = calib.Calibration(press_mm=2.5)
     calib.save(moved)
-    monkeypatch.setattr(robot_cmd, "_read_key", iter("q").__next__)
+    monkeypatch.setattr(robot_calibrate, "_read_key", iter("q").__next__)
     r = CliRunner().invoke(robot_cmd.robot_app, ["calibrate", "--port", "sim://locked", "--fresh"])
     assert r.exit_code == 0, r.output
     assert calib.load().press_mm == calib.Calibration().press_mm

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from brushbot.cli import robot_cmd, robot_console
+from brushbot.cli import robot_console, robot_run
 from brushbot.core import strokes_file
 from brushbot.robot.compiler import CompileOptions
 from brushbot.robot.job import connect, prepare, reopen
@@ -67,7 +67,7 @@ def test_resume_starts_the_bar_where_the_job_stopped(env: Path, monkeypatch: pyt
         seen.append(progress.tasks[0].completed)  # type: ignore[attr-defined]
         real_start(self, job, ser, progress, task, **kw)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(robot_cmd.ConsoleUI, "__init__", spy)
+    monkeypatch.setattr(robot_run.ConsoleUI, "__init__", spy)
     r = CliRunner().invoke(_app(), ["robot", "resume"], input="\n" * 20)
     assert r.exit_code == 0, r.output
     assert seen == [done]
@@ -79,7 +79,7 @@ def test_ctrl_c_while_compiling_says_so(env: Path, monkeypatch: pytest.MonkeyPat
     def slow(*a: object, **k: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(robot_cmd, "prepare", slow)
+    monkeypatch.setattr(robot_run, "prepare", slow)
     r = CliRunner().invoke(_app(), ["robot", "run", str(env), "--port", "sim://x"])
     assert r.exit_code == 130
     assert "stopped by Ctrl-C while compiling the plan: nothing moved" in r.output

@@ -374,12 +374,12 @@ def test_dry_run_preview_paints_what_this_arm_would(env: Path, tmp_path: Path) -
 
 
 def test_ctrl_c_while_connecting_pauses_the_job(env: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from brushbot.cli import robot_cmd
+    from brushbot.cli import robot_run
 
     def interrupted(port: str) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(robot_cmd, "connect", interrupted)
+    monkeypatch.setattr(robot_run, "connect", interrupted)
     r = CliRunner().invoke(_app(), ["robot", "run", str(env), "--port", "sim://never"])
     assert r.exit_code == 130 and "resume with: brushbot robot resume" in r.output
     assert reopen().journal.state == "paused"

@@ -52,11 +52,11 @@ def test_an_arm_unlike_its_calibration_shows_its_real_tip() -> None:
 
 
 def test_calibrate_cli_shows_the_simulated_tip(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from brushbot.cli import robot_cmd
+    from brushbot.cli import robot_calibrate, robot_cmd
 
     monkeypatch.setenv("BRUSHBOT_CONFIG_DIR", str(tmp_path))
     protocol_sim.register("tvc", World(), reset_on_open=False)
-    monkeypatch.setattr(robot_cmd, "_read_key", iter("fQ").__next__)
+    monkeypatch.setattr(robot_calibrate, "_read_key", iter("fQ").__next__)
     r = CliRunner().invoke(robot_cmd.robot_app, ["calibrate", "--port", "sim://tvc"])
     assert r.exit_code == 0, r.output
     assert r.output.count("sim: tip") == 2, r.output
