@@ -223,12 +223,12 @@ def test_bad_input_corpus_gives_one_line_and_never_a_traceback(tmp_path, capsys,
 
 
 def test_an_existing_file_at_o_fails_before_any_work(tmp_path, capsys, monkeypatch):
-    import brushbot.painter as painter
+    from brushbot import paint_job
 
     def boom(*a, **k):
-        raise AssertionError("planned although the output cannot be written")
+        raise AssertionError("read the photo although the output cannot be written")
 
-    monkeypatch.setattr(painter, "paint_image", boom)
+    monkeypatch.setattr(paint_job, "prepare", boom)
     target = tmp_path / "exists.png"
     target.write_bytes(b"keep me")
     assert run_guarded(get_app(), ["paint", str(EXAMPLES / "astronaut.png"), "-o", str(target)]) == 2

@@ -10,17 +10,18 @@ content mask and faces say.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from brushbot.core.errors import InputError
+from brushbot.core.options import option
 from brushbot.painter import PaintOptions, PaintResult, paint_image
-from brushbot.planners.base import Planner, Progress
-from brushbot.planners.passes import BrushPass
 
 if TYPE_CHECKING:
+    from brushbot.planners.base import Planner, Progress
+    from brushbot.planners.passes import BrushPass
     from brushbot.robot.arm_profile import ArmProfile
     from brushbot.robot.calibration import Calibration
     from brushbot.robot.estimate import Estimate
@@ -38,14 +39,17 @@ MIN_PASS = 100
 class ArmBudget:
     """What the user gives the arm: minutes in all, prompts (mixing, brush changes) included."""
 
-    minutes: float = 60.0
-    shares: tuple[float, ...] = TIME_SHARES
+    minutes: float = option(60.0, "With --arm: the job's time budget, mixing and brush changes included.", min=1.0,
+                            metavar="MIN")
+    shares: tuple[float, ...] = field(default=TIME_SHARES, metadata={"cli": False})
 
 
 def brush_passes(profile: ArmProfile, budget: ArmBudget) -> tuple[BrushPass, ...]:
     """Strokes per brush: the budget after the fixed time, split over the brushes by
     :attr:`ArmBudget.shares` and divided by each brush's seconds per stroke; the finest brushes
     are left out while any brush would get fewer than :data:`MIN_PASS` strokes."""
+    from brushbot.planners.passes import BrushPass
+
     left = budget.minutes * 60.0 - profile.fixed_s
     if left <= 0:
         need = math.ceil(profile.fixed_s / 60.0) + 1

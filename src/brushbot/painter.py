@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import cv2
 import numpy as np
@@ -19,29 +19,32 @@ import numpy as np
 from brushbot import __version__
 from brushbot.core.brush import Brush, Canvas
 from brushbot.core.image_io import Photo, resize_to_width
+from brushbot.core.options import SIZES, option
 from brushbot.core.painting import Painting
 from brushbot.core.palette import PaletteColor, nearest, photo_paints
-from brushbot.planners.base import Planner, Progress
-from brushbot.planners.passes import BrushPass
-from brushbot.planners.tiling import Strokes, plan_tiled
+
+if TYPE_CHECKING:  # the planners import torch: not needed to build the command line
+    from brushbot.planners.base import Planner, Progress
+    from brushbot.planners.passes import BrushPass
+    from brushbot.planners.tiling import Strokes
 
 
 @dataclass
 class PaintOptions:
-    strokes: int = 200
-    """Strokes on the whole canvas."""
-    tiles: int | None = None
-    """Tiles across the width for the finer pass (1 = no tiling; None: :func:`default_tiles`)."""
-    tile_strokes: int = 125
-    """Strokes per tile."""
-    colors: int = 10
-    """Palette size (0 keeps continuous colours)."""
-    size: int = 512
-    """Working width of the photo in pixels."""
-    width_mm: float = 200.0
-    seed: int = 0
-    brush: Brush = field(default_factory=Brush)
-    passes: tuple[BrushPass, ...] = ()
+    strokes: int = option(200, "Strokes on the whole canvas.", flags=("-n",), min=0, metavar="N")
+    tiles: int | None = option(None, "Tiles across the width for a finer second pass (1 = none).", flags=("-t",),
+                               min=1, metavar="N", panel=SIZES,
+                               shown="5 for greedy and policy (the paper's 125 + 25 x 125), 1 for search")
+    """None: :func:`default_tiles`."""
+    tile_strokes: int = option(125, "Strokes per tile.", min=0, metavar="N", panel=SIZES)
+    colors: int = option(10, "Paints, chosen from the photo before planning; every stroke is planned in one of "
+                             "them (0 = continuous colour).", flags=("-k",), min=0, max=64, metavar="K")
+    size: int = option(512, "Working width of the photo in pixels.", min=32, max=4096, metavar="PX", panel=SIZES)
+    width_mm: float = option(200.0, "Physical canvas width.", min=1.0, metavar="MM", panel=SIZES,
+                             shown="200; with --arm the arm's sheet")
+    seed: int = option(0, "Random seed (planner choices, palette).", metavar="N")
+    brush: Brush = field(default_factory=Brush, metadata={"cli": False})
+    passes: tuple[BrushPass, ...] = field(default=(), metadata={"cli": False})
     """Brush passes, coarse to fine (``planners/passes.py``), in place of ``strokes`` and the
     tiles: the widest brush on the whole canvas, finer ones where the content and faces are."""
 
@@ -67,7 +70,7 @@ def paint_image(image: np.ndarray, planner: Planner, opts: PaintOptions, *,
     ``mask`` is the user's own content mask (any size, white = important); otherwise the VGG
     content mask is computed when the planner needs one.
     """
-    from brushbot.planners.masking import photo_mask
+    from brushbot.planners.tiling import plan_tiled
 
     start = time.perf_counter()
     own_mask = mask is not None
@@ -119,7 +122,6 @@ def _plan_in_passes(target: np.ndarray, planner: Planner, opts: PaintOptions, ma
     """Brush passes: the focus (content mask and faces) places the finer brushes and weights the
     choice of paints, so a face gets its own skin tones."""
     from brushbot.planners.focus import face_boxes, face_map, focus_map
-    from brushbot.planners.masking import photo_mask
     from brushbot.planners.passes import plan_passes
 
     content = mask if mask is not None else photo_mask(target)
@@ -134,22 +136,15 @@ def _plan_in_passes(target: np.ndarray, planner: Planner, opts: PaintOptions, ma
     return strokes, Brush(width=widest, max_length=opts.brush.max_length), palette
 
 
+def photo_mask(image: np.ndarray) -> np.ndarray:
+    """The VGG content mask of the whole working photo, as the policies saw it in training; tiles
+    take their crop of it (importance relative to the whole picture)."""
+    from brushbot.perception.content_mask import content_mask
+
+    return content_mask(image, image.shape[:2], precision="auto")
+
+
 def source_meta(photo: Photo) -> dict[str, str]:
     """What strokes.json records of the photo a painting was planned from."""
     return {"source": photo.name, "source_sha256": photo.sha256}
 
-
-def rendered_mse(painting: Painting, target: np.ndarray, picture: np.ndarray) -> float:
-    """Plain MSE of the painting as rendered against the working image ``target``: ``picture``
-    (the saved render) area-averaged to the working size when it is at least that wide, else
-    the painting rendered afresh at that size."""
-    import cv2
-
-    from brushbot.render.export import render_painting
-
-    h, w = target.shape[:2]
-    if picture.shape[1] >= w:
-        final = cv2.resize(picture, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
-    else:
-        final = render_painting(painting, w).astype(np.float32) / 255.0
-    return float(np.mean((final - target) ** 2))

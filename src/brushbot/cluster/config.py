@@ -3,18 +3,14 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 from brushbot.core.errors import InputError
+from brushbot.core.options import option
 
 #: Dask's own variable for a scheduler's address; a command run with it set uses that cluster.
 ADDRESS_ENV = "DASK_SCHEDULER_ADDRESS"
 INSTALL_HINT = "pip install 'brushbot[cluster]'"
-
-
-def _option(default: Any, help: str, min: float | None = None) -> Any:
-    return field(default=default, metadata={"help": help, "flags": (), "min": min, "max": None})
 
 
 def cores() -> int:
@@ -29,9 +25,9 @@ def cores() -> int:
 class ClusterConfig:
     """How a sharded command (``evaluate``, ``distill``) spreads its shards."""
 
-    workers: int | None = _option(None, "Worker processes on this machine, one torch thread each (1: in this "
+    workers: int | None = option(None, "Worker processes on this machine, one torch thread each (1: in this "
                                         "process) [default: all cores, with the cluster extra installed].", min=1)
-    cluster: str | None = _option(None, "Run on the Dask cluster whose scheduler is at this address "
+    cluster: str | None = option(None, "Run on the Dask cluster whose scheduler is at this address "
                                         f"(e.g. tcp://head:8786; or set {ADDRESS_ENV}).")
 
     def __post_init__(self) -> None:

@@ -10,24 +10,14 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from brushbot.core.brush import Brush
 from brushbot.core.errors import InputError
+from brushbot.core.options import option, required
 
 if TYPE_CHECKING:
     from brushbot.agent.observation import EnvSpec
-
-
-def option(default: Any, help: str, *, flags: tuple[str, ...] = (), min: float | None = None,
-           max: float | None = None) -> Any:
-    """A config field with the help line (and bounds, extra short flags) its CLI option gets."""
-    return field(default=default, metadata={"help": help, "flags": flags, "min": min, "max": max})
-
-
-def required(help: str, *, flags: tuple[str, ...] = ()) -> Any:
-    """A config field with no default: its CLI option must be given."""
-    return field(metadata={"help": help, "flags": flags, "min": None, "max": None})
 
 
 def check_device(device: str) -> None:

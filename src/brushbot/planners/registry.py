@@ -6,11 +6,15 @@ per planner (:func:`planner_from_name`: ``greedy[:<reward>]``, ``search[:<reward
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from brushbot.core.errors import InputError
-from brushbot.planners.base import Planner
-from brushbot.planners.bundles import BundleSettings
+from brushbot.core.options import option
+from brushbot.planners.bundle_settings import BundleSettings
+
+if TYPE_CHECKING:
+    from brushbot.planners.base import Planner
 
 PLANNERS = ("greedy", "policy", "search")
 #: Each planner's reward when none is given (a policy's is its own).
@@ -43,13 +47,48 @@ def make_planner(name: str, *, reward: str | None = None, policy: str | None = N
     return PolicyPlanner.from_name(policy or DEFAULT_POLICY, settings, name=label or name)
 
 
-def masked_reward(name: str, reward: str | None) -> str | None:
-    """The reward a planner paints for with the user's own mask: the cm- form of the same loss
-    (a policy paints for its own)."""
-    if name == "policy":
-        return reward
-    base = reward or DEFAULT_REWARD[name]
-    return base if base.startswith("cm-") else f"cm-{base}"
+def _pixel_losses() -> tuple[str, ...]:
+    from brushbot.objectives.losses import pixel_losses
+
+    return pixel_losses()
+
+
+@dataclass(frozen=True)
+class PlannerChoice:
+    """Which planner paints a photo, for which loss: ``brushbot paint``'s planner options."""
+
+    planner: str | None = option(None, "greedy: closed-form strokes refined by exact scores, no training; policy: "
+                                       "a trained network; search: many random candidates per stroke (slow).",
+                                 choices=PLANNERS, shown="policy when --policy is given, else greedy")
+    policy: str | None = option(None, "Policy planner: a bundled policy (cm-l1, l1, l2, cm-l2, gan) or a .pt file.",
+                                metavar="NAME|FILE.pt", shown=DEFAULT_POLICY)
+    reward: str | None = option(None, "Greedy and search planners: the loss each stroke lowers most (cm-: weighted "
+                                      "by the content mask).", choices=_pixel_losses,
+                                shown=", ".join(f"{r} for {p}" for p, r in DEFAULT_REWARD.items()))
+
+    @property
+    def name(self) -> str:
+        return self.planner or ("policy" if self.policy is not None else "greedy")
+
+    def make(self, bundles: BundleSettings, *, seed: int = 0, masked: bool = False) -> Planner:
+        """The planner (``bundles``: how the greedy and policy planners paint). ``masked``: the user
+        gave a mask, so the greedy and search planners paint for the cm- form of their loss."""
+        name, reward = self.name, self.reward
+        if self.policy is not None and name != "policy":
+            raise InputError(f"--policy applies to the policy planner, not --planner {name}")
+        if bundles.samples > 1 and name == "search":
+            raise InputError("--samples applies to the greedy and policy planners (the search planner already "
+                             "picks the best of many candidates per stroke)")
+        if (bundles.late_bundle is not None or bundles.middle_bundle is not None) and name == "search":
+            raise InputError("--late-bundle and --middle-bundle apply to the greedy and policy planners")
+        if masked and name != "policy":
+            base = reward or DEFAULT_REWARD[name]
+            reward = base if base.startswith("cm-") else f"cm-{base}"  # a mask weights the same loss
+        plan = make_planner(name, reward=reward, policy=self.policy, seed=seed, bundles=bundles)
+        if masked and not plan.uses_mask:
+            raise InputError(f"--mask needs a policy that reads a content mask (cm-l1, cm-l2); {plan.policy_name} "
+                             "does not")
+        return plan
 
 
 def planner_from_name(spec: str, seed: int = 0, **search: Any) -> Planner:

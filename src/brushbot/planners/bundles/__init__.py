@@ -3,39 +3,17 @@ greedy painter): the part the greedy and policy planners share."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import torch
 import torch.nn.functional as F
 
 from brushbot.agent.actor import Actor
 from brushbot.agent.observation import EnvSpec
-from brushbot.objectives.losses import MASK_FLOOR, pixel_losses, uses_mask
+from brushbot.objectives.losses import pixel_losses, uses_mask
 from brushbot.planners.base import Plan, Progress
+from brushbot.planners.bundle_settings import BundleSettings
 from brushbot.planners.bundles.rollout import paint_settings, rollout
 from brushbot.planners.greedy.painter import GreedyPainter
 from brushbot.render.raster import blank
-
-
-@dataclass(frozen=True)
-class BundleSettings:
-    """How a bundle planner paints (``brushbot paint``'s --samples, --late-bundle, --middle-bundle)."""
-
-    samples: int = 1
-    """Paint each bundle this many ways (the choice is randomised) and keep the one that lowers
-    the reward's own loss most: ``samples``× the work for a closer painting."""
-    seed: int = 0
-    late_bundle: int | None = None
-    """Strokes per bundle from 40 % of the horizon on (None: the placement's own, and over a painted
-    canvas the tiles'; ``planners/bundles/rollout.paint_bundles``)."""
-    middle_bundle: int | None = None
-    """Strokes per bundle before that, from 15 % of the horizon on (None: as ``late_bundle``)."""
-    exact: bool = True
-    """Score the refined placement's best variants exactly on the canvas from
-    ``planners/bundles/rollout.EXACT_FROM`` of the horizon on, i.e. the first stroke (``planners/greedy/exact.py``):
-    closer paintings, a little slower."""
-    mask_floor: float = MASK_FLOOR
-    """The least weight a pixel gets under a content-masked reward (``objectives/losses.paint_weight``)."""
 
 
 def selection_loss(reward: str, masks: torch.Tensor | None) -> str:
