@@ -18,7 +18,7 @@ from brushbot.arm_plan import ArmBudget
 from brushbot.core.errors import InputError
 from brushbot.core.image_io import Photo, read_photo
 from brushbot.core.options import option
-from brushbot.painter import PaintOptions, PaintResult, paint_image, source_meta
+from brushbot.painter import PaintOptions, PaintResult, paint_image
 from brushbot.planners.bundle_settings import BundleSettings
 from brushbot.planners.registry import PlannerChoice
 from brushbot.render.files import FileOptions, Written, write_painting
@@ -93,7 +93,7 @@ def prepare(photo: Path, **given: Any) -> PaintJob:
         h, w = source.image.shape[:2]
         mask = load_mask_image(job.mask, (max(1, round(paint.size * h / w)), paint.size))
     planner = choice.make(bundles, seed=paint.seed, masked=mask is not None)
-    meta = {**source_meta(source), "source_path": str(photo), "reward": planner.reward,
+    meta = {"source": source.name, "source_sha256": source.sha256, "source_path": str(photo), "reward": planner.reward,
             "policy": planner.policy_name if choice.name == "policy" else None,
             **({"samples": bundles.samples} if bundles.samples > 1 else {}),
             "command": "brushbot paint" + (" --arm" if job.arm else "")}

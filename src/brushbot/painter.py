@@ -18,7 +18,7 @@ import numpy as np
 
 from brushbot import __version__
 from brushbot.core.brush import Brush, Canvas
-from brushbot.core.image_io import Photo, resize_to_width
+from brushbot.core.image_io import resize_to_width
 from brushbot.core.options import SIZES, option
 from brushbot.core.painting import Painting
 from brushbot.core.palette import PaletteColor, nearest, photo_paints
@@ -142,9 +142,3 @@ def photo_mask(image: np.ndarray) -> np.ndarray:
     from brushbot.perception.content_mask import content_mask
 
     return content_mask(image, image.shape[:2], precision="auto")
-
-
-def source_meta(photo: Photo) -> dict[str, str]:
-    """What strokes.json records of the photo a painting was planned from."""
-    return {"source": photo.name, "source_sha256": photo.sha256}
-
