@@ -20,8 +20,9 @@ import numpy as np
 import torch
 
 from brushbot.core.brush import Brush
+from brushbot.core.image_folder import list_images
 from brushbot.core.image_io import load_image
-from brushbot.evaluate.images import list_images, load_targets
+from brushbot.evaluate.images import load_targets
 from brushbot.evaluate.runner import EvalConfig, evaluate
 from brushbot.perception.content_mask import bf16_is_native, content_masks
 from brushbot.perception.haar import HaarFaceDetector

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from brushbot.evaluate.images import list_images, load_targets
+from brushbot.core.image_folder import list_images
+from brushbot.evaluate.images import load_targets
 from brushbot.perception.content_mask import WORK_SHORT_SIDE, feature_mean, masks_from_features
 from brushbot.perception.mtcnn import MTCNN
 

@@ -32,7 +32,8 @@ from study_analysis import boot_ci, first_detection, load_parts  # noqa: E402
 from study_content_mask import face_boxes, score, weight_maps  # noqa: E402
 
 from brushbot.agent.policy_file import LoadedPolicy, load_policy  # noqa: E402
-from brushbot.evaluate.images import list_images, load_targets  # noqa: E402
+from brushbot.core.image_folder import list_images  # noqa: E402
+from brushbot.evaluate.images import load_targets  # noqa: E402
 from brushbot.learning.model_card import neutral_actor  # noqa: E402
 from brushbot.planners.policy import PolicyPlanner  # noqa: E402
 from brushbot.planners.registry import make_planner  # noqa: E402

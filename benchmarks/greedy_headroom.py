@@ -41,7 +41,8 @@ import numpy as np
 import torch
 
 from brushbot.core.brush import Brush
-from brushbot.evaluate.images import list_images, load_targets
+from brushbot.core.image_folder import list_images
+from brushbot.evaluate.images import load_targets
 from brushbot.planners.actions import chord_on_paper
 from brushbot.planners.bundles import BundleSettings
 from brushbot.planners.cells import cell_centres

@@ -24,7 +24,8 @@ from study_analysis import NEVER, boot_ci, first_detection, mcnemar
 from study_content_mask import HAAR_AT, face_boxes, score
 
 from brushbot.core.brush import Brush
-from brushbot.evaluate.images import list_images, load_targets
+from brushbot.core.image_folder import list_images
+from brushbot.evaluate.images import load_targets
 from brushbot.perception.content_mask import content_masks
 from brushbot.planners.greedy.block_in import BlockIn
 from brushbot.planners.registry import make_planner

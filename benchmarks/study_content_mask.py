@@ -26,7 +26,8 @@ import numpy as np
 import torch
 
 from brushbot.core.brush import Brush
-from brushbot.evaluate.images import list_images, load_targets
+from brushbot.core.image_folder import list_images
+from brushbot.evaluate.images import load_targets
 from brushbot.evaluate.replay import paint_in_place
 from brushbot.perception.content_mask import content_masks, masks_from_features
 from brushbot.perception.haar import HaarFaceDetector

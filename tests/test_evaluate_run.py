@@ -15,9 +15,9 @@ from PIL import Image
 from typer.testing import CliRunner
 
 from brushbot.core.brush import Brush
+from brushbot.core.image_folder import square_target
 from brushbot.core.image_io import load_image
 from brushbot.evaluate import metrics
-from brushbot.evaluate.images import square_target
 from brushbot.evaluate.outputs import grid_image
 from brushbot.evaluate.runner import EvalConfig, evaluate
 from brushbot.evaluate.schedule import checkpoints

@@ -43,3 +43,9 @@ def test_key_depends_on_pixels_and_precision() -> None:
     assert mask_cache.cache_key(a, "float32") != mask_cache.cache_key(b, "float32")
     assert mask_cache.cache_key(a, "float32") == mask_cache.cache_key(a.clone(), "float32")
     assert mask_cache.cache_key(a, "float32") != mask_cache.cache_key(a, "bfloat16")
+
+
+def test_masks_are_cached_in_the_one_cache_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("BRUSHBOT_CACHE", str(tmp_path / "cache"))
+    mask_cache.dataset_masks(_images(0)[:1], precision="float32")
+    assert len(list((tmp_path / "cache" / "masks").glob("*.npy"))) == 1

@@ -50,8 +50,9 @@ def evaluate_command(
     extra), on --workers N processes, or on a Dask cluster (--cluster)."""
     from brushbot.cluster.engine import engine_for
     from brushbot.cluster.store import ShardStore
+    from brushbot.core.image_folder import list_images
     from brushbot.evaluate.feature_distance import LABEL
-    from brushbot.evaluate.images import list_images, load_targets
+    from brushbot.evaluate.images import load_targets
     from brushbot.evaluate.outputs import write_csv, write_grids, write_summary
     from brushbot.evaluate.plots import plot_errors, plot_face_detection
     from brushbot.evaluate.runner import EvalConfig, evaluate

@@ -3,63 +3,41 @@
 from __future__ import annotations
 
 import hashlib
-import os
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from brushbot.core.errors import InputError
+from brushbot.core.atomic import atomic_path
+from brushbot.core.cache_location import cache_dir
+from brushbot.core.image_folder import list_images, square_target
 from brushbot.core.image_io import load_image
 
-IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png", ".bmp", ".webp", ".tif", ".tiff"}
-
-
-def cache_dir() -> Path:
-    return Path(os.environ.get("BRUSHBOT_CACHE", Path.home() / ".cache" / "brushbot"))
-
-
-def list_images(folder: str | Path, limit: int | None = None) -> list[Path]:
-    p = Path(folder)
-    if not p.is_dir():
-        raise InputError(f"{p} is not a folder of images")
-    files = sorted(f for f in p.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES)
-    if not files:
-        raise InputError(f"{p} holds no images")
-    return files[:limit] if limit else files
-
-
-def square_crop(img: np.ndarray) -> np.ndarray:
-    h, w = img.shape[:2]
-    s = min(h, w)
-    y, x = (h - s) // 2, (w - s) // 2
-    return img[y : y + s, x : x + s]
+#: Part of the cache key: the resize rule of :func:`~brushbot.core.image_folder.square_target`
+#: (area when shrinking, cubic when enlarging), so pixels resized by another rule are never served.
+RESIZE_RULE = "area-down-cubic-up"
 
 
 def load_folder(folder: str | Path, size: int, limit: int | None = None,
                 progress: Callable[[int, int], None] | None = None) -> torch.Tensor:
-    """All images of a folder, centre-cropped square and resized: uint8 ``(N, 3, size, size)``.
+    """All images of a folder as :func:`~brushbot.core.image_folder.square_target` makes them,
+    quantised: uint8 ``(N, 3, size, size)``.
 
-    The result is cached under ``~/.cache/brushbot`` keyed by the file list and size, since
-    decoding 12,000 JPEGs costs more than a training minute.
+    The result is cached in :func:`~brushbot.core.cache_location.cache_dir` keyed by the file list
+    and size, since decoding 12,000 JPEGs costs more than a training minute.
     """
-    import cv2
-
     files = list_images(folder, limit)
-    key = hashlib.sha256(("\n".join(str(f.resolve()) for f in files) + f"|{size}").encode()).hexdigest()[:16]
-    cached = cache_dir() / f"images-{key}.npy"
+    key = hashlib.sha256(("\n".join(str(f.resolve()) for f in files) + f"|{size}|{RESIZE_RULE}").encode())
+    cached = cache_dir() / f"images-{key.hexdigest()[:16]}.npy"
     if cached.exists():
         return torch.from_numpy(np.load(cached))
     out = np.empty((len(files), 3, size, size), dtype=np.uint8)
     for i, f in enumerate(files):
-        img = square_crop(load_image(f))
-        img = cv2.resize(img, (size, size), interpolation=cv2.INTER_AREA)
+        img = square_target(load_image(f), size)
         out[i] = np.clip(img * 255 + 0.5, 0, 255).astype(np.uint8).transpose(2, 0, 1)
         if progress:
             progress(i + 1, len(files))
-    cached.parent.mkdir(parents=True, exist_ok=True)
-    tmp = cached.with_suffix(".tmp.npy")
-    np.save(tmp, out)
-    os.replace(tmp, cached)
+    with atomic_path(cached) as tmp:
+        np.save(tmp, out)
     return torch.from_numpy(out)

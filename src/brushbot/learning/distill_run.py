@@ -26,7 +26,8 @@ from brushbot.cluster.run import EngineFactory
 from brushbot.cluster.store import ShardStore
 from brushbot.core.atomic import atomic_path, write_text
 from brushbot.core.errors import InputError
-from brushbot.evaluate.images import list_images, load_targets
+from brushbot.core.image_folder import list_images
+from brushbot.evaluate.images import load_targets
 from brushbot.learning.config import DistillConfig
 from brushbot.learning.curves import plot_distill
 from brushbot.learning.distill import train_ranker

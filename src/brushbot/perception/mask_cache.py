@@ -9,7 +9,6 @@ the weights, the working scale and the precision actually used, so a stale mask 
 from __future__ import annotations
 
 import hashlib
-import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -17,6 +16,7 @@ import numpy as np
 import torch
 
 from brushbot.core.atomic import atomic_path
+from brushbot.core.cache_location import cache_dir
 from brushbot.perception.content_mask import (
     REFLECT_PAD,
     WORK_SHORT_SIDE,
@@ -32,11 +32,6 @@ from brushbot.perception.weights_path import weights_file
 CACHE_VERSION = 2
 
 
-def default_cache_dir() -> Path:
-    base = os.environ.get("BRUSHBOT_CACHE") or os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "brushbot" / "masks"
-
-
 def cache_key(images_u8: torch.Tensor, precision: Precision) -> str:
     """Hash of the pixels and of everything that shapes their masks."""
     resolved = "bfloat16" if use_bf16(precision, images_u8.device) else "float32"
@@ -48,13 +43,13 @@ def cache_key(images_u8: torch.Tensor, precision: Precision) -> str:
     return h.hexdigest()[:32]
 
 
-def dataset_masks(images_u8: torch.Tensor, cache_dir: Path | None = None, precision: Precision = "auto",
+def dataset_masks(images_u8: torch.Tensor, folder: Path | None = None, precision: Precision = "auto",
                   batch: int = 64, progress: Callable[[int, int], None] | None = None) -> torch.Tensor:
-    """Masks ``(N, 1, H, W)`` in [0, 1] for uint8 images ``(N, 3, H, W)``; cached in ``cache_dir``
-    (default ``~/.cache/brushbot/masks``, or ``$BRUSHBOT_CACHE``)."""
+    """Masks ``(N, 1, H, W)`` in [0, 1] for uint8 images ``(N, 3, H, W)``; cached in ``folder``
+    (default: ``masks/`` in :func:`~brushbot.core.cache_location.cache_dir`)."""
     if images_u8.dtype != torch.uint8 or images_u8.ndim != 4:
         raise ValueError("expected uint8 images (N, 3, H, W)")
-    folder = cache_dir or default_cache_dir()
+    folder = folder or cache_dir() / "masks"
     path = folder / f"{cache_key(images_u8, precision)}.npy"
     n, size = len(images_u8), (int(images_u8.shape[-2]), int(images_u8.shape[-1]))
     if path.is_file():
