@@ -128,6 +128,25 @@ def _app() -> typer.Typer:
     return app
 
 
+def test_the_search_planners_size_is_a_documented_option_that_reaches_them(tmp_path: Path, monkeypatch) -> None:
+    from brushbot.planners import registry
+
+    shown = CliRunner().invoke(_app(), ["evaluate", "--help"]).output
+    assert "--search-candidates" in shown and "--search-rounds" in shown  # not hidden
+    made = {}
+
+    def planner_from_name(name, seed=0, **search):
+        made[name] = search
+        raise KeyboardInterrupt  # stop before painting
+
+    monkeypatch.setattr(registry, "planner_from_name", planner_from_name)
+    common = ["evaluate", "--images", str(tmp_path), "-o", str(tmp_path / "out"), "--policies", "search:l2"]
+    CliRunner().invoke(_app(), [*common, "--search-candidates", "16", "--search-rounds", "0"])
+    assert made == {"search:l2": {"candidates": 16, "rounds": 0}}
+    CliRunner().invoke(_app(), common)
+    assert made == {"search:l2": {}}  # the planner's own sizes
+
+
 @pytest.mark.slow
 def test_evaluate_command_end_to_end_with_the_search_planner(tmp_path: Path) -> None:
     images = tmp_path / "imgs"

@@ -36,8 +36,13 @@ def evaluate_command(
     seed: int = typer.Option(0, "--seed", help="Seed for planners that draw random numbers."),
     haar: bool = typer.Option(False, "--haar", help="Also record OpenCV's Haar cascade (a second opinion; "
                               "slower: ~30 ms per canvas)."),
-    search_candidates: int = typer.Option(192, "--search-candidates", min=1, hidden=True),
-    search_rounds: int = typer.Option(3, "--search-rounds", min=0, hidden=True),
+    search_candidates: int | None = typer.Option(
+        None, "--search-candidates", min=1,
+        help="Random candidates per stroke of the search planners (fewer: faster, rougher; "
+             "default: the planner's own)."),
+    search_rounds: int | None = typer.Option(
+        None, "--search-rounds", min=0,
+        help="Refinement rounds per stroke of the search planners (default: the planner's own)."),
     workers: int | None = field_option(ClusterConfig, "workers"),
     cluster: str | None = field_option(ClusterConfig, "cluster"),
 ) -> None:
@@ -63,8 +68,8 @@ def evaluate_command(
     names = [n.strip() for n in policies.split(",") if n.strip()]
     if not names:
         raise typer.BadParameter("--policies needs at least one name")
-    planners = {n: planner_from_name(n, seed=seed, candidates=search_candidates, rounds=search_rounds)
-                for n in names}
+    search = {k: v for k, v in (("candidates", search_candidates), ("rounds", search_rounds)) if v is not None}
+    planners = {n: planner_from_name(n, seed=seed, **search) for n in names}
     paths = list_images(images, limit)
     targets = load_targets(paths, size)
     cfg = EvalConfig(strokes=strokes, every=every, threshold=threshold, batch=batch,
