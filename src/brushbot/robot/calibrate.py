@@ -1,4 +1,5 @@
-"""Interactive calibration as a key-driven state machine (the CLI only reads keys and prints).
+"""Interactive calibration as a key-driven state machine (the CLI only reads keys and prints):
+the run that measures a :class:`~brushbot.robot.calibration.Calibration` (``robot/calibration.py``).
 
 The brush tip is jogged in the robot frame; each mark key stores the current tip position as a
 paper corner, pot, water jar, towel or park position. Keeping this free of any terminal makes it

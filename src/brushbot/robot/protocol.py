@@ -1,4 +1,4 @@
-"""Protocol v1 between host and firmware: ASCII lines, sequence numbers, one reply per command.
+"""Host–firmware protocol (version :data:`PROTOCOL_VERSION`): ASCII lines, sequence numbers, one reply per command.
 
 Host → arm:  ``<seq> <op> [args…]\\n``   (seq 1…65535, op one letter)
   ``V`` version · ``?`` status · ``M a0 … a5 speed`` synchronised move (degrees, 2 decimals;

@@ -1,4 +1,4 @@
-/* Protocol v1 command handling (docs/ROBOT.md). */
+/* Protocol command handling (its version: PROTO_VERSION in config.h; docs/ROBOT.md). */
 #ifndef BB_PROTOCOL_H
 #define BB_PROTOCOL_H
 

@@ -9,7 +9,6 @@
   round scored exactly at paint time;
 - ``selection.py``: a bundle's picks from the map, never two that overlap.
 
-With no learning at all (a neutral head, cm-l1 mask weighting) this is the greedy planner: it
-paints the first 16 faces/val (128², 200 strokes, no tiling, its 32² map) to MSE 0.00212 (the
-search planner, l2: 0.00204, at over 100× the time).
+With no learning at all (a neutral head) this is the greedy planner (``planners/greedy/planner.py``);
+its measured quality and time against the search planner are in docs/RESULTS.md.
 """
