@@ -8,7 +8,7 @@ time: a move sent after the previous one's reply finds the board idle for a roun
 per host: the ETA (estimate, timed by link_timing.step_times), the board's clock at the end
 (virtual seconds of motion and waiting), the ETA's error, and the share of moves that arrived
 while the board was still busy (queued). ``stop-and-go`` is the same runner
-keeping one move on the board at a time (QUEUE = 1), for comparison.
+keeping one move on the board at a time (``Runner(queue=1)``), for comparison.
 """
 
 from __future__ import annotations
@@ -22,9 +22,9 @@ from brushbot.core import strokes_file
 from brushbot.core.image_io import load_image
 from brushbot.painter import PaintOptions, paint_image
 from brushbot.planners.registry import make_planner
-from brushbot.robot import runner as runner_mod
 from brushbot.robot.compiler import CompileOptions
 from brushbot.robot.job import connect, prepare
+from brushbot.robot.protocol import QUEUE
 from brushbot.robot.runner import Runner
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.human import SimulatedHuman
@@ -41,12 +41,11 @@ def paint_on_sim(strokes: Path, queue: int) -> tuple[float, float, float, int]:
     entry = protocol_sim.entry("stream")
     t0, clock = entry["fw"].skew, entry["link"]
     clock.queued = clock.idle = 0
-    saved, runner_mod.QUEUE = runner_mod.QUEUE, queue
     try:
         human = SimulatedHuman(link.ser)
-        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, human, job.est.step_s).run()
+        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, human, job.est.step_s,
+               queue=queue).run()
     finally:
-        runner_mod.QUEUE = saved
         link.ser.close()
         protocol_sim.forget("stream")
     board = entry["fw"].skew - t0
@@ -68,7 +67,7 @@ def main() -> None:
         print(f"{args.photo.name}, {args.strokes} strokes")
         print(f"{'host':<14} {'ETA s':>8} {'board clock s':>14} {'ETA error':>10} "
               f"{'queued':>8} {'moves':>7}")
-        for label, queue in (("streaming", runner_mod.QUEUE), ("stop-and-go", 1)):
+        for label, queue in (("streaming", QUEUE), ("stop-and-go", 1)):
             eta, board, share, moves = paint_on_sim(strokes, queue)
             print(f"{label:<14} {eta:8.1f} {board:14.1f} {(eta - board) / board:+10.2%} "
                   f"{share:8.1%} {moves:7d}")

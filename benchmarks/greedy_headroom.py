@@ -6,7 +6,7 @@ under ``--reward``, l2 by default, the search under l2).
     python benchmarks/greedy_headroom.py --faces ../shared/data/faces/val --images 16 --reward cm-l1 \
         --only greedy,refined-top128,refined-map,search
 
-Each variant changes one thing and is a measurement only (it patches the planner for the run):
+Each variant changes one thing and is a measurement only (the greedy planner with its own placement):
 
 - ``one stroke a bundle``: every bundle is one stroke (no bundling, no overlap rule in play);
 - ``exact round of 81``: the exact round scores all 81 fine variants of a pick, not the best 9;
@@ -32,9 +32,7 @@ the policies' map).
 from __future__ import annotations
 
 import argparse
-import contextlib
 import time
-from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -49,8 +47,8 @@ from brushbot.planners.cells import cell_centres
 from brushbot.planners.greedy.exact import straight_gains
 from brushbot.planners.greedy.painter import GREEDY_GRID
 from brushbot.planners.greedy.planner import GreedyPlanner
-from brushbot.planners.greedy.proposals import gain_map, local_rounds
 from brushbot.planners.greedy.proposals.bins import ANGLES, BINS, LENGTHS, bin_table, nearest_proposals
+from brushbot.planners.greedy.proposals.gain_map import GainMap
 from brushbot.planners.greedy.proposals.lines import unit_vectors
 from brushbot.planners.greedy.proposals.selection import select_proposals
 from brushbot.planners.greedy.refined import RefinedPlacement
@@ -61,22 +59,12 @@ from brushbot.render.raster import blank, composite
 AT = (30, 50, 100, 200)
 
 
-@contextlib.contextmanager
-def patched(owner: object, name: str, value: object) -> Iterator[None]:
-    old = getattr(owner, name)
-    setattr(owner, name, value)
-    try:
-        yield
-    finally:
-        setattr(owner, name, old)
-
-
-def exact_map_rate(closed_rate: Callable) -> Callable:
-    """``GainMap.rate`` whose paint-time map is every cell × bin stroke's exact gain."""
+class ExactGainMap(GainMap):
+    """The gain map whose paint-time map is every cell × bin stroke's exact gain."""
 
     def rate(self, phi: torch.Tensor, view=None) -> torch.Tensor:
         if view is None:
-            return closed_rate(self, phi, view)
+            return super().rate(phi, view)
         g, dev = self.grid, str(phi.device)
         b, size = view.canvas.shape[0], view.canvas.shape[-1]
         mid = cell_centres(g, dev)[:, None].expand(g * g, BINS, 2)
@@ -90,63 +78,87 @@ def exact_map_rate(closed_rate: Callable) -> Callable:
                               loss=f.score_loss, palette=f.palette)  # (B, g², BINS)
         return gain.permute(0, 2, 1).reshape(b, BINS, g, g)
 
-    return rate
 
+class MutatingGainMap(GainMap):
+    """The gain map whose exact round is followed by exact rounds of random variants around each
+    pick's winner."""
 
-def mutation_rounds(best_exact: Callable, rounds: int = 3, children: int = 16) -> Callable:
-    """``best_exact`` followed by exact rounds of random variants around each pick's winner."""
-    gen = torch.Generator().manual_seed(0)
-    scale0 = torch.tensor([0.02, 0.02, 0.02, 0.08])  # middle x, y (canvas units), turn, length fraction
+    rounds, children = 3, 16
 
-    def refine(cand, view, max_length, brush_width):
-        best, chosen = best_exact(cand, view, max_length, brush_width)
-        for r in range(rounds):
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.gen = torch.Generator().manual_seed(0)
+
+    def exact_best(self, cand: torch.Tensor, view):
+        scale0 = torch.tensor([0.02, 0.02, 0.02, 0.08])  # middle x, y (canvas units), turn, length fraction
+        best, chosen = super().exact_best(cand, view)
+        for r in range(self.rounds):
             b, k, _ = best.shape
-            kids = best[:, :, None] + torch.randn(b, k, children, 4, generator=gen) * (scale0 * 0.5**r)
+            kids = best[:, :, None] + torch.randn(b, k, self.children, 4, generator=self.gen) * (scale0 * 0.5**r)
             kids[..., :2].clamp_(0.0, 1.0)
             kids[..., 3].clamp_(0.02, 1.0)
-            best, chosen = best_exact(torch.cat([best[:, :, None], kids], 2), view, max_length, brush_width)
+            best, chosen = super().exact_best(torch.cat([best[:, :, None], kids], 2), view)
         return best, chosen
 
-    return refine
+
+def with_gain_map(gain_map: type[GainMap], **kwargs) -> type[RefinedPlacement]:
+    """The refined placement reading ``gain_map(grid, max_length, brush_width, **kwargs)``."""
+
+    class Placement(RefinedPlacement):
+        def __init__(self, grid: int, max_length: float, brush_width: float = 0.05) -> None:
+            super().__init__(grid, max_length, brush_width)
+            self.propose = gain_map(grid, max_length, brush_width, **kwargs)
+
+    return Placement
 
 
-def refined_picks(self: RefinedPlacement, obs: torch.Tensor, k: int, view, top: int | None = None, **_) -> Picks:
-    """The refined placement's ``pick`` with every cell × direction (at the map's best length of
-    it) rated by the exact gain it would have once refined as painting refines it: what a learned
-    ranker of the map's proposals could at best rank by. About 2,000 refinements a bundle. With
-    ``top``, only the map's ``top`` best of them are refined (the rest are not candidates): what
-    refining a short list costs and keeps."""
-    phi = self.propose.pixel_features(obs, view)
-    gains = self.propose.rate(phi, view)
-    b, g = gains.shape[0], gains.shape[-1]
-    n_len = len(LENGTHS)
-    best_gain, best_len = gains.view(b, ANGLES, n_len, g * g).max(2)
-    bins = (torch.arange(ANGLES).view(1, ANGLES, 1) * n_len + best_len).reshape(b, -1)
-    cells = torch.arange(g * g).repeat(ANGLES).expand(b, -1)
-    if top is None:
-        refined = torch.cat([self.propose.refined_gains(phi, c, n, view)
-                             for c, n in zip(cells.split(g * g, 1), bins.split(g * g, 1), strict=True)], 1)
-    else:
-        short = best_gain.reshape(b, -1).topk(top, -1).indices
-        refined = torch.full((b, ANGLES * g * g), -1e9)
-        refined.scatter_(1, short, self.propose.refined_gains(phi, cells.gather(1, short), bins.gather(1, short), view))
-    score = torch.full((b, BINS, g * g), -1e9)
-    score.scatter_(1, bins.view(b, ANGLES, g * g), refined.view(b, ANGLES, g * g))
-    cells, bins = select_proposals(score.view(b, BINS, g, g), k, max_length=self.max_length)
-    centre, turn, length, chosen = self.propose.refine(phi, cells, bins, view)
-    return Picks(cells, centre, [], turn=turn, length=length, chosen=chosen)
+class RefinedPicks(RefinedPlacement):
+    """The refined placement with every cell × direction (at the map's best length of it) rated by
+    the exact gain it would have once refined as painting refines it: what a learned ranker of the
+    map's proposals could at best rank by. About 2,000 refinements a bundle. With :attr:`top`,
+    only the map's ``top`` best of them are refined (the rest are not candidates): what refining a
+    short list costs and keeps."""
+
+    top: int | None = None
+
+    def pick(self, obs: torch.Tensor, k: int, view, **_) -> Picks:
+        phi = self.propose.pixel_features(obs, view)
+        gains = self.propose.rate(phi, view)
+        b, g = gains.shape[0], gains.shape[-1]
+        n_len = len(LENGTHS)
+        best_gain, best_len = gains.view(b, ANGLES, n_len, g * g).max(2)
+        bins = (torch.arange(ANGLES).view(1, ANGLES, 1) * n_len + best_len).reshape(b, -1)
+        cells = torch.arange(g * g).repeat(ANGLES).expand(b, -1)
+        if self.top is None:
+            refined = torch.cat([self.propose.refined_gains(phi, c, n, view)
+                                 for c, n in zip(cells.split(g * g, 1), bins.split(g * g, 1), strict=True)], 1)
+        else:
+            short = best_gain.reshape(b, -1).topk(self.top, -1).indices
+            refined = torch.full((b, ANGLES * g * g), -1e9)
+            refined.scatter_(1, short, self.propose.refined_gains(phi, cells.gather(1, short), bins.gather(1, short),
+                                                                  view))
+        score = torch.full((b, BINS, g * g), -1e9)
+        score.scatter_(1, bins.view(b, ANGLES, g * g), refined.view(b, ANGLES, g * g))
+        cells, bins = select_proposals(score.view(b, BINS, g, g), k, max_length=self.max_length)
+        centre, turn, length, chosen = self.propose.refine(phi, cells, bins, view)
+        return Picks(cells, centre, [], turn=turn, length=length, chosen=chosen)
 
 
-def search_picks(self: RefinedPlacement, obs: torch.Tensor, k: int, view, **_) -> Picks:
-    """The refined placement's ``pick`` with each bundle's cells and bins taken from the search
-    planner's next ``k`` strokes on the canvas now (their middles' cells, nearest direction and
-    length bins), then refined as the greedy planner refines its own: what a network that learned
-    exactly where the search paints would hand the local rounds."""
-    ctrl = SearchPlanner(loss="l2").plan(view.features.target, k, Brush(), canvas=view.canvas).ctrl
-    cells, bins = nearest_proposals(ctrl, self.propose.grid, self.max_length)
-    centre, turn, length, chosen = self.propose.refine(self.propose.pixel_features(obs, view), cells, bins, view)
-    return Picks(cells, centre, [], turn=turn, length=length, chosen=chosen)
+def refined_top(top: int) -> type[RefinedPlacement]:
+    return type(f"RefinedTop{top}", (RefinedPicks,), {"top": top})
+
+
+class SearchPicks(RefinedPlacement):
+    """The refined placement with each bundle's cells and bins taken from the search planner's next
+    ``k`` strokes on the canvas now (their middles' cells, nearest direction and length bins), then
+    refined as the greedy planner refines its own: what a network that learned exactly where the
+    search paints would hand the local rounds."""
+
+    def pick(self, obs: torch.Tensor, k: int, view, **_) -> Picks:
+        ctrl = SearchPlanner(loss="l2").plan(view.features.target, k, Brush(), canvas=view.canvas).ctrl
+        cells, bins = nearest_proposals(ctrl, self.propose.grid, self.max_length)
+        centre, turn, length, chosen = self.propose.refine(self.propose.pixel_features(obs, view), cells, bins, view)
+        return Picks(cells, centre, [], turn=turn, length=length, chosen=chosen)
 
 
 class StraightSearch(SearchPlanner):
@@ -183,30 +195,25 @@ VARIANTS = {
 }
 
 
-def patch(name: str) -> contextlib.AbstractContextManager:
-    """What a variant changes for its run."""
-    if name == "exact-81":
-        return patched(local_rounds, "EXACT_CANDIDATES", 81)
-    if name == "exact-map":
-        return patched(gain_map.GainMap, "rate", exact_map_rate(gain_map.GainMap.rate))
-    if name == "mutations":
-        return patched(gain_map, "best_exact", mutation_rounds(gain_map.best_exact))
-    if name == "search-picks":
-        return patched(RefinedPlacement, "pick", search_picks)
-    if name == "refined-map":
-        return patched(RefinedPlacement, "pick", refined_picks)
-    if name.startswith("refined-top"):
-        top = int(name.removeprefix("refined-top"))
-        return patched(RefinedPlacement, "pick", lambda self, obs, k, view, **_: refined_picks(self, obs, k, view, top))
-    return contextlib.nullcontext()
+#: The greedy variants' placements (the rest paint with the greedy planner's own).
+PLACEMENTS: dict[str, type[RefinedPlacement]] = {
+    "exact-81": with_gain_map(GainMap, exact_candidates=81),
+    "exact-map": with_gain_map(ExactGainMap),
+    "mutations": with_gain_map(MutatingGainMap),
+    "refined-map": RefinedPicks,
+    **{f"refined-top{n}": refined_top(n) for n in (64, 128, 256, 512, 1024, 2048)},
+    "search-picks": SearchPicks,
+}
 
 
 def planner(name: str, reward: str, grid: int = GREEDY_GRID):
+    """What a variant paints with: the search planner, or the greedy planner with that variant's
+    placement (its public parameters, no patching)."""
     if name in ("search", "search-straight"):  # not "search-picks": the greedy planner handed the search's picks
         return (StraightSearch if name == "search-straight" else SearchPlanner)(loss="l2")
     if name == "one-stroke":
         return GreedyPlanner(reward, BundleSettings(late_bundle=1, middle_bundle=1), grid=grid)
-    return GreedyPlanner(reward, grid=grid)
+    return GreedyPlanner(reward, grid=grid, placement=PLACEMENTS.get(name, RefinedPlacement))
 
 
 def curve(ctrl: torch.Tensor, rgb: torch.Tensor, targets: torch.Tensor, brush: Brush) -> np.ndarray:
@@ -240,10 +247,9 @@ def main() -> None:
     chosen = [v for v in VARIANTS if not args.only or v in args.only.split(",")]
     results: dict[str, tuple[np.ndarray, float]] = {}
     for name in chosen:
-        with patch(name):
-            t = time.perf_counter()
-            plan = planner(name, args.reward, args.grid).plan(targets, 200, brush)
-            seconds = (time.perf_counter() - t) / len(targets)
+        t = time.perf_counter()
+        plan = planner(name, args.reward, args.grid).plan(targets, 200, brush)
+        seconds = (time.perf_counter() - t) / len(targets)
         results[name] = (curve(plan.ctrl, plan.rgb, targets, brush), seconds)
         print(f"done: {VARIANTS[name]} ({seconds:.2f} s a painting)", flush=True)
     print(f"\n{len(targets)} faces from {args.faces}, 128², greedy reward {args.reward} on a {args.grid}² map, "

@@ -14,6 +14,7 @@ from brushbot.planners.cells import GRID
 from brushbot.planners.greedy.block_in import BlockIn
 from brushbot.planners.greedy.painter import GREEDY_GRID
 from brushbot.planners.greedy.planner import GreedyPlanner
+from brushbot.planners.greedy.refined import RefinedPlacement
 from brushbot.planners.registry import make_planner
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -107,7 +108,8 @@ def test_with_a_palette_every_stroke_is_painted_in_one_of_its_paints():
 
 def test_the_headroom_benchmarks_oracle_variants_paint_with_the_greedy_planner():
     """``benchmarks/greedy_headroom.py``: the variants that hand the greedy planner an oracle's
-    picks must run the greedy planner (patched), not the search planner their names start with."""
+    picks must run the greedy planner with their own placement (a public parameter, nothing
+    patched), not the search planner their names start with."""
     import importlib.util
 
     from brushbot.planners.search import SearchPlanner
@@ -118,8 +120,50 @@ def test_the_headroom_benchmarks_oracle_variants_paint_with_the_greedy_planner()
     spec.loader.exec_module(bench)
     for name in ("greedy", "search-picks", "refined-map", "exact-81", "one-stroke"):
         assert isinstance(bench.planner(name, "l2"), GreedyPlanner), name
+    assert bench.planner("greedy", "l2").placement is RefinedPlacement
+    for name in ("search-picks", "refined-map", "refined-top64", "exact-81", "exact-map", "mutations"):
+        placement = bench.planner(name, "l2").placement
+        assert issubclass(placement, RefinedPlacement) and placement is not RefinedPlacement, name
+    assert bench.planner("exact-81", "l2").placement(16, 0.5).propose.exact_candidates == 81
+    assert bench.planner("refined-top64", "l2").placement.top == 64
     assert isinstance(bench.planner("search", "cm-l1"), SearchPlanner)
     assert isinstance(bench.planner("search-straight", "l2"), SearchPlanner)
     assert bench.planner("refined-map", "cm-l1").reward == "cm-l1"  # --reward reaches the greedy variants
     assert bench.planner("refined-map", "l2").grid == GREEDY_GRID  # the greedy planner's own map by default
     assert bench.planner("one-stroke", "l2", 16).grid == 16  # --grid reaches the greedy variants
+
+
+def test_the_greedy_planner_paints_with_the_placement_it_is_given():
+    """``GreedyPlanner.placement``: a subclass of the refined placement is what picks the strokes."""
+    picked = []
+
+    class Counting(RefinedPlacement):
+        def pick(self, obs, k, view, **kwargs):
+            picked.append(k)
+            return super().pick(obs, k, view, **kwargs)
+
+    target = example(32)
+    own = GreedyPlanner("l2").plan(target, 10, Brush())
+    counted = GreedyPlanner("l2", placement=Counting).plan(target, 10, Brush())
+    assert sum(picked) == 10 and torch.equal(own.ctrl, counted.ctrl)
+
+
+def test_the_exact_round_scores_as_many_variants_as_the_gain_map_is_told():
+    from brushbot.planners.greedy.proposals.gain_map import GainMap
+    from brushbot.planners.greedy.proposals.local_rounds import EXACT_CANDIDATES
+
+    sizes = {}
+
+    class Recording(GainMap):
+        def exact_best(self, cand, view):
+            sizes[self.exact_candidates] = cand.shape[2]
+            return super().exact_best(cand, view)
+
+    for n in (EXACT_CANDIDATES, 27):
+        class Placement(RefinedPlacement):
+            def __init__(self, grid, max_length, brush_width=0.05, n=n):
+                super().__init__(grid, max_length, brush_width)
+                self.propose = Recording(grid, max_length, brush_width, exact_candidates=n)
+
+        GreedyPlanner("l2", placement=Placement).plan(example(32), 10, Brush())
+    assert sizes == {EXACT_CANDIDATES: EXACT_CANDIDATES, 27: 27}

@@ -20,12 +20,13 @@ from brushbot.robot.sim.world import World
 from test_robot_sim import example
 
 
-def test_every_move_streams_and_the_eta_matches_the_board(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def _run_on_sim(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, strokes: int = 36, **runner) -> tuple:
+    """(plan, ETA s, the wire's clock, the board's seconds) of one run of the example."""
     monkeypatch.setenv("BRUSHBOT_STATE_DIR", str(tmp_path / "state"))
     monkeypatch.setenv("BRUSHBOT_CONFIG_DIR", str(tmp_path / "config"))
-    strokes = tmp_path / "strokes.json"
-    strokes_file.save(example(), strokes)
-    job = prepare(strokes, None, "sim://stream", CompileOptions(), journal_path=os.devnull)
+    path = tmp_path / "strokes.json"
+    strokes_file.save(example(strokes), path)
+    job = prepare(path, None, "sim://stream", CompileOptions(), journal_path=os.devnull)
     protocol_sim.register("stream", World(), reset_on_open=False)
     link = connect("sim://stream")
     entry = protocol_sim.entry("stream")
@@ -33,12 +34,23 @@ def test_every_move_streams_and_the_eta_matches_the_board(tmp_path: Path, monkey
     clock.queued = clock.idle = 0
     try:
         human = SimulatedHuman(link.ser)
-        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, human, job.est.step_s).run()
+        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, human, job.est.step_s, **runner).run()
     finally:
         link.ser.close()
         protocol_sim.forget("stream")
-    moves = sum(s.kind != "prompt" for s in job.plan.steps)
+    return job.plan, job.est.total_s, clock, entry["fw"].skew - t0
+
+
+def test_every_move_streams_and_the_eta_matches_the_board(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    plan, eta, clock, board = _run_on_sim(tmp_path, monkeypatch)
+    moves = sum(s.kind != "prompt" for s in plan.steps)
     assert clock.queued + clock.idle == moves
     assert clock.queued_share >= 0.9, clock.queued_share
-    board = entry["fw"].skew - t0
-    assert abs(job.est.total_s - board) <= 0.05 * board, (job.est.total_s, board)
+    assert abs(eta - board) <= 0.05 * board, (eta, board)
+
+
+def test_a_stop_and_go_host_idles_the_board(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``Runner(queue=1)``, the benchmark's comparison: one move on the board at a time."""
+    _, eta, clock, board = _run_on_sim(tmp_path, monkeypatch, strokes=8, queue=1)
+    assert clock.queued_share < 0.1, clock.queued_share
+    assert board > eta

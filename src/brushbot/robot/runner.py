@@ -66,8 +66,9 @@ class RunResult:
 class Runner:
     def __init__(self, plan: Plan, painting: Painting, cal: Calibration, opts: CompileOptions,
                  link: Link, journal: Journal, ui: RunnerUI, step_s: np.ndarray,
-                 after_pass: Callable[[int], object] | None = None) -> None:
+                 after_pass: Callable[[int], object] | None = None, queue: int = QUEUE) -> None:
         self.plan, self.painting, self.cal, self.opts = plan, painting, cal, opts
+        self.queue = queue  # moves kept on the board (1: stop-and-go, for comparison)
         self.after_pass = after_pass  # called with the step reached after each clean and at the end
         self.link, self.journal, self.ui, self.step_s = link, journal, ui, step_s
         self.placement = place(cal, painting.canvas)
@@ -127,11 +128,11 @@ class Runner:
         return True
 
     def _feed(self, k: int, sent: list[tuple[int, int]]) -> list[tuple[int, int]]:
-        """Send step ``k`` (unless already sent) and the steps after it, keeping up to QUEUE moves
-        on the board so it never waits for the host between moves."""
+        """Send step ``k`` (unless already sent) and the steps after it, keeping up to :attr:`queue`
+        moves on the board so it never waits for the host between moves."""
         plan, j = self.plan, self.journal
         nxt = sent[-1][0] + 1 if sent else k
-        while nxt == k or (len(sent) < QUEUE and self._may_send_ahead(nxt)):
+        while nxt == k or (len(sent) < self.queue and self._may_send_ahead(nxt)):
             j.log_send(nxt, next_seq(self.link.seq))  # did it finish? after a fault, ask the board
             st = plan.steps[nxt]
             seq = self.link.send_move(self.play.command(plan.servo[nxt]), st.speed, float(self.step_s[nxt]))

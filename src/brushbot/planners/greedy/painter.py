@@ -26,13 +26,14 @@ GREEDY_GRID = 32
 
 class GreedyPainter(nn.Module):
     """Paints bundles of ``strokes`` (the size the horizon's schedule is counted in) with ``brush``
-    from a gain map of ``grid``² cells."""
+    from a gain map of ``grid``² cells, its picks made by ``placement``."""
 
-    def __init__(self, strokes: int = 5, brush: Brush | None = None, grid: int = GREEDY_GRID) -> None:
+    def __init__(self, strokes: int = 5, brush: Brush | None = None, grid: int = GREEDY_GRID,
+                 placement: type[RefinedPlacement] = RefinedPlacement) -> None:
         super().__init__()
         brush = brush or Brush()
         self.strokes, self.max_length = strokes, brush.max_length
-        self.placement = RefinedPlacement(grid, brush.max_length, brush.width)
+        self.placement = placement(grid, brush.max_length, brush.width)
 
     def reads_observation(self, view) -> bool:
         return self.placement.reads_observation(view)

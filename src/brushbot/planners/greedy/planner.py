@@ -14,6 +14,7 @@ from brushbot.planners.base import Plan, Progress, require_pixel_loss
 from brushbot.planners.bundles import BundleSettings, plan_bundles
 from brushbot.planners.greedy.block_in import BlockIn
 from brushbot.planners.greedy.painter import GREEDY_GRID, GreedyPainter, greedy_spec
+from brushbot.planners.greedy.refined import RefinedPlacement
 
 
 @dataclass
@@ -27,6 +28,9 @@ class GreedyPlanner:
     """Cells per side of its gain map (``planners/greedy/painter.py``); a policy's refined placement is 16²."""
     blocking: BlockIn = field(default_factory=BlockIn)
     """How the first strokes on white paper are laid (``planners/greedy/block_in.py``)."""
+    placement: type[RefinedPlacement] = RefinedPlacement
+    """How each bundle's strokes are picked and refined, built for the grid and brush: a subclass
+    changes one step of it (``benchmarks/greedy_headroom.py`` measures such variants)."""
 
     def __post_init__(self) -> None:
         require_pixel_loss("greedy", self.reward)
@@ -41,7 +45,7 @@ class GreedyPlanner:
         """With ``palette`` every stroke is painted, as it is planned, in one of its paints. On white
         paper (no ``canvas``) the first strokes are blocked in (:attr:`blocking`), then bundles."""
         spec = greedy_spec(brush, self.uses_mask)
-        painter = GreedyPainter(spec.strokes_per_step, brush, self.grid)
+        painter = GreedyPainter(spec.strokes_per_step, brush, self.grid, self.placement)
         first = None
         n = self.blocking.count(strokes) if canvas is None and self.uses_mask else 0
         if n > 0:

@@ -28,6 +28,7 @@ from brushbot.planners.greedy.proposals.closed_form import (
 )
 from brushbot.planners.greedy.proposals.lines import line_inside, line_mean_matrix
 from brushbot.planners.greedy.proposals.local_rounds import (
+    EXACT_CANDIDATES,
     best_exact,
     best_nested,
     exact_variant_gains,
@@ -41,9 +42,12 @@ from brushbot.planners.greedy.proposals.painting import CanvasView
 class GainMap(nn.Module):
     """Observation (or a painting's :class:`CanvasView`) → closed-form gain of every proposal."""
 
-    def __init__(self, grid: int, max_length: float, brush_width: float = 0.05) -> None:
+    def __init__(self, grid: int, max_length: float, brush_width: float = 0.05,
+                 exact_candidates: int = EXACT_CANDIDATES) -> None:
         super().__init__()
         self.grid, self.max_length, self.brush_width = grid, max_length, brush_width
+        #: Variants of each pick the exact round scores on the canvas (``proposals/local_rounds.py``).
+        self.exact_candidates = exact_candidates
         length = torch.tensor(LENGTHS).repeat(ANGLES)
         self.register_buffer("area_units", stroke_area_units(length * max_length, brush_width), persistent=False)
 
@@ -101,12 +105,13 @@ class GainMap(nn.Module):
         """The local rounds (``proposals/local_rounds.py``) for every pick ``(B, k)``: its best
         nearby stroke's middle ``(B, k, 2)`` (canvas units), direction ``(B, k, 1)`` (fraction of
         a turn) and length ``(B, k, 1)`` (fraction of the limit). With a ``view`` that asks for
-        it, the finer round's :data:`EXACT_CANDIDATES` best-rated variants are scored exactly on
-        its canvas and the best kept; then also the chosen strokes with their coverage (else None)."""
+        it, the finer round's :attr:`exact_candidates` best-rated variants are scored exactly on
+        its canvas and the best kept (:meth:`exact_best`); then also the chosen strokes with their
+        coverage (else None)."""
         var, gain = self._variants(phi, cells, bins)
         chosen = None
         if view is not None and view.exact:
-            best, chosen = best_exact(top_variants(var, gain), view, self.max_length, self.brush_width)
+            best, chosen = self.exact_best(top_variants(var, gain, self.exact_candidates), view)
         else:
             best = var.gather(2, gain.argmax(-1)[..., None, None].expand(*gain.shape[:2], 1, 4))[:, :, 0]
         mid, turn, length = best.split((2, 1, 1), -1)
@@ -119,5 +124,10 @@ class GainMap(nn.Module):
         time: the exact gain ``(B, k)`` of its best variant on ``view``'s canvas. Too slow to paint
         with for every proposal; ``benchmarks/greedy_headroom.py`` measures what ranking by it gives."""
         var, gain = self._variants(phi, cells, bins)
-        gains = exact_variant_gains(top_variants(var, gain), view, self.max_length, self.brush_width, keep=False)[0]
-        return gains.amax(-1)
+        top = top_variants(var, gain, self.exact_candidates)
+        return exact_variant_gains(top, view, self.max_length, self.brush_width, keep=False)[0].amax(-1)
+
+    def exact_best(self, cand: torch.Tensor, view: CanvasView) -> tuple[torch.Tensor, ChosenStrokes]:
+        """The exact round: of each pick's candidates ``(B, k, m, 4)`` the best by its exact gain
+        on ``view``'s canvas (:func:`~brushbot.planners.greedy.proposals.local_rounds.best_exact`)."""
+        return best_exact(cand, view, self.max_length, self.brush_width)

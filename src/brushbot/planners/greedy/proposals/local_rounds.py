@@ -139,10 +139,10 @@ def rate_variants(phi: torch.Tensor, base: torch.Tensor, table: torch.Tensor, ma
     return var.view(b, k, n, 4), gain.view(b, k, n)
 
 
-def top_variants(var: torch.Tensor, gain: torch.Tensor) -> torch.Tensor:
-    """The :data:`EXACT_CANDIDATES` best-rated of each pick's variants ``(B, k, n, 4)`` by their
-    closed-form ``gain`` ``(B, k, n)``: ``(B, k, m, 4)``."""
-    top = gain.topk(min(EXACT_CANDIDATES, gain.shape[-1]), -1).indices
+def top_variants(var: torch.Tensor, gain: torch.Tensor, count: int) -> torch.Tensor:
+    """The ``count`` best-rated of each pick's variants ``(B, k, n, 4)`` by their closed-form
+    ``gain`` ``(B, k, n)``: ``(B, k, m, 4)``."""
+    top = gain.topk(min(count, gain.shape[-1]), -1).indices
     return var.gather(2, top[..., None].expand(*top.shape, 4))
 
 
