@@ -44,7 +44,7 @@ paint: $(STAMP)
 	$(BIN)/brushbot paint examples/astronaut.png -o out/astronaut --gif --svg
 
 test: $(STAMP) firmware-tools svg-tools
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks tools
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)

@@ -16,7 +16,9 @@ same with the second mark touched 10 mm beside it: the fit must name it and leav
 from __future__ import annotations
 
 import argparse
+import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -29,8 +31,10 @@ from brushbot.robot.job import connect
 from brushbot.robot.placement import place
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.arm_errors import ArmErrors
-from brushbot.robot.sim.touch import touch_session
 from brushbot.robot.sim.world import World
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from sim_touch import touch_session  # noqa: E402
 
 #: The default sheet 10 mm farther out: the longer real brush cannot reach its near edge middle.
 PAPER = calib.Paper((330.0, 100.0, 0.0), (330.0, -100.0, 0.0), (130.0, 100.0, 0.0))

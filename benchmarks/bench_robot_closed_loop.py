@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import tempfile
 from dataclasses import replace
 from pathlib import Path
@@ -41,8 +42,10 @@ from brushbot.robot.sim.arm_errors import ArmErrors
 from brushbot.robot.sim.camera import photograph
 from brushbot.robot.sim.human import SimulatedHuman
 from brushbot.robot.sim.paint_model import PaintModel
-from brushbot.robot.sim.touch import touch_session
 from brushbot.robot.sim.world import World
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from sim_touch import touch_session  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 FACES = Path("/work/shared/data/faces/val")

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -31,8 +32,10 @@ from brushbot.robot.job import connect, prepare
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.arm_errors import ArmErrors
 from brushbot.robot.sim.preview import preview
-from brushbot.robot.sim.touch import touch_session
 from brushbot.robot.sim.world import World
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from sim_touch import touch_session  # noqa: E402
 
 PAPER = calib.Paper((330.0, 100.0, 0.0), (330.0, -100.0, 0.0), (130.0, 100.0, 0.0))
 

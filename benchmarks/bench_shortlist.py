@@ -27,14 +27,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
-sys.path.insert(0, str(Path(__file__).parent))
+sys.path[:0] = [str(Path(__file__).parent), str(Path(__file__).resolve().parents[1] / "tools")]
 from study_analysis import boot_ci, first_detection, load_parts  # noqa: E402
 from study_content_mask import face_boxes, score, weight_maps  # noqa: E402
 
+from brushbot.agent.actor import neutral_actor  # noqa: E402
 from brushbot.agent.policy_file import LoadedPolicy, load_policy  # noqa: E402
 from brushbot.core.image_folder import list_images  # noqa: E402
 from brushbot.evaluate.images import load_targets  # noqa: E402
-from brushbot.learning.model_card import neutral_actor  # noqa: E402
 from brushbot.planners.policy import PolicyPlanner  # noqa: E402
 from brushbot.planners.registry import make_planner  # noqa: E402
 
@@ -141,7 +141,7 @@ def write_card(args: argparse.Namespace, tables: list[str]) -> None:
     """The policy's model card: what its network decides, how it was trained, the tables."""
     from brushbot.agent.placement.shortlist import MAP_UNTIL, SHORTLIST
     from brushbot.core.atomic import write_text
-    from brushbot.learning.model_card import LICENCE
+    from model_card import LICENCE
 
     pol = load_policy(args.policy)
     meta, ranker = pol.meta, pol.actor.placement.ranker

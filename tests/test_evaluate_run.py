@@ -173,7 +173,7 @@ def test_evaluate_command_end_to_end_with_the_search_planner(tmp_path: Path) -> 
         assert Image.open(out / name).size[0] > 300
     assert len(list((out / "grids").glob("*.png"))) == 1
     assert "search:cm-l1" in res.output
-    from brushbot.evaluate.report import markdown
+    from results_tables import markdown
 
     md = markdown(summary)
     assert "| search:l2 |" in md and "≤ 10" in md and "not comparable" in md

@@ -187,7 +187,7 @@ def test_model_card_measures_as_trained_and_as_painted(tmp_path):
     from pathlib import Path
 
     from brushbot.core.image_io import save_png
-    from brushbot.learning.model_card import STROKES, measure
+    from model_card import STROKES, measure
 
     policy = Path(__file__).resolve().parents[1] / "weights" / "policies" / "l2.pt"
     if not policy.exists():
@@ -206,7 +206,7 @@ def test_model_card_measures_as_trained_and_as_painted(tmp_path):
 
 
 def test_the_neutral_actor_outputs_one_half_and_leaves_the_policy_alone():
-    from brushbot.learning.model_card import neutral_actor
+    from brushbot.agent.actor import neutral_actor
 
     t = make_trainer(tiny_config(reward="l2", placement="structure"))
     before = [p.clone() for p in t.actor.parameters()]
@@ -220,7 +220,7 @@ def test_the_neutral_actor_outputs_one_half_and_leaves_the_policy_alone():
 
 
 def test_a_re_measured_card_keeps_everything_but_its_validation():
-    from brushbot.learning.model_card import replace_validation
+    from model_card import replace_validation
 
     card = ["# Policy", "", "## Training", "- command: x", "", "## Validation (old)", "| MSE | 1 |", "",
             "Painting all 2 images took 1 s.", "", "Lineage: kept."]

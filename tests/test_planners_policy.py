@@ -79,8 +79,8 @@ def test_a_distilled_policy_ranks_what_the_greedy_planner_leaves_to_its_map(name
     strokes after 50 differ."""
     import copy
 
+    from brushbot.agent.actor import neutral_actor
     from brushbot.agent.policy_file import LoadedPolicy
-    from brushbot.learning.model_card import neutral_actor
     from brushbot.perception.content_mask import content_masks
     from brushbot.planners.greedy.block_in import BlockIn
     from brushbot.planners.greedy.planner import GreedyPlanner

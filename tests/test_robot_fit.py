@@ -17,8 +17,8 @@ from brushbot.robot.job import connect
 from brushbot.robot.placement import place
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.arm_errors import ArmErrors
-from brushbot.robot.sim.touch import touch_mark
 from brushbot.robot.sim.world import World
+from sim_touch import touch_mark
 
 FIVE = "tybnc"
 

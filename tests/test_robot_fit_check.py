@@ -16,8 +16,8 @@ from brushbot.robot.fit_check import implausible
 from brushbot.robot.job import connect
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.arm_errors import ArmErrors
-from brushbot.robot.sim.touch import touch_mark, touch_session
 from brushbot.robot.sim.world import World
+from sim_touch import touch_mark, touch_session
 
 #: The default sheet 10 mm farther out, its far edge 2 mm up (a tilted board).
 PAPER = calib.Paper((330.0, 100.0, 0.0), (330.0, -100.0, 0.0), (130.0, 100.0, 0.0))

@@ -18,8 +18,8 @@ from brushbot.robot.job import connect, prepare
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.arm_errors import ArmErrors
 from brushbot.robot.sim.preview import preview
-from brushbot.robot.sim.touch import touch_session
 from brushbot.robot.sim.world import World
+from sim_touch import touch_session
 from test_robot_sim import example
 
 PAPER = calib.Paper((330.0, 100.0, 0.0), (330.0, -100.0, 0.0), (130.0, 100.0, 0.0))

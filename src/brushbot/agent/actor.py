@@ -14,6 +14,8 @@ stroke's position gets decided is the placement's ``pick`` and ``place``.
 
 from __future__ import annotations
 
+import copy
+
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -160,3 +162,17 @@ class Actor(nn.Module):
                                         h1.weight, h1.bias), 0.2)
         logits = F.linear(hidden, h2.weight, h2.bias)
         return self.placement.place(torch.sigmoid(logits), picks, obs), logits, None
+
+
+def neutral_actor(actor: Actor) -> Actor:
+    """A copy of ``actor`` whose head outputs 0.5 whatever it sees (its output layer zeroed) and
+    whose ranker, if its placement has one, ranks as the map does: the strokes its placement
+    makes with nothing learned deciding them (the ablation of the model cards and studies)."""
+    out = copy.deepcopy(actor)
+    with torch.no_grad():
+        out.head[2].weight.zero_()
+        out.head[2].bias.zero_()
+    ranker = getattr(out.placement, "ranker", None)
+    if ranker is not None:
+        ranker.make_neutral()
+    return out

@@ -1,7 +1,7 @@
 """VGG-16 up to pool3 (torchvision's ``features[:17]``), the content-mask feature extractor.
 
 The weights are the first seven conv layers of torchvision's ImageNet VGG-16, the network the paper
-used, converted once by ``python -m brushbot.perception.convert_vgg`` (``weights/vgg16_imagenet_l17.md``).
+used, converted once by ``tools/convert_vgg.py`` (``weights/vgg16_imagenet_l17.md``).
 Input as torchvision's: RGB in [0, 1], normalised by ImageNet's channel mean and standard deviation;
 3×3 convs with zero padding, 2×2 max pools with floor rounding, as in ``torchvision.models.vgg16``.
 """

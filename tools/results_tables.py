@@ -1,6 +1,6 @@
 """Markdown tables from an evaluation's summary.json (for docs/RESULTS.md).
 
-    python -m brushbot.evaluate.report out/eval-faces-val > tables.md
+    python tools/results_tables.py out/eval-faces-val > tables.md
 
 Only tables and numbers: the reading of them against the paper's claim is for a person to write.
 """

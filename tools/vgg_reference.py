@@ -2,7 +2,7 @@
 
 Written against torchvision's semantics (ImageNet normalisation, zero-padded 3×3 convs, floor 2×2
 max pools) in float64 from the ckpt's own HWIO kernels, sharing no code with
-:mod:`brushbot.perception.vgg`. Dev-time only: the conversion writes its output into a test fixture.
+:mod:`brushbot.perception.vgg`. The conversion (``tools/convert_vgg.py``) writes its output into a test fixture.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The human sees where the real tip is (the world's, with the arm's errors) and where the mark is,
 and jogs by what they see in steps of at least 0.1 mm: over the mark first, then down onto it,
-until it is within their eye's precision. Used by tests and the calibration benchmark.
+until it is within their eye's precision. For the tests and benchmarks (the product never calls it).
 """
 
 from __future__ import annotations

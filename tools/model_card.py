@@ -2,14 +2,13 @@
 same with the network's output made neutral (the ablation that says whether what it learned
 matters), its training run (command, data, steps, wall time, machine) and the data licence.
 
-Usage: ``python -m brushbot.learning.model_card weights/policies/cm-l1.pt --run RUN_DIR
+Usage: ``python tools/model_card.py weights/policies/cm-l1.pt --run RUN_DIR
 --val ../shared/data/faces/val --images 200 --command "..."``
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
 import csv
 import platform
 import time
@@ -17,6 +16,7 @@ from pathlib import Path
 
 import torch
 
+from brushbot.agent.actor import neutral_actor
 from brushbot.agent.policy_file import LoadedPolicy, load_policy
 from brushbot.core.atomic import write_text
 from brushbot.learning.data import load_folder
@@ -39,20 +39,6 @@ LICENCE = ("Trained on `faces/train` of the developers' data folder: CelebA-deri
 #: The ways :func:`measure` paints: the trained bundles throughout; as ``brushbot paint`` paints
 #: (:func:`~brushbot.planners.bundles.rollout.paint_settings`); and so with the head's output neutral.
 WAYS = ("trained", "painted", "neutral")
-
-
-def neutral_actor(actor: torch.nn.Module) -> torch.nn.Module:
-    """A copy of ``actor`` whose head outputs 0.5 whatever it sees (its output layer zeroed) and
-    whose ranker, if its placement has one, ranks as the map does: the strokes its placement
-    makes with nothing learned deciding them."""
-    out = copy.deepcopy(actor)
-    with torch.no_grad():
-        out.head[2].weight.zero_()
-        out.head[2].bias.zero_()
-    ranker = getattr(out.placement, "ranker", None)
-    if ranker is not None:
-        ranker.make_neutral()
-    return out
 
 
 def measure(policy_path: Path, val: Path, images: int,
