@@ -83,7 +83,7 @@ class MutatingGainMap(GainMap):
     """The gain map whose exact round is followed by exact rounds of random variants around each
     pick's winner."""
 
-    rounds, children = 3, 16
+    rounds, variants = 3, 16  # rounds, and random variants of each winner a round
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
@@ -94,7 +94,7 @@ class MutatingGainMap(GainMap):
         best, chosen = super().exact_best(cand, view)
         for r in range(self.rounds):
             b, k, _ = best.shape
-            kids = best[:, :, None] + torch.randn(b, k, self.children, 4, generator=self.gen) * (scale0 * 0.5**r)
+            kids = best[:, :, None] + torch.randn(b, k, self.variants, 4, generator=self.gen) * (scale0 * 0.5**r)
             kids[..., :2].clamp_(0.0, 1.0)
             kids[..., 3].clamp_(0.02, 1.0)
             best, chosen = super().exact_best(torch.cat([best[:, :, None], kids], 2), view)

@@ -121,9 +121,12 @@ def test_the_headroom_benchmarks_oracle_variants_paint_with_the_greedy_planner()
     for name in ("greedy", "search-picks", "refined-map", "exact-81", "one-stroke"):
         assert isinstance(bench.planner(name, "l2"), GreedyPlanner), name
     assert bench.planner("greedy", "l2").placement is RefinedPlacement
-    for name in ("search-picks", "refined-map", "refined-top64", "exact-81", "exact-map", "mutations"):
+    for name in bench.PLACEMENTS:
         placement = bench.planner(name, "l2").placement
         assert issubclass(placement, RefinedPlacement) and placement is not RefinedPlacement, name
+        placement(16, 0.5).eval()  # a working module (a rollout sets it to eval)
+    oracles = {"search-picks", "refined-map", "refined-top64", "exact-81", "exact-map", "mutations"}
+    assert oracles <= bench.PLACEMENTS.keys()
     assert bench.planner("exact-81", "l2").placement(16, 0.5).propose.exact_candidates == 81
     assert bench.planner("refined-top64", "l2").placement.top == 64
     assert isinstance(bench.planner("search", "cm-l1"), SearchPlanner)
