@@ -58,9 +58,11 @@ def people(n: int, detector: MTCNN) -> list[Path]:
     return out
 
 
-def simulate(painting: Painting, cal: calib.Calibration) -> tuple[np.ndarray, float, dict]:
+def simulate(painting: Painting, cal: calib.Calibration,
+             opts: CompileOptions | None = None) -> tuple[np.ndarray, float, dict]:
     """Paint on a fresh simulated arm: the canvas part of its sheet (RGB), its clock (s), the estimate."""
-    plan = compile_plan(painting, cal, CompileOptions())
+    opts = opts or CompileOptions()
+    plan = compile_plan(painting, cal, opts)
     est = estimate(plan)
     world = World(cal=cal, px_per_mm=2.0, brush_mm=cal.brush_mm)
     protocol_sim.register("bench-arm", world)
@@ -68,7 +70,7 @@ def simulate(painting: Painting, cal: calib.Calibration) -> tuple[np.ndarray, fl
     journal = Journal(strokes_path="-", strokes_sha256="", calibration_path=None, calibration_sha256=cal.sha256(),
                       port="sim://bench-arm", options={}, total_steps=len(plan.steps), path="/dev/null")
     try:
-        Runner(plan, painting, cal, CompileOptions(), link, journal, SimulatedHuman(link.ser), est.step_s).run()
+        Runner(plan, painting, cal, opts, link, journal, SimulatedHuman(link.ser), est.step_s).run()
         clock = float(protocol_sim.entry("bench-arm")["fw"].skew)
     finally:
         link.ser.close()

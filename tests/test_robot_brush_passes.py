@@ -93,6 +93,23 @@ def test_the_colour_order_cuts_cleans_and_keeps_the_picture() -> None:
     assert np.abs(a - b).max() <= 2  # occlusion kept: the same picture
 
 
+def test_the_order_prefers_paints_in_pots_and_a_stop_sees_to_several_pots() -> None:
+    from brushbot.render.export import render_painting
+
+    p = three_brushes(n=80, n_colors=10)
+    cal = Calibration()
+    before = estimate(compile_plan(p, cal, CompileOptions(pots_weight=0.0, pots_per_stop=1)))
+    plan = compile_plan(p, cal)
+    now = estimate(plan)
+    assert now.restores < before.restores and now.stops < 0.7 * before.stops
+    assert now.stops < now.mixes + now.restores  # some stops ask for more than one pot
+    o = np.asarray(plan.order)
+    painted = Painting.from_arrays(p.canvas, p.brush, p.ctrl[o], p.rgb[o], color=p.color[o],
+                                   palette=p.palette, widths=np.asarray(p.widths)[o])
+    a = render_painting(painted, 400).astype(np.int16)
+    assert np.abs(a - render_painting(p, 400).astype(np.int16)).max() <= 2  # occlusion kept
+
+
 @pytest.fixture()
 def env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     monkeypatch.setenv("BRUSHBOT_STATE_DIR", str(tmp_path / "state"))

@@ -8,8 +8,9 @@ import pytest
 from brushbot.core.brush import Brush, Canvas
 from brushbot.core.geometry import bezier_points
 from brushbot.core.painting import Painting, PaletteColor
+from brushbot.robot import pots
 from brushbot.robot.calibration import Calibration
-from brushbot.robot.compiler import CompileOptions, assign_pots, compile_plan, sample_stroke
+from brushbot.robot.compiler import CompileOptions, compile_plan, sample_stroke
 from brushbot.robot.errors import UnreachableError
 from brushbot.robot.estimate import estimate
 from brushbot.robot.ordering import group_colors, travel_length
@@ -85,8 +86,8 @@ def test_group_colors_window_and_travel() -> None:
 
 def test_pots_are_reused_by_next_use() -> None:
     # three pots, four colours: colour 3 evicts the colour used again latest (2)
-    assert assign_pots([0, 1, 2, 3, 0, 1], 3) == [(0, 0, True), (1, 1, True), (2, 2, True),
-                                                  (3, 2, True), (0, 0, False), (1, 1, False)]
+    assert [(e.color, e.pot, e.previous, e.keep) for e in pots.assign([0, 1, 2, 3, 0, 1], 3)] == [
+        (0, 0, -1, False), (1, 1, -1, False), (2, 2, -1, False), (3, 2, 2, False)]
     plan = compile_plan(painting([0, 1, 2, 3, 0], n_pal=4),
                         Calibration(pots=[(110.0, 170.0, 5.0), (144.0, 170.0, 5.0), (178.0, 170.0, 5.0)]),
                         CompileOptions(order="plan"))

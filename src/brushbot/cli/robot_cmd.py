@@ -109,7 +109,7 @@ def _preflight(job: Job, port: str) -> None:
               f"{cal.paper.width_mm:.0f} × {cal.paper.height_mm:.0f} mm sheet")
     n_col = len(e.strokes_per_color)
     t.add_row("colours / pots", f"{n_col} / {len(cal.pots)}")
-    t.add_row("mixing prompts", f"{e.prompts}: {e.mixes} paints mixed once each" + (
+    t.add_row("mixing prompts", f"{e.prompts} at {e.stops} stops: {e.mixes} paints mixed once each" + (
         f", {e.restores} set-aside pots put back (more colours than pots)" if e.restores else ""))
     per_brush = ", ".join(f"{n} × {w:g} mm" for w, n in sorted(e.strokes_per_brush.items(), reverse=True))
     t.add_row("brushes", f"{per_brush} ({e.brush_changes} brush changes); the set: "

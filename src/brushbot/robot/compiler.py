@@ -38,6 +38,14 @@ class CompileOptions:
     #: Order inside a brush pass: ``colour`` paints a colour as long as occlusion allows (exact:
     #: the picture is the plan's), ``plan`` keeps the planned order. ``window`` > 1 overrides both.
     order: str = "colour"
+    #: How much the colour order prefers a paint already in a pot
+    #: (:class:`~brushbot.robot.paint_order.OrderConfig`): more cleans, fewer pots put back and
+    #: fewer stops (9 arm plans of 60 min, weight 0 / 2 / 6: 0.174 / 0.213 / 0.241 cleans a
+    #: stroke, 33.6 / 27.4 / 25.0 stops, job 58:48 / 60:22 / 61:29).
+    pots_weight: float = 2.0
+    #: Pot actions the person is asked for at most at one stop (None: every paint the stretch to
+    #: the next stop needs, see :mod:`pots`; 1: one pot at a time, as it is needed).
+    pots_per_stop: int | None = None
 
 
 def sample_stroke(ctrl_mm: np.ndarray, chord_mm: float, max_segment_mm: float) -> np.ndarray:
@@ -216,11 +224,6 @@ def _reach_table(cal: Calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return _REACH_CACHE[key]
 
 
-def assign_pots(sequence: list[int], n_pots: int) -> list[tuple[int, int, bool]]:
-    """For each colour run in ``sequence``: (colour, pot, needs filling) — see :mod:`pots`."""
-    return [(e.color, e.pot, bool(e.action)) for e in pots.assign(sequence, n_pots)]
-
-
 def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | None = None) -> Plan:
     """The whole job; raises :class:`UnreachableError` listing what the arm cannot reach."""
     opts = opts or CompileOptions()
@@ -238,21 +241,26 @@ def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | No
     color_idx, colors, shares = palette_of(painting)
     mm = painting.canvas.width_mm
     ctrl_mm = painting.ctrl * mm
-    order = execution_order(painting, color_idx, which, opts)
+    order = execution_order(painting, color_idx, which, opts, len(cal.pots))
     lengths = painting.lengths() * mm if len(painting) else np.zeros(0)
 
     # A colour run ends at a colour change or a brush change (the brush is cleaned either way).
-    runs = [int(color_idx[i]) for k, i in enumerate(order)
-            if k == 0 or color_idx[i] != color_idx[order[k - 1]] or which[i] != which[order[k - 1]]]
-    events = pots.assign(runs, len(cal.pots))
+    starts = [k for k, i in enumerate(order)
+              if k == 0 or color_idx[i] != color_idx[order[k - 1]] or which[i] != which[order[k - 1]]]
+    runs = [int(color_idx[order[k]]) for k in starts]
+    changes = frozenset(r for r, k in enumerate(starts) if k > 0 and which[order[k]] != which[order[k - 1]])
+    events = pots.assign(runs, len(cal.pots), opts.pots_per_stop, changes)
+    run_pot = pots.pot_of_runs(runs, events)
     held = match(cal.brush_mm, brushes)  # the calibrated brush is in the gripper to begin with
     b = _Builder(tools[max(held, 0)], opts, placement)
     b.brush = max(held, 0)
     stats: dict[str, dict[int, int]] = {"dips": {}, "cleans": {}, "strokes": {}}
     # Every pot's first paint is asked for up front, so the human mixes them in one go.
-    upfront = [e for e in events if e.action and e.previous < 0]
+    upfront = [e for e in events if e.previous < 0]
     for e in upfront:
         b.prompt(e.color, e.pot)
+    later = iter(e for e in events if e.previous >= 0)
+    asked = next(later, None)
     loaded, pot, used, run, mounted = -1, -1, 0.0, -1, held
     for i in order:
         col, brush = int(color_idx[i]), int(which[i])
@@ -266,10 +274,10 @@ def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | No
             mounted = brush
         if new_run:
             run += 1
-            e = events[run]
-            pot = e.pot
-            if e.action and e not in upfront:
-                b.prompt(col, pot)
+            while asked is not None and asked.run == run:  # one stop: the person readies the pots
+                b.prompt(asked.color, asked.pot)
+                asked = next(later, None)
+            pot = run_pot[run]
             loaded, used = col, float("inf")
         budget = opts.paint_budget_mm if opts.paint_budget_mm is not None else b.cal.paint_budget_mm
         if used + lengths[i] > budget or used == float("inf"):

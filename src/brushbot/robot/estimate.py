@@ -45,6 +45,8 @@ class Estimate:
     human_s: float = 0.0  #: the person's allowance at prompts (:data:`HUMAN_S`), not arm time
     mixes: int = 0  #: prompts that mix a paint (each paint once)
     restores: int = 0  #: prompts that put a set-aside pot back
+    stops: int = 0  #: times the arm parks for the person to see to the pots (one stop may ask for
+    #: several pots; a brush change next to them is the same stop)
     brush_changes: int = 0
     strokes_per_brush: dict[float, int] = field(default_factory=dict)  #: brush width mm → strokes
     link_s: float = 0.0  #: of ``total_s``, the serial round trips where a move cannot be sent
@@ -73,6 +75,18 @@ def split(plan: Plan, step_s: np.ndarray) -> dict[str, float]:
     return out
 
 
+def pot_stops(plan: Plan) -> int:
+    """Times the arm parks for the person to see to the pots: runs of prompts (and their parks)
+    with a pot among them."""
+    n, stopped = 0, False
+    for u in plan.units:
+        if u.kind not in ("prompt", "park"):
+            stopped = False
+        elif u.kind == "prompt" and not u.brush_change and not stopped:
+            n, stopped = n + 1, True
+    return n
+
+
 def estimate(plan: Plan) -> Estimate:
     t = step_times(plan)
     strokes = [u for u in plan.units if u.kind == "stroke"]
@@ -92,7 +106,7 @@ def estimate(plan: Plan) -> Estimate:
         cleans=dict(plan.stats["cleans"]), strokes_per_color=dict(plan.stats["strokes"]),
         paint_mm=float(sum(u.length_mm for u in strokes)), paint_mm_per_color=per,
         prompts=sum(1 for u in plan.units if u.kind == "prompt") - brush_changes, split_s=split(plan, t), human_s=human,
-        mixes=asked.count("mix"), restores=asked.count("restore"), brush_changes=brush_changes,
+        mixes=asked.count("mix"), restores=asked.count("restore"), stops=pot_stops(plan), brush_changes=brush_changes,
         strokes_per_brush=by_brush,
         link_s=LinkTiming().round_trip_s * int(sum(s.kind != "prompt" for s in plan.steps) - sent_ahead(plan).sum()),
     )

@@ -7,13 +7,15 @@ the strokes that cover it, in plan order, form runs of one colour; every run mus
 the run before it. Those constraints (linked through one barrier node per run change, so they stay
 linear in size) are the only ones: a greedy topological order then keeps the colour on the brush
 as long as any stroke of it is free, nearest stroke first, and otherwise switches to the colour
-with the most free strokes. The picture is exactly the plan's: counting only part of each width
-as covering (so grazing strokes could swap) saved few cleans for a visible change in the picture.
+with the most free strokes, a paint that is not in a pot (the person must set a pot aside and put
+it back, or mix it) counting them divided by 1 + :attr:`OrderConfig.pots_weight`. The picture is
+exactly the plan's: counting only part of each width as covering (so grazing strokes could swap)
+saved few cleans for a visible change in the picture.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -23,6 +25,27 @@ from brushbot.core.geometry import bezier_points
 @dataclass(frozen=True)
 class OrderConfig:
     cell_mm: float = 1.0  #: occlusion grid (smaller: fewer false overlaps, slower)
+    #: At a colour change a paint not in a pot counts its free strokes divided by 1 + this
+    #: (0: pots are ignored; ``inf``: a paint in a pot is taken while one has a free stroke).
+    pots_weight: float = 0.0
+
+
+@dataclass(frozen=True)
+class Table:
+    """The paints in the pots as a pass starts (least recently used first) and the pots there are."""
+
+    pots: int
+    held: tuple[int, ...] = ()
+    later: frozenset[int] = frozenset()  #: paints later passes use (kept on the table rather)
+
+    def bring(self, color: int, remaining: dict[int, int]) -> Table:
+        """The table once ``color`` is painted: it moves to the end, and if it was not on a full
+        table the paint given up is one this pass needs least (none left, not needed later first)."""
+        held = [c for c in self.held if c != color]
+        if color not in self.held and len(held) >= self.pots:
+            out = min(range(len(held)), key=lambda k: (remaining.get(held[k], 0), held[k] in self.later, k))
+            del held[out]
+        return replace(self, held=(*held, color))
 
 
 def polyline(ctrl_mm: np.ndarray, spacing: float) -> np.ndarray:
@@ -98,12 +121,17 @@ def constraints(ctrl_mm: np.ndarray, widths_mm: np.ndarray, colors: np.ndarray, 
 
 
 def order_pass(ctrl_mm: np.ndarray, widths_mm: np.ndarray, colors: np.ndarray, size_mm: tuple[float, float],
-               first_color: int = -1, cfg: OrderConfig | None = None) -> list[int]:
-    """Indices ``0..N-1`` in painting order (a topological order of the occlusion constraints)."""
+               first_color: int = -1, cfg: OrderConfig | None = None,
+               table: Table | None = None) -> tuple[list[int], Table]:
+    """Indices ``0..N-1`` in painting order (a topological order of the occlusion constraints),
+    and the pots' table after the pass (``table``: as it starts; none: pots are not counted)."""
     cfg = cfg or OrderConfig()
+    table = table or Table(pots=10**9)
     n = len(ctrl_mm)
     if n <= 1:
-        return list(range(n))
+        for c in colors:
+            table = table.bring(int(c), {})
+        return list(range(n)), table
     succ, nodes = constraints(ctrl_mm, widths_mm, colors, size_mm, cfg)
     indeg = np.zeros(nodes, dtype=np.int64)
     for s in succ:
@@ -127,11 +155,19 @@ def order_pass(ctrl_mm: np.ndarray, widths_mm: np.ndarray, colors: np.ndarray, s
     for v in range(nodes):
         if indeg[v] == 0:
             release(v)
+    remaining = {int(c): int(k) for c, k in zip(*np.unique(colors, return_counts=True), strict=True)}
+
+    def worth(c: int) -> tuple[float, int, int]:
+        off = c not in table.held and len(table.held) >= table.pots
+        return len(free[c]) / (1.0 + cfg.pots_weight * off), len(free[c]), -min(free[c])
+
     out: list[int] = []
     current, pos = first_color, None
     while len(out) < n:
         if not free.get(current):
-            current = max(free, key=lambda c: (len(free[c]), -min(free[c])))
+            current = max(free, key=worth)
+        if not table.held or table.held[-1] != current:
+            table = table.bring(current, remaining)
         cand = free[current]
         if pos is None:
             k = int(np.argmin(cand))
@@ -141,12 +177,13 @@ def order_pass(ctrl_mm: np.ndarray, widths_mm: np.ndarray, colors: np.ndarray, s
         if not cand:
             del free[current]
         out.append(v)
+        remaining[current] -= 1
         pos = end[v]
         for j in succ[v]:
             indeg[j] -= 1
             if indeg[j] == 0:
                 release(j)
-    return out
+    return out, table
 
 
 def color_changes(colors: np.ndarray, order: list[int]) -> int:

@@ -8,6 +8,7 @@ the plan's own order.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -17,7 +18,7 @@ from brushbot.robot import pots
 from brushbot.robot.brushes import stroke_brushes
 from brushbot.robot.calibration import BrushTool
 from brushbot.robot.ordering import group_colors
-from brushbot.robot.paint_order import order_pass
+from brushbot.robot.paint_order import OrderConfig, Table, order_pass
 from brushbot.robot.plan import Plan, Prompt
 
 if TYPE_CHECKING:
@@ -25,21 +26,25 @@ if TYPE_CHECKING:
 
 
 def execution_order(painting: Painting, color_idx: np.ndarray, which: np.ndarray,
-                    opts: CompileOptions) -> list[int]:
+                    opts: CompileOptions, n_pots: int) -> list[int]:
     """Stroke indices in painting order: brush passes in the order each brush first appears in
-    the plan (coarse to fine for a coarse-to-fine plan), each pass ordered by ``opts``."""
+    the plan (coarse to fine for a coarse-to-fine plan), each pass ordered by ``opts`` (the colour
+    order knows which paints the ``n_pots`` pots hold from one pass to the next)."""
     mm = painting.canvas.width_mm
     ctrl_mm = painting.ctrl * mm
     passes = list(dict.fromkeys(int(b) for b in which))
     order: list[int] = []
-    for b in passes:
+    table = Table(pots=n_pots)
+    cfg = OrderConfig(pots_weight=opts.pots_weight)
+    for k, b in enumerate(passes):
         idx = np.flatnonzero(which == b)
         if opts.window > 1:
             sub = group_colors(color_idx[idx], opts.window, ctrl_mm[idx])
         elif opts.order == "colour":
             first = int(color_idx[order[-1]]) if order else -1
-            sub = order_pass(ctrl_mm[idx], np.asarray(painting.widths)[idx] * mm, color_idx[idx],
-                             (mm, painting.canvas.height_mm), first)
+            later = frozenset(int(c) for c in color_idx[np.isin(which, passes[k + 1 :])])
+            sub, table = order_pass(ctrl_mm[idx], np.asarray(painting.widths)[idx] * mm, color_idx[idx],
+                                    (mm, painting.canvas.height_mm), first, cfg, replace(table, later=later))
         else:
             sub = list(range(len(idx)))
         order.extend(int(idx[k]) for k in sub)
@@ -63,7 +68,7 @@ def describe_prompts(plan: Plan, events: list[pots.PotEvent], upfront: list[pots
     plan.ml = pots.job_ml([(u.color, u.length_mm, widths[u.brush]) for u in plan.units if u.kind == "stroke"],
                           [(u.color, widths[u.brush]) for u in plan.units if u.kind == "dip"])
     recipe = dict(zip(sorted(plan.ml), pots.recipes([plan.colors[c] for c in sorted(plan.ml)]), strict=True))
-    asked = iter([*upfront, *(e for e in events if e.action and e not in upfront)])
+    asked = iter([*upfront, *(e for e in events if e.previous >= 0)])
     for k, u in enumerate(plan.units):
         if u.brush_change:
             plan.prompts[k] = Prompt("brush", k, brush_mm=widths[u.brush])

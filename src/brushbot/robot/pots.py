@@ -3,13 +3,16 @@
 With more paints than pots a pot must change hands. The paint leaving it is either not needed
 again (empty and rinse the pot) or needed later (set the pot aside, covered, and put it back when
 its paint comes round again): so no paint is ever emptied and then asked for again, and no prompt
-asks to mix a paint twice. The pot to free is the one whose paint is needed again latest (Belady),
-which keeps swaps to the fewest.
+asks to mix a paint twice. The pot to free is the one whose paint is needed again latest
+(Belady: the fewest actions for a given order). The arm stops for the person only when a paint
+it needs is not on the table, and each action is asked at the earliest stop where it can be done
+(the pot it frees is not dipped into again before the action was due), so several pots are seen
+to at one stop and the stops are as few as these actions allow.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -25,24 +28,24 @@ MIN_ML = 3.0
 
 @dataclass(frozen=True)
 class PotEvent:
-    """What happens to the pots when colour run ``run`` starts."""
+    """One pot action, asked at the stop before colour run ``run``."""
 
     run: int
     color: int
     pot: int
-    action: str  # "" (already in its pot) | mix | restore
+    action: str  # mix | restore
     previous: int = -1  # the colour the pot held, -1 if it was empty
     keep: bool = False  # that colour is needed again: set the pot aside instead of emptying it
 
 
-def assign(sequence: list[int], n_pots: int) -> list[PotEvent]:
-    """One event per colour run of ``sequence`` (the colour of each run, in painting order)."""
+def belady(sequence: list[int], n_pots: int) -> list[PotEvent]:
+    """One action per colour run whose paint is not on the table, at that run: the pot given up is
+    the one whose paint is needed again latest (fewest actions for this order)."""
     pots: list[int | None] = [None] * n_pots
     mixed: set[int] = set()
     out = []
     for i, col in enumerate(sequence):
         if col in pots:
-            out.append(PotEvent(i, col, pots.index(col), ""))
             continue
         rest = sequence[i + 1 :]
         if None in pots:
@@ -55,6 +58,52 @@ def assign(sequence: list[int], n_pots: int) -> list[PotEvent]:
         mixed.add(col)
         pots[k] = col
     return out
+
+
+def assign(sequence: list[int], n_pots: int, per_stop: int | None = None,
+           stopped: frozenset[int] = frozenset()) -> list[PotEvent]:
+    """The pot actions of a job whose colour runs are ``sequence`` (the colour of each run, in
+    painting order), in the order they are asked: :func:`belady`'s, each moved to the stop before
+    it where it can be done (the paint it gives up is not used from there to the action's own
+    run), at most ``per_stop`` a stop (None: no limit). ``stopped``: runs before which the arm
+    stops anyway (a brush change). Fewest stops for the fewest actions."""
+    out: list[PotEvent] = []
+    stop, at_stop = 0, 0
+    last: dict[int, int] = {}  # colour → its latest run so far
+    events = iter(belady(sequence, n_pots))
+    e = next(events, None)
+    for i, col in enumerate(sequence):
+        if i in stopped:
+            stop, at_stop = i, 0
+        while e is not None and e.run == i:
+            free_from = 0 if e.previous < 0 else last.get(e.previous, -1) + 1
+            if free_from <= stop and (per_stop is None or at_stop < per_stop):
+                e, at_stop = replace(e, run=stop), at_stop + 1
+            else:
+                stop, at_stop = i, 1
+            out.append(e)
+            e = next(events, None)
+        last[col] = i
+    return out
+
+
+def pot_of_runs(sequence: list[int], events: list[PotEvent]) -> list[int]:
+    """The pot each colour run dips into, once the actions asked before it are done."""
+    where: dict[int, int] = {}
+    at = iter(events)
+    e = next(at, None)
+    out = []
+    for i, col in enumerate(sequence):
+        while e is not None and e.run == i:
+            where[e.color] = e.pot
+            e = next(at, None)
+        out.append(where[col])
+    return out
+
+
+def stops(events: list[PotEvent]) -> int:
+    """How often the arm stops for the person to see to the pots."""
+    return len({e.run for e in events})
 
 
 def paint_ml(area_mm2: float, dips_ml: float) -> float:
