@@ -43,8 +43,8 @@ class CompileOptions:
     #: fewer stops (9 arm plans of 60 min, weight 0 / 2 / 6: 0.174 / 0.213 / 0.241 cleans a
     #: stroke, 33.6 / 27.4 / 25.0 stops, job 58:48 / 60:22 / 61:29).
     pots_weight: float = 2.0
-    #: Pot actions the person is asked for at most at one stop (None: every paint the stretch to
-    #: the next stop needs, see :mod:`pots`; 1: one pot at a time, as it is needed).
+    #: Pot actions the person is asked for at most at one stop (None: all that can be done there,
+    #: see :mod:`pots`; 1: one pot at a time, as it is needed).
     pots_per_stop: int | None = None
 
 

@@ -66,7 +66,7 @@ def assign(sequence: list[int], n_pots: int, per_stop: int | None = None,
     painting order), in the order they are asked: :func:`belady`'s, each moved to the stop before
     it where it can be done (the paint it gives up is not used from there to the action's own
     run), at most ``per_stop`` a stop (None: no limit). ``stopped``: runs before which the arm
-    stops anyway (a brush change). Fewest stops for the fewest actions."""
+    stops anyway (a brush change). With no limit, the fewest stops these actions allow."""
     out: list[PotEvent] = []
     stop, at_stop = 0, 0
     last: dict[int, int] = {}  # colour → its latest run so far
