@@ -70,7 +70,7 @@ def test_more_colours_than_pots_empty_a_pot_first_with_amounts(env: Path) -> Non
     cal = job.cal
     assert job.est.prompts > len(cal.pots) == 6  # 8 colours, 6 pots: refills
     r = CliRunner().invoke(_app(), ["robot", "estimate", str(path)])
-    assert f"{job.est.prompts}: 8 paints mixed once each" in r.output and " ml" in r.output
+    assert f"{job.est.prompts} at {job.est.stops} stops: 8 paints mixed once each" in r.output and " ml" in r.output
     protocol_sim.register("mix", World())
     link = connect("sim://mix")
     ui = AutoUI(link.ser)
