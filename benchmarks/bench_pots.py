@@ -12,6 +12,12 @@ Three rows a photo, side by side: ``before`` (the plan in ``--before``, made by 
 compiled as it compiled: one pot action a stop, the colour order blind to pots), ``same plan``
 (that plan compiled now; not painted: the order keeps occlusion exact) and ``now`` (the plan this
 code makes, compiled now). Plans are slow to make, so each is kept in its cache (strokes.json).
+
+Measured at 60 minutes on those 9 photos, means: before 38.8 stops for 10 mixes + 33.8 pots put
+back, 0.175 cleans a stroke, 968 strokes, job 58:52, sheet MSE 0.00760; same plan 27.4 stops for
+10 + 28.4, 0.213 cleans, 60:22; now 27.9 stops (within paints x brushes = 30 on 7 of 9) for
+10 + 29.1, 0.226 cleans, 916 strokes, 60:02, sheet MSE 1.013 x before's (median, 0.996-1.027);
+faces on 2 sheets of 9 both ways.
 """
 
 from __future__ import annotations
