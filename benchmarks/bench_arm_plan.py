@@ -64,11 +64,13 @@ def people(n: int, detector: MTCNN) -> list[Path]:
     return out
 
 
-def simulate(painting: Painting, cal: calib.Calibration, errors: bool = False) -> tuple[np.ndarray, float, dict]:
+def simulate(painting: Painting, cal: calib.Calibration, errors: bool = False,
+             opts: CompileOptions | None = None) -> tuple[np.ndarray, float, dict]:
     """Paint on a fresh simulated arm: the canvas part of its sheet (RGB), its clock (s), the estimate.
     With ``errors`` the arm is ``bench_robot_closed_loop``'s (its nominal arm built with unmodelled
     errors, the sheet tilted), and ``cal`` is what touching its marks fitted."""
-    plan = compile_plan(painting, cal, CompileOptions())
+    opts = opts or CompileOptions()
+    plan = compile_plan(painting, cal, opts)
     est = estimate(plan)
     if errors:
         world = World(cal=NOMINAL, errors=ArmErrors.unmodelled(), true_paper=tilted(PAPER, 2.0), px_per_mm=2.0,
@@ -80,7 +82,7 @@ def simulate(painting: Painting, cal: calib.Calibration, errors: bool = False) -
     journal = Journal(strokes_path="-", strokes_sha256="", calibration_path=None, calibration_sha256=cal.sha256(),
                       port="sim://bench-arm", options={}, total_steps=len(plan.steps), path="/dev/null")
     try:
-        Runner(plan, painting, cal, CompileOptions(), link, journal, SimulatedHuman(link.ser), est.step_s).run()
+        Runner(plan, painting, cal, opts, link, journal, SimulatedHuman(link.ser), est.step_s).run()
         clock = float(protocol_sim.entry("bench-arm")["fw"].skew)
     finally:
         link.ser.close()
