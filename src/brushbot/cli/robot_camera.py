@@ -1,10 +1,10 @@
 """The camera's commands: `robot markers` (the page to print), `robot stroke-test` (measure the
-brush from a photographed test sheet), and the per-pass photo log of `robot run --camera`."""
+brush from a photographed test sheet), and the photos and replans of `robot run --camera`."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 from PIL import Image
@@ -12,30 +12,60 @@ from PIL import Image
 from brushbot.cli.robot_console import console
 from brushbot.core.atomic import atomic_path
 from brushbot.robot.camera.markers import MarkerLayout, printable_page
-from brushbot.robot.job import Job
+
+if TYPE_CHECKING:
+    from brushbot.robot.camera.looking_run import Eye
 
 #: The marker page's resolution: 300 dpi.
 PAGE_PX_PER_MM = 300 / 25.4
+#: Replans in a job unless --replan-every says otherwise (4 passes: bench_robot_closed_loop.py).
+PASSES = 4
 
 
-def pass_logger(spec: str | None, job: Job) -> Callable[[int], object] | None:
-    """The runner's after-pass hook for camera ``spec`` (None: no camera); opens the camera now, so a
-    wrong one fails before anything moves."""
+def camera_eye(spec: str | None) -> Eye | None:
+    """The camera ``spec`` (None: no camera) and how its photos and replans are shown; the camera
+    is opened now, so a wrong one fails before anything moves."""
     if spec is None:
         return None
-    from brushbot.robot.camera.pass_log import PassLog
+    from brushbot.robot.camera.looking_run import Eye
     from brushbot.robot.camera.source import open_camera
 
-    log = PassLog(open_camera(spec), job.plan, job.painting, job.cal, job.journal)
+    return Eye(open_camera(spec), _report)
 
-    def after(done: int) -> None:
-        e = log(done)
-        if e is None:
-            return
+
+def _report(kind: str, e: dict) -> None:
+    if kind == "photo":
         seen = f"mse {e['mse']:.4f} against the plan" if "mse" in e else e["error"]
         console.print(f"photo after {e['strokes']} strokes: {seen} ({e['photo']})")
+    elif "not_replanned" in e:
+        console.print(f"not replanned after {e['after_strokes']} strokes: {e['not_replanned']}")
+    else:
+        console.print(f"replanned the {e['strokes']} strokes left for the {e['brush_mm']:g} mm brush from the "
+                      f"photo after {e['after_strokes']} strokes ({e['seconds']:.1f} s): {e['strokes_file']}")
 
-    return after
+
+def replan_settings(strokes: Path, camera: str | None, target: Path | None, every: int | None) -> dict | None:
+    """What ``robot run`` journals of replanning (None: off, and the user is told why)."""
+    from brushbot.core import strokes_file
+    from brushbot.robot.camera.replan import ReplanSettings, find_target
+
+    if camera is None:
+        if target is not None or every is not None:
+            raise typer.BadParameter("--target and --replan-every need --camera", param_hint="--camera")
+        return None
+    if every is not None and every < 0:
+        raise typer.BadParameter("--replan-every must be 0 (never) or more strokes", param_hint="--replan-every")
+    painting = strokes_file.load(strokes)
+    n = every if every is not None else -(-len(painting) // PASSES)
+    if n == 0:
+        return None
+    path, why = find_target(painting, target, strokes)
+    if path is None:
+        console.print(f"[yellow]replanning off: {why}[/]")
+        return None
+    console.print(f"painting in passes of {n} strokes, the rest replanned after each from the photo, "
+                  f"towards {path}")
+    return ReplanSettings(n, path).to_dict()
 
 
 def markers_cmd(

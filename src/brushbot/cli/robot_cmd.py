@@ -13,7 +13,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
-from brushbot.cli.robot_camera import markers_cmd, pass_logger, stroke_test_cmd
+from brushbot.cli.robot_camera import camera_eye, markers_cmd, replan_settings, stroke_test_cmd
 from brushbot.cli.robot_console import ConsoleUI, console, fmt_time, swatch
 from brushbot.core.errors import FormatError
 from brushbot.robot import brush_check
@@ -23,7 +23,7 @@ from brushbot.robot.errors import DeviceError, UnreachableError
 from brushbot.robot.estimate import SPLIT
 from brushbot.robot.job import Job, connect, prepare, reopen
 from brushbot.robot.passes import prompt_text
-from brushbot.robot.runner import Paused, Runner
+from brushbot.robot.runner import Paused
 
 robot_app = typer.Typer(help="Paint with a TinkerKit Braccio robot arm (or the simulator: --port sim://).",
                         no_args_is_help=True)
@@ -74,10 +74,10 @@ def flash_cmd(
 
 
 # --- estimate ----------------------------------------------------------------------------------
-def _options(group: int, budget: float | None) -> CompileOptions:
+def _options(group: int, budget: float | None, replan: dict | None = None) -> CompileOptions:
     if group < 1:
         raise typer.BadParameter("--group must be at least 1")
-    return CompileOptions(window=group, paint_budget_mm=budget)
+    return CompileOptions(window=group, paint_budget_mm=budget, pass_strokes=replan["every"] if replan else 0)
 
 
 def _estimate_table(job: Job) -> Table:
@@ -152,17 +152,17 @@ def _stopped(job: Job, done: int) -> typer.Exit:
     if job.journal.state != "paused":  # interrupted before the runner took over
         job.journal.state = "paused"
         job.journal.save()
-    console.print(f"\nstopped by Ctrl-C; progress saved ({done} of {job.est.strokes} strokes)")
+    console.print(f"\nstopped by Ctrl-C; progress saved ({done} of {job.strokes_total} strokes)")
     console.print(RESUME_HINT, soft_wrap=True)
     return typer.Exit(EXIT_INTERRUPTED)
 
 
 def _strokes_before(job: Job) -> int:
-    return sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= job.journal.done)
+    return job.strokes_done()
 
 
 def _execute(job: Job, port: str, resume: bool, yes: bool = False, camera: str | None = None) -> None:
-    after_pass = pass_logger(camera, job)  # a camera that cannot be opened fails before anything moves
+    eye = camera_eye(camera)  # a camera that cannot be opened fails before anything moves
     try:
         link = connect(port)  # an Uno resets on open: up to 9 s of waiting for its banner
     except KeyboardInterrupt:
@@ -173,7 +173,7 @@ def _execute(job: Job, port: str, resume: bool, yes: bool = False, camera: str |
                         TextColumn("strokes · ETA {task.fields[eta]}"), console=console,
                         transient=False)
     rest_s = float(job.est.step_s[job.journal.done:].sum())
-    task = progress.add_task("paint", total=job.est.strokes, completed=_strokes_before(job), eta=fmt_time(rest_s))
+    task = progress.add_task("paint", total=job.strokes_total, completed=_strokes_before(job), eta=fmt_time(rest_s))
     ui = ConsoleUI(job, link.ser, progress, task, yes=yes)
 
     def on_sigint(signum: int, frame: FrameType | None) -> None:
@@ -183,7 +183,9 @@ def _execute(job: Job, port: str, resume: bool, yes: bool = False, camera: str |
 
     old = signal.signal(signal.SIGINT, on_sigint) if _main_thread() else None
     job.journal.port, job.journal.camera = port, camera
-    runner = Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, ui, job.est.step_s, after_pass)
+    from brushbot.robot.camera.looking_run import LookingRun
+
+    runner = LookingRun(job, link, ui, eye, ui.follow)
     try:
         with progress:
             result = runner.run(resume=resume)
@@ -191,10 +193,10 @@ def _execute(job: Job, port: str, resume: bool, yes: bool = False, camera: str |
         console.print(f"parked. {RESUME_HINT}")
         return
     except DeviceError as exc:
-        raise DeviceError(f"{exc}; progress saved ({runner._strokes_done()} of {job.est.strokes} "
+        raise DeviceError(f"{exc}; progress saved ({runner.job.strokes_done()} of {runner.job.strokes_total} "
                           f"strokes) — fix it, then {RESUME_HINT}") from None
     except KeyboardInterrupt:
-        raise _stopped(job, runner._strokes_done()) from None
+        raise _stopped(runner.job, runner.job.strokes_done()) from None
     finally:
         if old is not None:
             signal.signal(signal.SIGINT, old)
@@ -237,11 +239,18 @@ def run_cmd(
                              "simulated runs: the simulator mixes the paints itself)."),
     camera: str | None = typer.Option(None, "--camera", help="Photograph the sheet after each pass: a "
                                       "webcam's index (0), a stream URL, or simcam://NAME for sim://NAME."),
+    target: Path | None = typer.Option(None, "--target", help="With --camera: the photo to replan towards "
+                                       "(default: the one the plan records)."),
+    replan_every: int | None = typer.Option(None, "--replan-every", help="With --camera: replan the rest "
+                                            "every N strokes, at the next clean (default a quarter of the "
+                                            "plan; 0: photos only)."),
 ) -> None:
     """Paint a plan: preflight, mixing prompts, progress; Ctrl-C pauses at the next brush-up."""
     if port is None and not dry_run:
         raise typer.BadParameter("--port is required (see `brushbot robot ports`)", param_hint="--port")
-    job = _compiling(lambda: prepare(strokes, calibration, port or "-", _options(group, budget)))
+    replan = replan_settings(strokes, camera, target, replan_every)
+    job = _compiling(lambda: prepare(strokes, calibration, port or "-", _options(group, budget, replan)))
+    job.journal.replan = replan
     _preflight(job, port or "-")
     console.print(_estimate_table(job))
     console.print(_prompts_table(job))
@@ -278,8 +287,7 @@ def resume_cmd(
     if j.state == "done":
         console.print("the saved job is already finished")
         return
-    done = sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= j.done)
-    console.print(f"resuming {j.strokes_path}: {done} of {job.est.strokes} strokes done")
+    console.print(f"resuming {j.strokes_path}: {job.strokes_done()} of {job.strokes_total} strokes done")
     _execute(job, port or j.port, resume=True, yes=yes, camera=camera or j.camera)
 
 

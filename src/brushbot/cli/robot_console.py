@@ -33,6 +33,10 @@ class ConsoleUI:
         self.interrupted = False
         self.at_prompt = False  # Ctrl-C at a prompt stops at once (the arm is parked there)
 
+    def follow(self, job: Job) -> None:
+        """The job goes on with a replanned plan: its prompts are the ones asked from now on."""
+        self.job = job
+
     def _asked(self) -> Prompt | None:
         """The prompt the runner is at: the job's next step (the runner asks before doing it)."""
         plan, k = self.job.plan, self.job.journal.done

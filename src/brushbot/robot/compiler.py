@@ -17,9 +17,9 @@ from brushbot.robot import kinematics, pots
 from brushbot.robot.brushes import brush_set, match, with_brush
 from brushbot.robot.calibration import BrushTool, Calibration
 from brushbot.robot.errors import UnreachableError
-from brushbot.robot.passes import brush_of_strokes, describe_prompts, execution_order
+from brushbot.robot.passes import brush_of_strokes, describe_prompts, execution_order, pass_of
 from brushbot.robot.placement import Placement, place
-from brushbot.robot.plan import Plan, Step, Unit
+from brushbot.robot.plan import Plan, Start, Step, Unit
 
 Vec3 = tuple[float, float, float]
 #: Horizontal run of the diagonal climb from the paper to the safe height (and of the descent).
@@ -38,6 +38,9 @@ class CompileOptions:
     #: Order inside a brush pass: ``colour`` paints a colour as long as occlusion allows (exact:
     #: the picture is the plan's), ``plan`` keeps the planned order. ``window`` > 1 overrides both.
     order: str = "colour"
+    #: Paint each brush's strokes in passes of this many, in the plan's order, with a clean
+    #: between passes (0: one pass per brush): a camera replans the rest after each.
+    pass_strokes: int = 0
 
 
 def sample_stroke(ctrl_mm: np.ndarray, chord_mm: float, max_segment_mm: float) -> np.ndarray:
@@ -221,8 +224,10 @@ def assign_pots(sequence: list[int], n_pots: int) -> list[tuple[int, int, bool]]
     return [(e.color, e.pot, bool(e.action)) for e in pots.assign(sequence, n_pots)]
 
 
-def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | None = None) -> Plan:
-    """The whole job; raises :class:`UnreachableError` listing what the arm cannot reach."""
+def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | None = None,
+                 start: Start | None = None) -> Plan:
+    """The whole job (with ``start``: the strokes after the painted ones, from the pots, brush
+    and tip position given); raises :class:`UnreachableError` listing what the arm cannot reach."""
     opts = opts or CompileOptions()
     if opts.order not in ("colour", "plan"):
         raise ValueError(f"unknown stroke order {opts.order!r} (colour or plan)")
@@ -238,25 +243,34 @@ def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | No
     color_idx, colors, shares = palette_of(painting)
     mm = painting.canvas.width_mm
     ctrl_mm = painting.ctrl * mm
-    order = execution_order(painting, color_idx, which, opts)
+    first = start.painted if start is not None else 0
+    rest = _strokes_from(painting, first)
+    order = [first + i for i in execution_order(rest, color_idx[first:], which[first:], opts)]
+    part = np.r_[np.zeros(first, np.int64), pass_of(which[first:], opts.pass_strokes)]
     lengths = painting.lengths() * mm if len(painting) else np.zeros(0)
 
     # A colour run ends at a colour change or a brush change (the brush is cleaned either way).
-    runs = [int(color_idx[i]) for k, i in enumerate(order)
-            if k == 0 or color_idx[i] != color_idx[order[k - 1]] or which[i] != which[order[k - 1]]]
-    events = pots.assign(runs, len(cal.pots))
-    held = match(cal.brush_mm, brushes)  # the calibrated brush is in the gripper to begin with
+    def starts_run(k: int) -> bool:
+        i, h = order[k], order[k - 1]
+        return k == 0 or color_idx[i] != color_idx[h] or which[i] != which[h] or part[i] != part[h]
+
+    runs = [int(color_idx[i]) for k, i in enumerate(order) if starts_run(k)]
+    events = pots.assign(runs, len(cal.pots), *((start.pots, start.mixed) if start is not None else ()))
+    # the calibrated brush is in the gripper to begin with (or the one a continued job left there)
+    held = match(start.brush_mm if start is not None else cal.brush_mm, brushes)
     b = _Builder(tools[max(held, 0)], opts, placement)
     b.brush = max(held, 0)
+    if start is not None:
+        b.pos = np.asarray(start.tip, dtype=np.float64)
     stats: dict[str, dict[int, int]] = {"dips": {}, "cleans": {}, "strokes": {}}
     # Every pot's first paint is asked for up front, so the human mixes them in one go.
     upfront = [e for e in events if e.action and e.previous < 0]
     for e in upfront:
         b.prompt(e.color, e.pot)
     loaded, pot, used, run, mounted = -1, -1, 0.0, -1, held
-    for i in order:
+    for k, i in enumerate(order):
         col, brush = int(color_idx[i]), int(which[i])
-        new_run = col != loaded or brush != mounted
+        new_run = starts_run(k)
         if new_run and loaded >= 0:
             b.clean(loaded)
             stats["cleans"][loaded] = stats["cleans"].get(loaded, 0) + 1
@@ -294,9 +308,18 @@ def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | No
         servo[sel], ok[sel] = ik.servo, ik.ok
     _check_reachable(ok, b, painting, cal, brushes)
     plan = Plan(steps=b.steps, units=b.units, servo=servo, order=order, colors=colors,
-                shares=shares, stats=stats, brushes=brushes)
+                shares=shares, stats=stats, brushes=brushes, start=start)
     describe_prompts(plan, events, upfront)
     return plan
+
+
+def _strokes_from(painting: Painting, first: int) -> Painting:
+    """The painting's strokes from ``first`` on (the ones a continued job still paints)."""
+    if first == 0:
+        return painting
+    return Painting(painting.canvas, painting.brush, painting.ctrl[first:], painting.rgb[first:],
+                    painting.color[first:], painting.ids[first:], painting.palette, painting.meta,
+                    np.asarray(painting.widths)[first:])
 
 
 def _check_reachable(ok: np.ndarray, b: _Builder, painting: Painting, cal: Calibration,

@@ -13,7 +13,7 @@ from brushbot.robot.compiler import CompileOptions, compile_plan
 from brushbot.robot.estimate import Estimate, estimate
 from brushbot.robot.journal import Journal, default_path, file_sha256
 from brushbot.robot.link import Link
-from brushbot.robot.plan import Plan
+from brushbot.robot.plan import Plan, Start
 from brushbot.robot.transport import open_port
 
 
@@ -26,6 +26,16 @@ class Job:
     est: Estimate
     journal: Journal
     calibrated: bool
+
+    @property
+    def strokes_total(self) -> int:
+        """Strokes of the whole job (a replanned plan's file begins with the strokes painted before)."""
+        return (self.plan.start.painted if self.plan.start is not None else 0) + self.est.strokes
+
+    def strokes_done(self) -> int:
+        """Strokes of the whole job finished by the journal's step."""
+        before = self.plan.start.painted if self.plan.start is not None else 0
+        return before + sum(1 for u in self.plan.units if u.kind == "stroke" and u.end <= self.journal.done)
 
 
 def prepare(strokes: str | Path, cal_path: str | Path | None, port: str, opts: CompileOptions,
@@ -58,7 +68,7 @@ def reopen(journal_path: str | Path | None = None) -> Job:
     j.check_unchanged(file_sha256(j.strokes_path), cal.sha256())
     painting = strokes_file.load(j.strokes_path)
     opts = CompileOptions(**j.options)
-    plan = compile_plan(painting, cal, opts)
+    plan = compile_plan(painting, cal, opts, Start.from_dict(j.start) if j.start else None)
     if len(plan.steps) != j.total_steps:
         from brushbot.robot.errors import JobError
 

@@ -63,6 +63,12 @@ class Journal:
     camera: str | None = None  #: photographs the sheet after each pass (robot run --camera)
     #: one entry per photographed pass: step, strokes, photo/canvas/difference files, mse (camera/)
     photos: list[dict[str, Any]] = field(default_factory=list)
+    #: replanning from the photos: ``{"every": strokes, "target": photo path}`` (None: off)
+    replan: dict[str, Any] | None = None
+    #: one entry per replan: after how many strokes, strokes planned, the new strokes file
+    replans: list[dict[str, Any]] = field(default_factory=list)
+    #: the current plan continues an earlier one (``robot.plan.Start``; None: from a blank sheet)
+    start: dict[str, Any] | None = None
     updated: float = 0.0
     path: str = ""
 

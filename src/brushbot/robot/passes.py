@@ -1,6 +1,7 @@
 """How a compiled job is sequenced: brush passes, the order inside each, and what each prompt asks.
 
-A pass paints every stroke of one brush; passes come in the order each brush first appears in the
+A pass paints every stroke of one brush (a job that replans from a camera: the next
+``pass_strokes`` of them, a clean between passes); passes come in the order each brush first appears in the
 plan, so a coarse-to-fine plan is painted coarse to fine with one brush change per brush. Inside
 a pass the strokes follow :mod:`paint_order` (few colour changes, exact occlusion) or, asked for,
 the plan's own order.
@@ -27,13 +28,16 @@ if TYPE_CHECKING:
 def execution_order(painting: Painting, color_idx: np.ndarray, which: np.ndarray,
                     opts: CompileOptions) -> list[int]:
     """Stroke indices in painting order: brush passes in the order each brush first appears in
-    the plan (coarse to fine for a coarse-to-fine plan), each pass ordered by ``opts``."""
+    the plan (coarse to fine for a coarse-to-fine plan), split in passes of ``opts.pass_strokes``
+    if given, each pass ordered by ``opts``."""
     mm = painting.canvas.width_mm
     ctrl_mm = painting.ctrl * mm
-    passes = list(dict.fromkeys(int(b) for b in which))
+    brushes = list(dict.fromkeys(int(b) for b in which))
+    part = pass_of(which, opts.pass_strokes)
+    passes = [(b, n) for b in brushes for n in np.unique(part[which == b])]
     order: list[int] = []
-    for b in passes:
-        idx = np.flatnonzero(which == b)
+    for b, n in passes:
+        idx = np.flatnonzero((which == b) & (part == n))
         if opts.window > 1:
             sub = group_colors(color_idx[idx], opts.window, ctrl_mm[idx])
         elif opts.order == "colour":
@@ -44,6 +48,17 @@ def execution_order(painting: Painting, color_idx: np.ndarray, which: np.ndarray
             sub = list(range(len(idx)))
         order.extend(int(idx[k]) for k in sub)
     return order
+
+
+def pass_of(which: np.ndarray, pass_strokes: int) -> np.ndarray:
+    """Pass number per stroke inside its brush's strokes (in plan order), ``pass_strokes`` a pass
+    (0: one pass per brush)."""
+    part = np.zeros(len(which), dtype=np.int64)
+    if pass_strokes > 0:
+        for b in np.unique(which):
+            idx = np.flatnonzero(which == b)
+            part[idx] = np.arange(len(idx)) // pass_strokes
+    return part
 
 
 def brush_of_strokes(painting: Painting, brushes: list[BrushTool]) -> np.ndarray:

@@ -63,6 +63,29 @@ class Prompt:
     brush_mm: float = 0.0
 
 
+@dataclass(frozen=True)
+class Start:
+    """Where a compiled job begins when it continues one painted before (a replan): the strokes
+    of the file already painted, what each pot holds, which paints were mixed, the brush in the
+    gripper and where its tip is. Journaled, so a resumed job compiles exactly the same plan."""
+
+    painted: int  #: the file's first ``painted`` strokes are on the sheet; compile the rest
+    pots: tuple[int, ...]  #: colour per pot (-1 empty)
+    mixed: tuple[int, ...]  #: every colour mixed so far (in a pot or set aside)
+    brush_mm: float  #: the brush in the gripper
+    tip: tuple[float, float, float]  #: where the brush tip is (after a clean: over the towel)
+
+    def to_dict(self) -> dict:
+        return {"painted": self.painted, "pots": list(self.pots), "mixed": list(self.mixed),
+                "brush_mm": self.brush_mm, "tip": list(self.tip)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Start:
+        tip = tuple(float(v) for v in d["tip"])
+        return cls(int(d["painted"]), tuple(int(v) for v in d["pots"]), tuple(int(v) for v in d["mixed"]),
+                   float(d["brush_mm"]), (tip[0], tip[1], tip[2]))
+
+
 @dataclass
 class Plan:
     steps: list[Step]
@@ -75,6 +98,7 @@ class Plan:
     brushes: list[BrushTool] = field(default_factory=list)  #: the set, indexed by ``Unit.brush``
     prompts: dict[int, Prompt] = field(default_factory=dict)  #: unit index → what is asked there
     ml: dict[int, float] = field(default_factory=dict)  #: paint to mix per colour for the whole job
+    start: Start | None = None  #: where it begins, when it continues an earlier plan
 
     def unit_of(self, step: int) -> Unit:
         return self.units[self.steps[step].unit]

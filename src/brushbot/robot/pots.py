@@ -35,10 +35,15 @@ class PotEvent:
     keep: bool = False  # that colour is needed again: set the pot aside instead of emptying it
 
 
-def assign(sequence: list[int], n_pots: int) -> list[PotEvent]:
-    """One event per colour run of ``sequence`` (the colour of each run, in painting order)."""
-    pots: list[int | None] = [None] * n_pots
-    mixed: set[int] = set()
+def assign(sequence: list[int], n_pots: int, held: tuple[int, ...] = (),
+           mixed_before: tuple[int, ...] = ()) -> list[PotEvent]:
+    """One event per colour run of ``sequence`` (the colour of each run, in painting order).
+
+    ``held``: the colour in each pot when the sequence starts (-1 empty; a job continued after a
+    replan), ``mixed_before``: every colour mixed before it (in a pot or set aside), so none of
+    them is asked for again."""
+    pots: list[int | None] = [c if c >= 0 else None for c in held] + [None] * (n_pots - len(held))
+    mixed: set[int] = set(mixed_before) | {c for c in held if c >= 0}
     out = []
     for i, col in enumerate(sequence):
         if col in pots:

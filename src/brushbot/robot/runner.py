@@ -190,7 +190,8 @@ class Runner:
 
     def pots_at(self, k: int) -> list[tuple[int, int, str]]:
         """What each pot holds when step ``k`` runs, for the pots the rest of the job dips into."""
-        held: dict[int, int] = {}
+        start = self.plan.start.pots if self.plan.start is not None else ()
+        held: dict[int, int] = {pot: c for pot, c in enumerate(start) if c >= 0}
         for u in self.plan.units:
             if u.kind == "prompt" and u.start < k:
                 held[u.pot] = u.color

@@ -37,6 +37,8 @@ class PassLog:
         """Photograph and log the pass; None when nothing was painted since the last photo."""
         j, c = self.journal, self.painting.canvas
         painted = strokes_painted(self.plan, self.painting, done, j.skipped)
+        if self.plan.start is not None:  # a replanned job: its file begins with the strokes painted before
+            painted = np.r_[np.arange(self.plan.start.painted), painted].astype(np.int64)
         if j.photos and j.photos[-1]["strokes"] == len(painted):
             return None
         stem = f"pass{len(j.photos) + 1:02d}-step{done}"
