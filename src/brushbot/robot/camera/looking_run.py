@@ -132,7 +132,9 @@ class LookingRun:
         if self.settings is None or self.settings.every <= 0 or not 0 < k < len(plan.steps):
             return False
         u = plan.units[plan.steps[k - 1].unit]
-        return u.kind == "clean" and u.end == k and strokes_since_replan(self.job) >= self.settings.every
+        if u.kind != "clean" or u.end != k or not any(v.kind == "stroke" and v.end > k for v in plan.units):
+            return False
+        return strokes_since_replan(self.job) >= self.settings.every
 
     def _replan_or_go_on(self, k: int) -> None:
         """Replan from the last photo (raising :class:`_Switch` inside the runner) or log why not."""
