@@ -13,6 +13,7 @@ from brushbot.robot.compiler import CompileOptions, assign_pots, compile_plan, s
 from brushbot.robot.errors import UnreachableError
 from brushbot.robot.estimate import estimate
 from brushbot.robot.ordering import group_colors, travel_length
+from brushbot.robot.plan import Start
 
 
 def painting(colors: list[int], seed: int = 0, n_pal: int = 4) -> Painting:
@@ -106,3 +107,27 @@ def test_unreachable_strokes_are_listed_before_anything_moves() -> None:
 def test_estimate_counts_time_and_material() -> None:
     e = estimate(compile_plan(painting([0, 0, 1, 1]), Calibration()))
     assert e.strokes == 4 and e.total_s > 10 and set(e.dips) == {0, 1} and e.paint_mm > 0
+
+
+def test_passes_of_n_strokes_paint_the_plan_in_order_with_a_clean_between() -> None:
+    p = painting([0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1], seed=3)
+    plan = compile_plan(p, Calibration(), CompileOptions(pass_strokes=4))
+    assert [sorted(plan.order[k : k + 4]) for k in (0, 4, 8)] == [[0, 1, 2, 3], [4, 5, 6, 7], [8, 9, 10, 11]]
+    strokes_before = [sum(v.kind == "stroke" and v.end <= u.end for v in plan.units)
+                      for u in plan.units if u.kind == "clean"]
+    assert {4, 8, 12} <= set(strokes_before)  # a clean (and with a camera a photo) after each pass
+
+
+def test_a_continued_plan_starts_from_the_pots_brush_and_tip_it_is_given() -> None:
+    p = painting([0, 1, 2, 0, 1, 2, 3, 3], n_pal=4)
+    tip = (150.0, -40.0, 60.0)
+    # strokes 0-2 painted; pot 1 holds colour 0, pot 2 colour 1, colour 2 was mixed and set aside
+    start = Start(painted=3, pots=(0, 1), mixed=(0, 1, 2), brush_mm=10.0, tip=tip)
+    plan = compile_plan(p, Calibration(), CompileOptions(order="plan"), start)
+    assert plan.order == [3, 4, 5, 6, 7] and plan.start == start
+    asked = [plan.prompts[k] for k, u in enumerate(plan.units) if u.kind == "prompt"]
+    assert [(q.kind, q.color) for q in asked] == [("restore", 2), ("mix", 3)]  # none mixed twice
+    assert plan.ml.keys() == {0, 1, 2, 3}  # paint for the strokes still to paint only
+    # the first move rises straight above where the tip is, not above the park position
+    assert np.allclose(plan.steps[0].tip[:2], tip[:2], atol=0.5), plan.steps[0]
+    assert not np.allclose(compile_plan(p, Calibration()).steps[0].tip[:2], tip[:2], atol=0.5)
