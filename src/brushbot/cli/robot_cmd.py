@@ -241,9 +241,9 @@ def run_cmd(
                                       "webcam's index (0), a stream URL, or simcam://NAME for sim://NAME."),
     target: Path | None = typer.Option(None, "--target", help="With --camera: the photo to replan towards "
                                        "(default: the one the plan records)."),
-    replan_every: int | None = typer.Option(None, "--replan-every", help="With --camera: replan the rest "
-                                            "every N strokes, at the next clean (default a quarter of the "
-                                            "plan; 0: photos only)."),
+    replan_every: int | None = typer.Option(None, "--replan-every", help="With --camera: paint in passes of "
+                                            "N strokes and replan the rest from the photo after each "
+                                            "(default a quarter of the plan; 0: photos only)."),
 ) -> None:
     """Paint a plan: preflight, mixing prompts, progress; Ctrl-C pauses at the next brush-up."""
     if port is None and not dry_run:

@@ -113,6 +113,13 @@ class Painting:
             self.palette, self.meta, self.widths[:n],
         )
 
+    def tail(self, first: int) -> Painting:
+        """The strokes from ``first`` on (what is left to paint after the first ``first``)."""
+        return Painting(
+            self.canvas, self.brush, self.ctrl[first:], self.rgb[first:], self.color[first:], self.ids[first:],
+            self.palette, self.meta, self.widths[first:],
+        )
+
     def lengths(self) -> np.ndarray:
         return arc_length(self.ctrl) if len(self) else np.zeros(0)
 

@@ -244,7 +244,7 @@ def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | No
     mm = painting.canvas.width_mm
     ctrl_mm = painting.ctrl * mm
     first = start.painted if start is not None else 0
-    rest = _strokes_from(painting, first)
+    rest = painting.tail(first)
     order = [first + i for i in execution_order(rest, color_idx[first:], which[first:], opts)]
     part = np.r_[np.zeros(first, np.int64), pass_of(which[first:], opts.pass_strokes)]
     lengths = painting.lengths() * mm if len(painting) else np.zeros(0)
@@ -311,15 +311,6 @@ def compile_plan(painting: Painting, cal: Calibration, opts: CompileOptions | No
                 shares=shares, stats=stats, brushes=brushes, start=start)
     describe_prompts(plan, events, upfront)
     return plan
-
-
-def _strokes_from(painting: Painting, first: int) -> Painting:
-    """The painting's strokes from ``first`` on (the ones a continued job still paints)."""
-    if first == 0:
-        return painting
-    return Painting(painting.canvas, painting.brush, painting.ctrl[first:], painting.rgb[first:],
-                    painting.color[first:], painting.ids[first:], painting.palette, painting.meta,
-                    np.asarray(painting.widths)[first:])
 
 
 def _check_reachable(ok: np.ndarray, b: _Builder, painting: Painting, cal: Calibration,
