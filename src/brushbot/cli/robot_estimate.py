@@ -17,10 +17,10 @@ from brushbot.robot.job import Job, prepare
 from brushbot.robot.passes import prompt_text
 
 
-def compile_options(group: int, budget: float | None) -> CompileOptions:
+def compile_options(group: int, budget: float | None, replan: dict | None = None) -> CompileOptions:
     if group < 1:
         raise typer.BadParameter("--group must be at least 1")
-    return CompileOptions(window=group, paint_budget_mm=budget)
+    return CompileOptions(window=group, paint_budget_mm=budget, pass_strokes=replan["every"] if replan else 0)
 
 
 def estimate_table(job: Job) -> Table:

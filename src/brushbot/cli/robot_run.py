@@ -12,12 +12,12 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
 from brushbot.cli.errors import EXIT_INTERRUPTED
-from brushbot.cli.robot_camera import pass_logger
+from brushbot.cli.robot_camera import camera_eye, replan_settings
 from brushbot.cli.robot_console import ConsoleUI, console, fmt_time
 from brushbot.cli.robot_estimate import compile_options, estimate_table, preflight, prompts_table
 from brushbot.robot.errors import DeviceError
 from brushbot.robot.job import Job, connect, prepare, reopen
-from brushbot.robot.runner import Paused, Runner
+from brushbot.robot.runner import Paused
 
 RESUME_HINT = "resume with: brushbot robot resume"
 
@@ -27,17 +27,17 @@ def _stopped(job: Job, done: int) -> typer.Exit:
     if job.journal.state != "paused":  # interrupted before the runner took over
         job.journal.state = "paused"
         job.journal.save()
-    console.print(f"\nstopped by Ctrl-C; progress saved ({done} of {job.est.strokes} strokes)")
+    console.print(f"\nstopped by Ctrl-C; progress saved ({done} of {job.strokes_total} strokes)")
     console.print(RESUME_HINT, soft_wrap=True)
     return typer.Exit(EXIT_INTERRUPTED)
 
 
 def _strokes_before(job: Job) -> int:
-    return sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= job.journal.done)
+    return job.strokes_done()
 
 
 def _execute(job: Job, port: str, resume: bool, yes: bool = False, camera: str | None = None) -> None:
-    after_pass = pass_logger(camera, job)  # a camera that cannot be opened fails before anything moves
+    eye = camera_eye(camera)  # a camera that cannot be opened fails before anything moves
     try:
         link = connect(port)  # an Uno resets on open: up to 9 s of waiting for its banner
     except KeyboardInterrupt:
@@ -48,7 +48,7 @@ def _execute(job: Job, port: str, resume: bool, yes: bool = False, camera: str |
                         TextColumn("strokes · ETA {task.fields[eta]}"), console=console,
                         transient=False)
     rest_s = float(job.est.step_s[job.journal.done:].sum())
-    task = progress.add_task("paint", total=job.est.strokes, completed=_strokes_before(job), eta=fmt_time(rest_s))
+    task = progress.add_task("paint", total=job.strokes_total, completed=_strokes_before(job), eta=fmt_time(rest_s))
     ui = ConsoleUI(job, link.ser, progress, task, yes=yes)
 
     def on_sigint(signum: int, frame: FrameType | None) -> None:
@@ -58,7 +58,9 @@ def _execute(job: Job, port: str, resume: bool, yes: bool = False, camera: str |
 
     old = signal.signal(signal.SIGINT, on_sigint) if _main_thread() else None
     job.journal.port, job.journal.camera = port, camera
-    runner = Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, ui, job.est.step_s, after_pass)
+    from brushbot.robot.camera.looking_run import LookingRun
+
+    runner = LookingRun(job, link, ui, eye, ui.follow)
     try:
         with progress:
             result = runner.run(resume=resume)
@@ -66,10 +68,10 @@ def _execute(job: Job, port: str, resume: bool, yes: bool = False, camera: str |
         console.print(f"parked. {RESUME_HINT}")
         return
     except DeviceError as exc:
-        raise DeviceError(f"{exc}; progress saved ({runner._strokes_done()} of {job.est.strokes} "
+        raise DeviceError(f"{exc}; progress saved ({runner.job.strokes_done()} of {runner.job.strokes_total} "
                           f"strokes) — fix it, then {RESUME_HINT}") from None
     except KeyboardInterrupt:
-        raise _stopped(job, runner._strokes_done()) from None
+        raise _stopped(runner.job, runner.job.strokes_done()) from None
     finally:
         if old is not None:
             signal.signal(signal.SIGINT, old)
@@ -111,11 +113,18 @@ def run_cmd(
                              "simulated runs: the simulator mixes the paints itself)."),
     camera: str | None = typer.Option(None, "--camera", help="Photograph the sheet after each pass: a "
                                       "webcam's index (0), a stream URL, or simcam://NAME for sim://NAME."),
+    target: Path | None = typer.Option(None, "--target", help="With --camera: the photo to replan towards "
+                                       "(default: the one the plan records)."),
+    replan_every: int | None = typer.Option(None, "--replan-every", help="With --camera: paint in passes of "
+                                            "N strokes and replan the rest from the photo after each "
+                                            "(default a quarter of the plan; 0: photos only)."),
 ) -> None:
     """Paint a plan: preflight, mixing prompts, progress; Ctrl-C pauses at the next brush-up."""
     if port is None and not dry_run:
         raise typer.BadParameter("--port is required (see `brushbot robot ports`)", param_hint="--port")
-    job = _compiling(lambda: prepare(strokes, calibration, port or "-", compile_options(group, budget)))
+    replan = replan_settings(strokes, camera, target, replan_every)
+    job = _compiling(lambda: prepare(strokes, calibration, port or "-", compile_options(group, budget, replan)))
+    job.journal.replan = replan
     preflight(job, port or "-")
     console.print(estimate_table(job))
     console.print(prompts_table(job))
@@ -151,6 +160,5 @@ def resume_cmd(
     if j.state == "done":
         console.print("the saved job is already finished")
         return
-    done = sum(1 for u in job.plan.units if u.kind == "stroke" and u.end <= j.done)
-    console.print(f"resuming {j.strokes_path}: {done} of {job.est.strokes} strokes done")
+    console.print(f"resuming {j.strokes_path}: {job.strokes_done()} of {job.strokes_total} strokes done")
     _execute(job, port or j.port, resume=True, yes=yes, camera=camera or j.camera)

@@ -38,11 +38,16 @@ class PotEvent:
     keep: bool = False  # that colour is needed again: set the pot aside instead of emptying it
 
 
-def belady(sequence: list[int], n_pots: int) -> list[PotEvent]:
+def belady(sequence: list[int], n_pots: int, held: tuple[int, ...] = (),
+           mixed_before: tuple[int, ...] = ()) -> list[PotEvent]:
     """One action per colour run whose paint is not on the table, at that run: the pot given up is
-    the one whose paint is needed again latest (fewest actions for this order)."""
-    pots: list[int | None] = [None] * n_pots
-    mixed: set[int] = set()
+    the one whose paint is needed again latest (fewest actions for this order).
+
+    ``held``: the colour in each pot when the sequence starts (-1 empty; a job continued after a
+    replan), ``mixed_before``: every colour mixed before it (in a pot or set aside), so none of
+    them is asked for again."""
+    pots: list[int | None] = [c if c >= 0 else None for c in held] + [None] * (n_pots - len(held))
+    mixed: set[int] = set(mixed_before) | {c for c in held if c >= 0}
     out = []
     for i, col in enumerate(sequence):
         if col in pots:
@@ -60,17 +65,18 @@ def belady(sequence: list[int], n_pots: int) -> list[PotEvent]:
     return out
 
 
-def assign(sequence: list[int], n_pots: int, per_stop: int | None = None,
-           stopped: frozenset[int] = frozenset()) -> list[PotEvent]:
+def assign(sequence: list[int], n_pots: int, per_stop: int | None = None, stopped: frozenset[int] = frozenset(),
+           held: tuple[int, ...] = (), mixed_before: tuple[int, ...] = ()) -> list[PotEvent]:
     """The pot actions of a job whose colour runs are ``sequence`` (the colour of each run, in
     painting order), in the order they are asked: :func:`belady`'s, each moved to the stop before
     it where it can be done (the paint it gives up is not used from there to the action's own
     run), at most ``per_stop`` a stop (None: no limit). ``stopped``: runs before which the arm
-    stops anyway (a brush change). With no limit, the fewest stops these actions allow."""
+    stops anyway (a brush change). With no limit, the fewest stops these actions allow.
+    ``held``, ``mixed_before``: the table a continued job starts from (:func:`belady`)."""
     out: list[PotEvent] = []
     stop, at_stop = 0, 0
     last: dict[int, int] = {}  # colour → its latest run so far
-    events = iter(belady(sequence, n_pots))
+    events = iter(belady(sequence, n_pots, held, mixed_before))
     e = next(events, None)
     for i, col in enumerate(sequence):
         if i in stopped:
@@ -87,9 +93,10 @@ def assign(sequence: list[int], n_pots: int, per_stop: int | None = None,
     return out
 
 
-def pot_of_runs(sequence: list[int], events: list[PotEvent]) -> list[int]:
-    """The pot each colour run dips into, once the actions asked before it are done."""
-    where: dict[int, int] = {}
+def pot_of_runs(sequence: list[int], events: list[PotEvent], held: tuple[int, ...] = ()) -> list[int]:
+    """The pot each colour run dips into, once the actions asked before it are done (``held``: the
+    colour in each pot to begin with, -1 empty)."""
+    where: dict[int, int] = {c: k for k, c in enumerate(held) if c >= 0}
     at = iter(events)
     e = next(at, None)
     out = []
