@@ -30,7 +30,7 @@ from typer.testing import CliRunner
 
 from brushbot.core import strokes_file
 from brushbot.core.image_io import load_image, read_photo, resize_to_width, save_png
-from brushbot.painter import PaintOptions, paint_image, source_meta
+from brushbot.painter import PaintOptions, paint_image
 from brushbot.planners.registry import make_planner
 from brushbot.robot import calibration as calib
 from brushbot.robot.journal import Journal
@@ -95,7 +95,8 @@ def main() -> None:
             source = read_photo(photo)
             opts = PaintOptions(strokes=args.strokes, tiles=1, colors=10, size=side, width_mm=190.0, seed=0)
             plan = paint_image(source.image, make_planner("greedy"), opts,
-                               meta={**source_meta(source), "source_path": str(photo), "reward": "cm-l1"})
+                               meta={"source": source.name, "source_sha256": source.sha256,
+                                     "source_path": str(photo), "reward": "cm-l1"})
             strokes = tmp / f"{path.stem}.json"
             strokes_file.save(plan.painting, strokes)
             target = plan.target

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 
 from brushbot.core import strokes_file
 from brushbot.core.image_io import load_image, read_photo, resize_to_width, save_png
-from brushbot.painter import PaintOptions, paint_image, source_meta
+from brushbot.painter import PaintOptions, paint_image
 from brushbot.planners.registry import make_planner
 from brushbot.robot.errors import DeviceError
 from brushbot.robot.journal import Journal
@@ -40,7 +40,7 @@ def _plan(folder: Path, strokes: int, paints: int) -> tuple[Path, Path]:
     src = read_photo(photo)
     res = paint_image(src.image, make_planner("greedy", reward="l2"),
                       PaintOptions(strokes=strokes, tiles=1, colors=paints, size=64, width_mm=190.0),
-                      meta={**source_meta(src), "source_path": str(photo), "reward": "l2"})
+                      meta={"source": src.name, "source_sha256": src.sha256, "source_path": str(photo), "reward": "l2"})
     path = folder / "strokes.json"
     strokes_file.save(res.painting, path)
     return path, photo
