@@ -30,8 +30,3 @@ def crop_canvas(sheet: np.ndarray, px_per_mm: float, sheet_mm: tuple[float, floa
     y0 = int(round((sheet_mm[1] - canvas_mm[1]) / 2 * px_per_mm))
     w, h = int(round(canvas_mm[0] * px_per_mm)), int(round(canvas_mm[1] * px_per_mm))
     return sheet[y0 : y0 + h, x0 : x0 + w]
-
-
-def mse(a: np.ndarray, b: np.ndarray) -> float:
-    """Mean squared error of two float RGB images of one size (channels in [0, 1])."""
-    return float(((a - b) ** 2).mean())

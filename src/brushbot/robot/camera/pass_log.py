@@ -16,7 +16,7 @@ import numpy as np
 from brushbot.core.atomic import atomic_path
 from brushbot.core.painting import Painting
 from brushbot.robot.calibration import Calibration
-from brushbot.robot.camera.compare import crop_canvas, expected_canvas, mse, strokes_painted
+from brushbot.robot.camera.compare import crop_canvas, expected_canvas, strokes_painted
 from brushbot.robot.camera.rectify import SheetNotFound, rectify
 from brushbot.robot.camera.source import Camera
 from brushbot.robot.journal import Journal
@@ -54,7 +54,7 @@ class PassLog:
             want = expected_canvas(self.painting, painted, seen.shape[1])[: seen.shape[0]]
             seen = seen[: want.shape[0]]
             diff = np.abs(seen - want).max(-1)
-            entry.update(markers=len(r.found), reproj_mm=round(r.reproj_mm, 3), mse=round(mse(seen, want), 5),
+            entry.update(markers=len(r.found), reproj_mm=round(r.reproj_mm, 3), mse=round(sheet_mse(seen, want), 5),
                          rectified=str(self._write(f"{stem}-canvas.png", _bgr(seen))),
                          difference=str(self._write(f"{stem}-difference.png", _u8(diff))))
         j.photos.append(entry)
@@ -74,3 +74,13 @@ def _u8(img: np.ndarray) -> np.ndarray:
 
 def _bgr(rgb: np.ndarray) -> np.ndarray:
     return cv2.cvtColor(_u8(rgb), cv2.COLOR_RGB2BGR)
+
+
+def sheet_mse(seen: np.ndarray, want: np.ndarray) -> float:
+    """The photographed canvas against the expected one (float RGB of one size), by the one MSE."""
+    import torch
+
+    from brushbot.objectives.losses import mse
+
+    return float(mse(torch.from_numpy(np.ascontiguousarray(seen, np.float32))[None],
+                     torch.from_numpy(np.ascontiguousarray(want, np.float32))[None])[0])
