@@ -43,9 +43,12 @@ setup: $(STAMP)
 paint: $(STAMP)
 	$(BIN)/brushbot paint examples/astronaut.png -o out/astronaut --gif --svg
 
+# The suite on TEST_WORKERS processes (pytest-xdist; `make test TEST_WORKERS=auto` on a bigger
+# machine); the firmware tests stay on one worker, as they share one build folder.
+TEST_WORKERS ?= 2
 test: $(STAMP) firmware-tools svg-tools
 	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_render.py

@@ -20,6 +20,8 @@ from brushbot.robot import protocol as P
 from brushbot.robot import servo
 
 FW = Path(__file__).resolve().parents[1] / "src" / "brushbot" / "robot" / "firmware"
+#: One pytest-xdist worker runs these tests: they build into the one firmware/build folder.
+pytestmark = pytest.mark.xdist_group("firmware-build")
 
 
 def _build() -> Path:
