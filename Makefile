@@ -44,7 +44,7 @@ paint: $(STAMP)
 	$(BIN)/brushbot paint examples/astronaut.png -o out/astronaut --gif --svg
 
 # The suite on TEST_WORKERS processes (pytest-xdist; `make test TEST_WORKERS=auto` on a bigger
-# machine); the firmware tests stay on one worker, as they share one build folder.
+# machine); the firmware tests stay on one worker, as they share one build folder and one board.
 TEST_WORKERS ?= 2
 test: $(STAMP) firmware-tools svg-tools
 	$(BIN)/ruff check src tests benchmarks

@@ -20,7 +20,8 @@ from brushbot.robot import protocol as P
 from brushbot.robot import servo
 
 FW = Path(__file__).resolve().parents[1] / "src" / "brushbot" / "robot" / "firmware"
-#: One pytest-xdist worker runs these tests: they build into the one firmware/build folder.
+#: One pytest-xdist worker runs these tests, in order: they build into the one firmware/build folder,
+#: and the later ones talk to the board the banner test has seen boot (the module's fixture).
 pytestmark = pytest.mark.xdist_group("firmware-build")
 
 
