@@ -149,6 +149,7 @@ def test_a_plan_no_brush_paints_names_the_command_that_makes_one(env: Path, monk
 
 
 def test_a_job_stopped_at_a_brush_change_asks_for_the_brush_again_on_resume(env: Path) -> None:
+    strokes_file.save(three_brushes(n=6), env)  # the resume paints them all: 6 a brush show it as well as 24
     plan = prepare(env, None, "-", CompileOptions(), journal_path=env.parent / "j.json").plan
     first = min(k for k, p in plan.prompts.items() if p.kind == "brush")
     before = sum(1 for k in plan.prompts if k < first)

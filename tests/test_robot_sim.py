@@ -323,6 +323,7 @@ def test_guarded_cli_prints_one_line_and_exit_codes(env: Path, capsys: pytest.Ca
 
 def test_cli_ctrl_c_at_a_prompt_pauses_with_exit_130(env: Path) -> None:
     """Ctrl-C (or the end of input) at the mixing prompt: exit 130, journal paused, hint printed."""
+    strokes_file.save(example(8), env)  # the resume paints them all: 8 strokes show it as well as 36
     protocol_sim.register("ctrlc", World())
     r = CliRunner().invoke(_app(), ["robot", "run", str(env), "--port", "sim://ctrlc"], input="\n")
     assert r.exit_code == 130, r.output
