@@ -4,11 +4,11 @@
 
 Paints the test sheet on the simulated arm with the paint model (sim/paint_model.py), photographs
 it with the simulated webcam (a new noise and lamp seed per run), and fits the brush
-(camera/stroke_fit.py). Printed per press depth: the paint model's width at that press
-(``model``: its curve at the commanded depth plus the bristles' first touch), the width on the
-simulator's own sheet image measured the same way (``sheet``: includes how deep the arm's tip
-really went), and the photo's fit (mean over seeds); then the largest errors, the thinning and
-the run-out of one dip against the truth.
+(camera/stroke_fit.py). Printed per press stroke, at the depth the fit pairs with it (how deep
+the tip really went, from the arm's kinematics): the paint model's width there (``model``: its
+curve plus the bristles' first touch, the truth), the width on the simulator's own sheet image
+measured the same way (``sheet``), and the photo's fit (mean over seeds); then the largest
+errors, the thinning and the run-out of one dip against the truth.
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 from brushbot.robot import calibration as calib
 from brushbot.robot import stroke_test
+from brushbot.robot.camera import stroke_fit
 from brushbot.robot.camera.stroke_fit import StrokeModel, fit
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.paint_model import PaintModel
@@ -30,13 +31,33 @@ def test_stroke_test_measures_the_simulated_brush(tmp_path: Path, monkeypatch: p
     on_sheet = fit(world.image.astype(np.float32) / 255.0, world.px_per_mm, stroke_test.layout(calib.Calibration()))
     # the camera reads what the simulated arm painted
     assert np.abs(np.subtract(model.width_mm, on_sheet.width_mm)).max() <= 0.3, (model.width_mm, on_sheet.width_mm)
-    # and that is the paint model's curve, give or take how deep the arm's tip really went (≤ 0.2 mm)
+    # and that is the paint model's curve at the depths the tip really reached (servo ticks)
     truth = PaintModel().width_mm(np.asarray(model.press_mm) + TOUCH_MM)
-    assert np.abs(np.subtract(model.width_mm, truth)).max() <= 0.6, (model.width_mm, truth)
+    assert np.abs(np.subtract(model.width_mm, truth)).max() <= 0.3, (model.width_mm, truth)
     capacity, p = world.capacity_mm, PaintModel()
     assert abs(model.run_out_mm - capacity * (1 - 0.9 * p.skip_below)) <= 15.0  # a bin and a half (10 mm bins)
     cal = calib.load()
     assert cal.brush_mm == 8 and cal.paint_budget_mm == model.run_out_mm
-    assert abs(float(model.width_at(cal.press_mm)) - 8.0) < 0.05
+    # the press saved is the one to command: the arm reaches deeper by what the test sheet showed
+    assert abs(float(model.width_at(cal.press_mm + model.deeper_mm)) - 8.0) < 0.05
     assert "one dip covers" in r.output
     protocol_sim.forget("st")
+
+
+def test_the_reached_depth_wanders_on_servo_ticks_around_the_commanded_one() -> None:
+    sheet = stroke_test.layout(calib.Calibration())
+    for depth, reached in zip(sheet.depths, sheet.reached, strict=True):
+        x, press = reached[:, 0], reached[:, 2]
+        inside = (x > stroke_test.PRESS_X[0] + 10) & (x < stroke_test.PRESS_X[1] - 10)
+        assert abs(float(np.median(press[inside])) - depth) < 0.15
+        assert np.ptp(press[inside]) > 0.1  # whole ticks of 0.05°: not the commanded depth throughout
+
+
+def test_a_width_belongs_to_the_deepest_footprints_near_it() -> None:
+    x = np.linspace(0.0, 60.0, 6001)
+    flat = np.stack([x, np.zeros_like(x), np.full_like(x, 1.0)], axis=1)
+    curve = (np.array([0.0, 2.0]), np.array([2.0, 10.0]))  # 4 mm of width per mm of press
+    assert stroke_fit.pressed(flat, (20.0, 40.0), curve, 5.0) == pytest.approx(1.0, abs=0.01)
+    bumps = flat.copy()
+    bumps[:, 2] += 0.2 * (np.floor(x) % 2 == 0)  # 1 mm of every 2 mm pressed 0.2 mm deeper
+    assert stroke_fit.pressed(bumps, (20.0, 40.0), curve, 5.0) == pytest.approx(1.2, abs=0.02)

@@ -4,6 +4,11 @@ press and how far one dip goes (camera/stroke_fit.py measures both).
 
 The sheet is the canvas (sheet millimetres throughout). Press rows lie on the left, the long run
 on the right.
+
+The arm does not hold a commanded depth exactly: each joint lands on whole servo ticks (0.05°,
+about 0.2 mm at the tip), so the tip's depth wanders by ±0.2 mm along a stroke, wherever the
+waypoints are. The sheet therefore carries, for every press stroke, the depth the tip really
+reaches along it, worked out from the plan's joint angles as the firmware moves them.
 """
 
 from __future__ import annotations
@@ -15,12 +20,15 @@ import numpy as np
 
 from brushbot.core.brush import Brush, Canvas
 from brushbot.core.painting import Painting, PaletteColor
+from brushbot.robot import kinematics, servo
 from brushbot.robot.calibration import Calibration
 from brushbot.robot.compiler import CompileOptions, compile_plan
 from brushbot.robot.errors import UnreachableError
 from brushbot.robot.estimate import estimate
 from brushbot.robot.journal import Journal
 from brushbot.robot.link import Link
+from brushbot.robot.placement import place
+from brushbot.robot.plan import Plan
 from brushbot.robot.runner import Runner, RunnerUI
 
 #: Press depths tried (mm below the sheet's surface), one stroke each.
@@ -32,6 +40,8 @@ RUN_STROKES = 9  #: strokes of the long run (9 × 100 mm from one dip)
 TOP_MM = 12.0  #: the first row's height on the sheet
 #: The test paint: any dark colour reads well against white paper (this is what the prompt shows).
 INK_RGB = (0.12, 0.23, 0.58)
+#: Poses taken between two servo frames when following the tip's depth (finer than a servo tick).
+FOLLOW_POSES = 40
 
 
 @dataclass(frozen=True)
@@ -45,6 +55,8 @@ class TestSheet:
     run_y: tuple[float, ...]  #: long-run strokes, painted in this order from one dip
     run_press_mm: float
     brush_mm: float  #: the calibrated brush's width: the strokes are planned for it, so it paints them
+    #: per press stroke, ``(K, 3)``: where the tip is on the sheet (x, y mm) and how deep (mm)
+    reached: tuple[np.ndarray, ...] = ()
 
 
 def layout(cal: Calibration) -> TestSheet:
@@ -54,7 +66,29 @@ def layout(cal: Calibration) -> TestSheet:
     if w < need[0] or h < need[1]:
         raise UnreachableError(f"the stroke test needs a sheet of at least {need[0]:.0f} × {need[1]:.0f} mm; "
                                f"the calibrated one is {w:.0f} × {h:.0f} mm")
-    return TestSheet(w, h, rows[: len(DEPTHS)], DEPTHS, rows[:RUN_STROKES], cal.press_mm, cal.brush_mm)
+    sheet = TestSheet(w, h, rows[: len(DEPTHS)], DEPTHS, rows[:RUN_STROKES], cal.press_mm, cal.brush_mm)
+    press = [reached_depth(compile_plan(p, c, CompileOptions(paint_budget_mm=1e9)), c) for p, c in _jobs(sheet, cal)]
+    return replace(sheet, reached=tuple(press[: len(DEPTHS)]))
+
+
+def reached_depth(plan: Plan, cal: Calibration) -> np.ndarray:
+    """Sheet x, y (mm) and depth below the sheet (mm) of the tip along a plan's brush-down stretch,
+    ``(K, 3)``: the firmware's frames of each move (servo.py), the servos sweeping straight from
+    one frame's angles to the next, through their tick quantisation and the calibrated arm."""
+    down = [k for k, s in enumerate(plan.steps) if s.kind in ("down", "paint", "up")]
+    cdeg = np.round(plan.servo * 100).astype(np.int64)
+    frames = [servo.interpolate(cdeg[a], cdeg[b], np.arange(n + 1), n)
+              for a, b in zip(down[:-1], down[1:], strict=True)
+              for n in [servo.move_frames(cdeg[a], cdeg[b], plan.steps[b].speed)]]
+    path = np.concatenate(frames)
+    f = np.linspace(0.0, 1.0, FOLLOW_POSES, endpoint=False)[:, None, None]
+    swept = np.round(path[:-1] + (path[1:] - path[:-1]) * f).astype(np.int64).transpose(1, 0, 2).reshape(-1, 6)
+    tips = kinematics.forward(cal, servo.ticks_to_deg(servo.cdeg_to_ticks(swept)))
+    p = cal.paper
+    sheet = place(cal, Canvas(width_mm=p.width_mm, aspect=p.height_mm / p.width_mm))
+    uv = sheet.to_canvas(tips)
+    depth = sheet.surface(uv) - sheet.height_above(tips)
+    return np.concatenate([uv, depth[:, None]], axis=1)
 
 
 def _painting(sheet: TestSheet, ys: tuple[float, ...], x: tuple[float, float]) -> Painting:
@@ -66,12 +100,16 @@ def _painting(sheet: TestSheet, ys: tuple[float, ...], x: tuple[float, float]) -
                                 pts, np.tile(INK_RGB, (n, 1)), color=np.zeros(n, int), palette=[ink])
 
 
-def paint(sheet: TestSheet, cal: Calibration, link: Link, ui: RunnerUI) -> None:
-    """Paint the test sheet: each press stroke from a fresh dip, then the long run from one dip."""
+def _jobs(sheet: TestSheet, cal: Calibration) -> list[tuple[Painting, Calibration]]:
+    """The press strokes, one job each (its own dip), then the long run as one job."""
     jobs = [(_painting(sheet, (y,), PRESS_X), replace(cal, press_mm=d)) for y, d in zip(sheet.rows_y, sheet.depths,
                                                                                          strict=True)]
-    jobs.append((_painting(sheet, sheet.run_y, RUN_X), cal))
-    for painting, c in jobs:
+    return [*jobs, (_painting(sheet, sheet.run_y, RUN_X), cal)]
+
+
+def paint(sheet: TestSheet, cal: Calibration, link: Link, ui: RunnerUI) -> None:
+    """Paint the test sheet: each press stroke from a fresh dip, then the long run from one dip."""
+    for painting, c in _jobs(sheet, cal):
         plan = compile_plan(painting, c, CompileOptions(paint_budget_mm=1e9))  # one dip per job
         scratch = Journal("", "", None, c.sha256(), "", {}, len(plan.steps), path=os.devnull)
         Runner(plan, painting, c, CompileOptions(), link, scratch, ui, estimate(plan).step_s).run()
