@@ -58,6 +58,13 @@ MUTATIONS = (
     Mutation("no-progress-log", ROBOT + "journal.py", "fd = os.open(self.log_path",
              "return\n        fd = os.open(self.log_path",
              ("tests/test_robot_killed_host.py",)),
+    Mutation("firmware-no-ramps", ROBOT + "firmware/motion.c", "uint16_t cap = (uint16_t)(step + MAX_ACCEL);",
+             "uint16_t cap = top;", ("tests/test_robot_firmware.py",)),
+    Mutation("firmware-no-corners", ROBOT + "firmware/motion.c",
+             "leave = motion_queued ? corner(d, speed10, &queue[q_head]) : 0;", "leave = 0;",
+             ("tests/test_robot_firmware.py",)),
+    Mutation("simulator-no-ramps", ROBOT + "servo.py", "min(step + ACCEL, top)", "top",
+             ("tests/test_robot_protocol.py",)),
     Mutation("calibrate-watchdog-on", ROBOT + "calibrate.py", 'for op, args in (("W", (0,)), ("R", ())):',
              "for op, args in ():", ("tests/test_robot_calibrate.py::test_calibrate_at_human_pace_then_parks",)),
 )

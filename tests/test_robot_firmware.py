@@ -14,6 +14,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from brushbot.robot import protocol as P
@@ -168,27 +169,39 @@ def test_watchdog_lifts_and_holds_until_resumed(board: Board) -> None:
     assert board.ask("37 M 90 60 60 60 90 73 300") == "ok 37"
 
 
-def test_queued_moves_follow_each_other_without_a_dwell(board: Board) -> None:
-    """Three moves sent at once: each starts in the frame after the previous one ends, so their
-    acknowledgements are exactly their own durations apart (an unqueued firmware answers busy)."""
+def test_queued_moves_ramp_and_flow_as_the_simulator_moves_them(board: Board) -> None:
+    """Moves sent at once behind a running one: each starts in the frame after the previous one
+    ends, so their acknowledgements are exactly their own durations apart, and those durations
+    are servo.profile's: up from rest by at most ACCEL a frame, through the corners into moves
+    going the same way at full speed, down to a stop at the last (without ramps: 10, 10, 5 frames)."""
     st = P.parse_status(P.decode(board.ask("40 ?").encode()))  # type: ignore[arg-type]
     a = list(st.angles)
-    lines, frames = [], []
-    for seq, step in ((41, 6.0), (42, 6.0), (43, 3.0)):  # 30 °/s: 0.6° a frame
-        a[1] = round(a[1] + step, 2)
-        lines.append(P.encode_move(seq, a, 30.0).decode().strip())
-        frames.append(int(round(step / 0.6)))
+    a[2] = round(a[2] + (10.0 if a[2] < 90 else -10.0), 2)
+    lines = [P.encode_move(40, a, 30.0).decode().strip(),  # runs while the others arrive
+             P.encode_move(41, a, 30.0).decode().strip()]  # stays put: the next starts from rest
+    poses, b = [], list(a)
+    for seq, step in ((42, 6.0), (43, 6.0), (44, 3.0)):  # 30 °/s: 0.6° a frame at full speed
+        b[1] = round(b[1] + step, 2)
+        lines.append(P.encode_move(seq, b, 30.0).decode().strip())
+        poses.append(np.round(np.array(b) * 100).astype(np.int64))
     board.send("!stamps")
     board.send("\n".join(lines))
-    got = [board.line().split() for _ in range(3)]
+    got = [board.line().split() for _ in range(5)]
     board.send("!stamps")
-    assert [g[1:] for g in got] == [["ok", "41"], ["ok", "42"], ["ok", "43"]]
+    assert [g[1:] for g in got] == [["ok", str(s)] for s in range(40, 45)]
     t = [int(g[0][1:]) for g in got]
-    for k in (1, 2):  # a dwell would add a whole 20 ms frame; frames run 11 us long (the ISR's edges)
-        assert abs((t[k] - t[k - 1]) - frames[k] * 20000) <= 1000, (t, frames)
+    frames, prev, step = [], np.round(np.array(a) * 100).astype(np.int64), 0
+    for k, pose in enumerate(poses):
+        leave = servo.exit_step(prev, pose, 30.0, poses[k + 1], 30.0) if k + 1 < len(poses) else 0
+        moved, step = servo.profile(prev, pose, 30.0, step, leave)
+        frames.append(len(moved) - 1)
+        prev = pose
+    assert frames != [10, 10, 5]
+    for k in (2, 3, 4):  # a dwell would add a whole 20 ms frame; frames run 11 us long (the ISR's edges)
+        assert abs((t[k] - t[k - 1]) - frames[k - 2] * 20000) <= 1000, (t, frames)
     # a move queued behind one the board never got is refused, so a lost line cannot reorder moves
-    assert board.ask(P.encode_move(45, a, 30.0, prev=44).decode().strip()) == f"err 45 {P.ERR_ORDER} out of order"
-    assert board.ask(P.encode_move(46, a, 30.0, prev=43).decode().strip()) == "ok 46"
+    assert board.ask(P.encode_move(46, b, 30.0, prev=45).decode().strip()) == f"err 46 {P.ERR_ORDER} out of order"
+    assert board.ask(P.encode_move(47, b, 30.0, prev=44).decode().strip()) == "ok 47"
 
 
 def test_reset_sends_the_banner_again(board: Board) -> None:

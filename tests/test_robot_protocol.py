@@ -65,11 +65,23 @@ def test_firmware_model_banner_moves_dedup_and_errors() -> None:
     assert out[-1] == "ok 8 idle 90.00 60.00 60.00 60.00 90.00 73.00 1"
 
 
-def test_move_timing_matches_the_frame_rule() -> None:
-    # 30 degrees at 30 deg/s: 60 cdeg per 20 ms frame → 50 frames = 1 s.
-    assert servo.move_frames([9000] * 6, [9000, 6000, 9000, 9000, 9000, 9000], 30.0) == 50
-    frames = servo.interpolate([0] * 6, [100, -100, 0, 0, 0, 0], np.arange(4), 3)
-    assert frames[:, 0].tolist() == [0, 33, 66, 100] and frames[:, 1].tolist() == [0, -33, -66, -100]
+def test_moves_ramp_by_the_acceleration_limit_and_arrive_together() -> None:
+    # 30 degrees at 30 deg/s: 60 cdeg per 20 ms frame would be 50 frames; ramps of 24 cdeg per
+    # frame per frame up from rest and down to a stop add 2
+    start, end = np.array([9000] * 6), np.array([9000, 6000, 9000, 9000, 8000, 9000])
+    frames, last = servo.profile(start, end, 30.0)
+    steps = np.abs(np.diff(frames[:, 1]))
+    assert len(frames) - 1 == 52 and steps.max() == 60
+    assert np.abs(np.diff(np.concatenate([[0], steps, [0]]))).max() <= servo.ACCEL  # from rest, to rest
+    assert np.array_equal(frames[-1], end) and last == steps[-1]
+    done = (frames[:, 1] - 9000) / -3000
+    assert np.abs((frames[:, 4] - 9000) / -1000 - done).max() < 0.001  # every joint the same way along
+    # a move queued behind one going the same way keeps its speed; a corner slows it
+    ahead, across = end.copy(), end.copy()
+    ahead[1], across[2] = 3000, 6000
+    assert servo.exit_step(start, end, 30.0, ahead, 30.0) == 60
+    assert servo.exit_step(start, end, 30.0, across, 30.0) == servo.ACCEL
+    assert len(servo.profile(start, end, 30.0, 0, 60)[0]) - 1 == 51  # no ramp down at the end
 
 
 def test_watchdog_lifts_once_and_holds() -> None:

@@ -18,6 +18,7 @@ from brushbot.core.brush import Brush, Canvas
 from brushbot.core.painting import Painting, PaletteColor
 from brushbot.render.export import render_painting
 from brushbot.robot import calibration as calib
+from brushbot.robot import servo
 from brushbot.robot.compiler import CompileOptions
 from brushbot.robot.errors import DeviceError, JobError
 from brushbot.robot.job import connect, prepare, reopen
@@ -340,12 +341,15 @@ def test_host_caps_speeds_and_makes_the_first_move_slowly() -> None:
     protocol_sim.register("caps", World())
     link = connect("sim://caps")
     fw = protocol_sim.entry("caps")["fw"]
+    def ramped_s(deg: float, speed: float) -> float:  # at full speed, plus the ramps from and to rest
+        return len(servo.lead_steps(int(deg * 100), servo.per_frame(speed), 0, 0)) * servo.FRAME_S
+
     t0 = fw.skew
     assert link.move((90, 60, 90, 90, 90, 73), 300.0, 0.1).ok  # 30° at the first-move speed
-    assert fw.skew - t0 == pytest.approx(30.0 / link_mod.FIRST_DEG_S, abs=0.021)
+    assert fw.skew - t0 == pytest.approx(ramped_s(30.0, link_mod.FIRST_DEG_S), abs=0.021)  # and the wire
     t0 = fw.skew
     assert link.move((90, 120, 90, 90, 90, 73), 300.0, 0.1).ok  # 60° at the cap, not at 300 °/s
-    assert fw.skew - t0 == pytest.approx(60.0 / link_mod.MAX_DEG_S, abs=0.021)
+    assert fw.skew - t0 == pytest.approx(ramped_s(60.0, link_mod.MAX_DEG_S), abs=0.021)
     link.ser.close()
     protocol_sim.forget("caps")
 

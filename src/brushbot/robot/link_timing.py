@@ -6,10 +6,15 @@ starts in the frame after them: the link costs nothing. A move sent only after t
 was acknowledged finds the board idle for a full round trip. The runner sends every move ahead
 except the first after a prompt (a human mixes paint, nothing runs), so the estimate charges the
 round trip only there; the simulator models the same wire so the estimate can be checked.
+
+Moves ramp up and down (firmware/motion.c, servo.profile); a move whose successor is already
+queued when it starts keeps its speed through the corner, so a move's time depends on its
+neighbours: the first move after a prompt starts alone and stops, those sent ahead flow.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,18 +54,32 @@ def sent_ahead(plan: Plan) -> np.ndarray:
     return out
 
 
+def streamed_frames(plan: Plan, start_cdeg: tuple[int, ...] = servo.BOOT_CDEG) -> Iterator[tuple[int, np.ndarray]]:
+    """Each move's frames as the board runs the streamed plan, ``(step, (n + 1, 6) cdeg)`` with
+    the move's start first: ramped, and through the corner into the next move where that one was
+    queued in time (sent ahead, and not the first after a prompt)."""
+    cdeg = np.round(plan.servo * 100).astype(np.int64)
+    ahead = sent_ahead(plan)
+    prev = np.asarray(start_cdeg, dtype=np.int64)
+    step = 0
+    for k, s in enumerate(plan.steps):
+        if s.kind == "prompt":
+            continue
+        if not ahead[k]:
+            step = 0  # the board stood idle, waiting for this line
+        flows = ahead[k] and k + 1 < len(plan.steps) and ahead[k + 1]
+        leave = servo.exit_step(prev, cdeg[k], s.speed, cdeg[k + 1], plan.steps[k + 1].speed) if flows else 0
+        frames, step = servo.profile(prev, cdeg[k], s.speed, step, leave)
+        yield k, frames
+        prev = cdeg[k]
+
+
 def step_times(plan: Plan, link: LinkTiming = LinkTiming(),
                start_cdeg: tuple[int, ...] = servo.BOOT_CDEG) -> np.ndarray:
     """Seconds per step on the board's clock: the firmware's frames for each move, plus a round
     trip where the move could not be sent ahead (0 for prompts)."""
-    cdeg = np.round(plan.servo * 100).astype(np.int64)
     ahead = sent_ahead(plan)
     out = np.zeros(len(plan.steps))
-    prev = np.asarray(start_cdeg, dtype=np.int64)
-    for k, s in enumerate(plan.steps):
-        if s.kind == "prompt":
-            continue
-        out[k] = servo.move_frames(prev, cdeg[k], s.speed) * servo.FRAME_S + (0.0 if ahead[k] else link.round_trip_s)
-        prev = cdeg[k]
+    for k, frames in streamed_frames(plan, start_cdeg):
+        out[k] = (len(frames) - 1) * servo.FRAME_S + (0.0 if ahead[k] else link.round_trip_s)
     return out
-

@@ -27,6 +27,7 @@ from brushbot.robot.errors import UnreachableError
 from brushbot.robot.estimate import estimate
 from brushbot.robot.journal import Journal
 from brushbot.robot.link import Link
+from brushbot.robot.link_timing import streamed_frames
 from brushbot.robot.placement import place
 from brushbot.robot.plan import Plan
 from brushbot.robot.runner import Runner, RunnerUI
@@ -73,14 +74,12 @@ def layout(cal: Calibration) -> TestSheet:
 
 def reached_depth(plan: Plan, cal: Calibration) -> np.ndarray:
     """Sheet x, y (mm) and depth below the sheet (mm) of the tip along a plan's brush-down stretch,
-    ``(K, 3)``: the firmware's frames of each move (servo.py), the servos sweeping straight from
-    one frame's angles to the next, through their tick quantisation and the calibrated arm."""
-    down = [k for k, s in enumerate(plan.steps) if s.kind in ("down", "paint", "up")]
-    cdeg = np.round(plan.servo * 100).astype(np.int64)
-    frames = [servo.interpolate(cdeg[a], cdeg[b], np.arange(n + 1), n)
-              for a, b in zip(down[:-1], down[1:], strict=True)
-              for n in [servo.move_frames(cdeg[a], cdeg[b], plan.steps[b].speed)]]
-    path = np.concatenate(frames)
+    ``(K, 3)``: the firmware's frames of each move (link_timing.streamed_frames), the servos
+    sweeping straight from one frame's angles to the next, through their tick quantisation and
+    the calibrated arm."""
+    down = {k for k, s in enumerate(plan.steps) if s.kind in ("down", "paint", "up")}
+    moves = [f for k, f in streamed_frames(plan) if k in down]
+    path = np.concatenate([moves[0][:1], *(f[1:] for f in moves)])
     f = np.linspace(0.0, 1.0, FOLLOW_POSES, endpoint=False)[:, None, None]
     swept = np.round(path[:-1] + (path[1:] - path[:-1]) * f).astype(np.int64).transpose(1, 0, 2).reshape(-1, 6)
     tips = kinematics.forward(cal, servo.ticks_to_deg(servo.cdeg_to_ticks(swept)))

@@ -24,6 +24,9 @@
 #define MAX_LINE 96
 #define DEFAULT_WATCHDOG_MS 5000u
 #define LIFT_SPEED10 300 /* tenths of deg/s for the watchdog's brush lift */
+/* Largest change of the leading joint's step from one frame to the next, cdeg per frame per frame
+ * (24 is 600 deg/s^2); also the largest jump of any joint's speed at a corner between moves. */
+#define MAX_ACCEL 24
 
 /* Joint limits in centidegrees: base, shoulder, elbow, wrist, wrist rotation, gripper. */
 extern const int16_t joint_lo[NSERVO];

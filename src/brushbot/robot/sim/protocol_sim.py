@@ -28,6 +28,9 @@ from brushbot.robot.sim.link_clock import LinkClock
 from brushbot.robot.sim.paint_model import PaintModel
 from brushbot.robot.sim.world import World
 
+#: A host polling without a timeout (the simnet server) that has sent nothing for this long (wall
+#: seconds) is waiting: the move it sent last gets no successor in time.
+LATE_S = 0.1
 #: name → (world, faults, firmware or None, options)
 _REGISTRY: dict[str, dict] = {}
 
@@ -92,20 +95,24 @@ class Serial(SerialBase):
         self._out = bytearray()
         self.entry["link"].dropped()  # what the last connection left unread is gone
         self._pending: list[tuple[float, bytes]] = []
+        self._queued_at = 0.0  # wall time of the last line written
         self._dead = False
         self._deaf = False
         fw: Firmware | None = self.entry["fw"]
         if fw is None:
-            self.entry["fw"] = Firmware(self.entry["world"], self._emit)
+            fw = self.entry["fw"] = Firmware(self.entry["world"], self._emit)
         else:
+            fw.flush()  # the board ran what it had queued while nobody listened
             fw.emit = self._emit
             if self.entry["reset_on_open"]:
                 fw.reset()
+        fw.arrived = self.entry["link"].move_arrived
         self.is_open = True
 
     def close(self) -> None:
         if self.is_open:
             self.is_open = False
+            self.entry["fw"].flush()
             self.entry["world"].save()
         super().close()
 
@@ -175,6 +182,7 @@ class Serial(SerialBase):
         return True
 
     def _pull_cable(self) -> None:
+        self.entry["fw"].flush()  # the board runs on; its replies go nowhere
         self._dead = True
         self._out.clear()
         self.entry["link"].dropped()
@@ -209,6 +217,8 @@ class Serial(SerialBase):
         deadline = time.monotonic() + (self._timeout if self._timeout is not None else 3600.0)
         while True:
             self._release()
+            if not self._out and (self._timeout != 0 or time.monotonic() - self._queued_at > LATE_S):
+                self.entry["fw"].flush()  # the host waits: the move queued last gets no successor in time
             self.entry["fw"].tick()
             if self._out or time.monotonic() >= deadline:
                 break
@@ -223,14 +233,9 @@ class Serial(SerialBase):
         self._check()
         fw: Firmware = self.entry["fw"]
         clock: LinkClock = self.entry["link"]
-        arrival = clock.arrival(len(data))
-        parts = data.split()
-        if len(parts) >= 2 and parts[1] == b"M" and parts[0].isdigit() and int(parts[0]) != fw.last_done:
-            fw.skew += clock.move_arrived(arrival, fw.skew)
-        else:
-            fw.skew = max(fw.skew, arrival)  # the board idled until the line came
-        fw.arrival_s = arrival
+        fw.arrival_s = clock.arrival(len(data))  # the firmware idles until then if it has nothing to do
         fw.receive(bytes(data), self._before_line)
+        self._queued_at = time.monotonic()
         return len(data)
 
     def reset_input_buffer(self) -> None:
