@@ -41,8 +41,8 @@ RUN_STROKES = 9  #: strokes of the long run (9 × 100 mm from one dip)
 TOP_MM = 12.0  #: the first row's height on the sheet
 #: The test paint: any dark colour reads well against white paper (this is what the prompt shows).
 INK_RGB = (0.12, 0.23, 0.58)
-#: Poses taken between two servo frames when following the tip's depth (finer than a servo tick).
-FOLLOW_POSES = 40
+#: Joint steps (degrees) the tip's depth is followed in between two servo frames (about a tick).
+FOLLOW_DEG = 0.05
 
 
 @dataclass(frozen=True)
@@ -80,8 +80,9 @@ def reached_depth(plan: Plan, cal: Calibration) -> np.ndarray:
     down = {k for k, s in enumerate(plan.steps) if s.kind in ("down", "paint", "up")}
     moves = [f for k, f in streamed_frames(plan) if k in down]
     path = np.concatenate([moves[0][:1], *(f[1:] for f in moves)])
-    f = np.linspace(0.0, 1.0, FOLLOW_POSES, endpoint=False)[:, None, None]
-    swept = np.round(path[:-1] + (path[1:] - path[:-1]) * f).astype(np.int64).transpose(1, 0, 2).reshape(-1, 6)
+    n = np.maximum(1, np.ceil(np.abs(np.diff(path, axis=0)).max(axis=1) / 100.0 / FOLLOW_DEG)).astype(int)
+    swept = np.concatenate([path[:1], *(np.round(a + (b - a) * (np.arange(1, k + 1) / k)[:, None]).astype(np.int64)
+                                        for a, b, k in zip(path[:-1], path[1:], n, strict=True))])
     tips = kinematics.forward(cal, servo.ticks_to_deg(servo.cdeg_to_ticks(swept)))
     p = cal.paper
     sheet = place(cal, Canvas(width_mm=p.width_mm, aspect=p.height_mm / p.width_mm))
