@@ -28,9 +28,9 @@ from brushbot.robot.sim.link_clock import LinkClock
 from brushbot.robot.sim.paint_model import PaintModel
 from brushbot.robot.sim.world import World
 
-#: A host polling without a timeout (the simnet server) that has sent nothing for this long (wall
-#: seconds) is waiting: the move it sent last gets no successor in time.
-LATE_S = 0.1
+#: A move that has waited this long (wall seconds) for its successor from a host polling without
+#: a timeout (the simnet server) gets none in time: the host is waiting for a reply.
+LATE_S = 0.03
 #: name → (world, faults, firmware or None, options)
 _REGISTRY: dict[str, dict] = {}
 
@@ -95,7 +95,7 @@ class Serial(SerialBase):
         self._out = bytearray()
         self.entry["link"].dropped()  # what the last connection left unread is gone
         self._pending: list[tuple[float, bytes]] = []
-        self._queued_at = 0.0  # wall time of the last line written
+        self._queued_at = 0.0  # wall time the move waiting for its successor arrived
         self._dead = False
         self._deaf = False
         fw: Firmware | None = self.entry["fw"]
@@ -234,8 +234,10 @@ class Serial(SerialBase):
         fw: Firmware = self.entry["fw"]
         clock: LinkClock = self.entry["link"]
         fw.arrival_s = clock.arrival(len(data))  # the firmware idles until then if it has nothing to do
+        waiting = fw.pending[0] if fw.pending is not None else None
         fw.receive(bytes(data), self._before_line)
-        self._queued_at = time.monotonic()
+        if fw.pending is not None and fw.pending[0] != waiting:  # (not a retransmission of it)
+            self._queued_at = time.monotonic()
         return len(data)
 
     def reset_input_buffer(self) -> None:
