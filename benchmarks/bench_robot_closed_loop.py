@@ -28,7 +28,7 @@ from brushbot.core.image_io import load_image, resize_to_width
 from brushbot.core.palette import photo_paints
 from brushbot.planners.registry import make_planner
 from brushbot.robot import calibration as calib
-from brushbot.robot.calibrate import Calibrator
+from brushbot.robot.calibration_run import Calibrator
 from brushbot.robot.camera.closed_loop import LoopOptions, paint_in_passes
 from brushbot.robot.camera.compare import crop_canvas
 from brushbot.robot.camera.rectify import rectify

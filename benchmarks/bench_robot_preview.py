@@ -26,7 +26,7 @@ from brushbot.core.painting import Painting
 from brushbot.core.palette import PaletteColor
 from brushbot.render.export import render_painting
 from brushbot.robot import calibration as calib
-from brushbot.robot.calibrate import Calibrator
+from brushbot.robot.calibration_run import Calibrator
 from brushbot.robot.compiler import CompileOptions
 from brushbot.robot.job import connect, prepare
 from brushbot.robot.sim import protocol_sim

@@ -66,7 +66,7 @@ MUTATIONS = (
              ("tests/test_robot_firmware.py",)),
     Mutation("simulator-no-ramps", ROBOT + "servo.py", "min(step + ACCEL, top)", "top",
              ("tests/test_robot_protocol.py",)),
-    Mutation("calibrate-watchdog-on", ROBOT + "calibrate.py", 'for op, args in (("W", (0,)), ("R", ())):',
+    Mutation("calibrate-watchdog-on", ROBOT + "calibration_run.py", 'for op, args in (("W", (0,)), ("R", ())):',
              "for op, args in ():", ("tests/test_robot_calibrate.py::test_calibrate_at_human_pace_then_parks",)),
 )
 

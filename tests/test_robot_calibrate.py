@@ -9,7 +9,7 @@ import pytest
 
 from brushbot.robot import calibration as calib
 from brushbot.robot import kinematics
-from brushbot.robot.calibrate import Calibrator, pattern_strokes
+from brushbot.robot.calibration_run import Calibrator, pattern_strokes
 from brushbot.robot.job import connect
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.world import World

@@ -11,7 +11,7 @@ from brushbot.core.brush import Canvas
 from brushbot.robot import calibration as calib
 from brushbot.robot import kinematics
 from brushbot.robot.backlash import Compensator
-from brushbot.robot.calibrate import Calibrator
+from brushbot.robot.calibration_run import Calibrator
 from brushbot.robot.fit import Touch, fit_touches
 from brushbot.robot.job import connect
 from brushbot.robot.placement import place

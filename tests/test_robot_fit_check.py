@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from brushbot.robot import calibration as calib
-from brushbot.robot.calibrate import EDGE_MIDDLES, Calibrator
+from brushbot.robot.calibration_run import EDGE_MIDDLES, Calibrator
 from brushbot.robot.fit_check import implausible
 from brushbot.robot.job import connect
 from brushbot.robot.sim import protocol_sim

@@ -12,7 +12,7 @@ import pytest
 from brushbot.core import strokes_file
 from brushbot.render.export import render_painting
 from brushbot.robot import calibration as calib
-from brushbot.robot.calibrate import Calibrator
+from brushbot.robot.calibration_run import Calibrator
 from brushbot.robot.compiler import CompileOptions
 from brushbot.robot.job import connect, prepare
 from brushbot.robot.sim import protocol_sim

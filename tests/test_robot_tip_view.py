@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from brushbot.robot import calibration as calib
-from brushbot.robot.calibrate import Calibrator
+from brushbot.robot.calibration_run import Calibrator
 from brushbot.robot.job import connect
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.arm_errors import ArmErrors

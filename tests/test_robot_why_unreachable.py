@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from brushbot.robot import calibration as calib
-from brushbot.robot.calibrate import Calibrator
+from brushbot.robot.calibration_run import Calibrator
 from brushbot.robot.job import connect
 from brushbot.robot.sim import protocol_sim
 from brushbot.robot.sim.world import World

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from brushbot.robot.calibrate import EDGE_MIDDLES, MARKS, Calibrator
+from brushbot.robot.calibration_run import EDGE_MIDDLES, MARKS, Calibrator
 from brushbot.robot.sim.world import World
 
 HOVER_MM = 5.0

@@ -43,7 +43,7 @@ def calibrate_cmd(
 ) -> None:
     """Jog the brush with keys, touch marks on the sheet (then F fits tool, joints and heights),
     mark pots, water, towel and park. Ctrl-C parks the arm and quits without saving (exit 130)."""
-    from brushbot.robot.calibrate import HELP, Calibrator, pattern_strokes
+    from brushbot.robot.calibration_run import HELP, Calibrator, pattern_strokes
     from brushbot.robot.sim.tip_view import tip_against_marks
 
     sheet_mm = _sheet_size(sheet)

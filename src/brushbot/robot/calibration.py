@@ -3,7 +3,7 @@
 Robot frame: millimetres, origin on the table under the base axis, +x straight ahead (base servo
 at its calibrated zero), +y to the arm's left, +z up. Calibration is plain JSON in the user's
 config directory; its SHA-256 guards a resumed job against a silently changed setup. This is
-the calibration itself and its file; the interactive run that measures it is ``robot/calibrate.py``.
+the calibration itself and its file; the interactive run that measures it is ``robot/calibration_run.py``.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from brushbot.robot.calibrate import MARK_NAMES
+from brushbot.robot.calibration_run import MARK_NAMES
 from brushbot.robot.sim.world import World
 
 
