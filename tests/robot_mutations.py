@@ -57,7 +57,7 @@ MUTATIONS = (
              ("tests/test_robot_fit.py::test_five_touches_fit_tool_gains_and_heights",)),
     Mutation("no-progress-log", ROBOT + "journal.py", "fd = os.open(self.log_path",
              "return\n        fd = os.open(self.log_path",
-             ("tests/test_robot_killed_host.py",)),
+             ("tests/test_robot_killed_host.py::test_moves_logged_after_the_last_save_survive_a_kill",)),
     Mutation("firmware-no-ramps", ROBOT + "firmware/motion.c", "uint16_t cap = (uint16_t)(step + MAX_ACCEL);",
              "uint16_t cap = top;", ("tests/test_robot_firmware.py",)),
     Mutation("firmware-no-corners", ROBOT + "firmware/motion.c",

@@ -83,3 +83,24 @@ def test_kill_9_mid_job_then_resume_paints_every_segment_once(
     # a reset board cannot tell which of the moves queued on it finished: those few are retraced
     assert counts.max() == 1 if not reset_on_open else (counts > 1).sum() <= QUEUE
     assert doc["events"]["dry_mm"] == 0 and doc["events"]["smears"] == 0
+
+
+def test_moves_logged_after_the_last_save_survive_a_kill(tmp_path: Path) -> None:
+    """What the arm confirmed between two saves is in the progress log, so a host killed there
+    resumes after it (and asks the board about the move still in flight), not from the last save."""
+    from brushbot.robot.journal import Journal
+
+    j = Journal(strokes_path="strokes.json", strokes_sha256="s", calibration_path=None, calibration_sha256="c",
+                port="sim://", options={}, total_steps=10, path=str(tmp_path / "robot-job.json"))
+    j.save()
+    j.log_send(0, 1)
+    j.log_ack(0)
+    j.log_send(1, 2)
+    j.log_send(2, 3)
+    j.log_ack(1)  # then kill -9: no save
+    back = Journal.load(tmp_path / "robot-job.json")
+    assert back.done == 2
+    assert back.inflight == [{"seq": 3, "step": 2}]
+    back.save()  # a save holds everything logged, and the log starts over
+    assert Journal.load(tmp_path / "robot-job.json").done == 2
+    assert Path(back.log_path).read_text() == ""
