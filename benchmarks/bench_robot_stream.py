@@ -23,12 +23,9 @@ from brushbot.core.image_io import load_image
 from brushbot.painter import PaintOptions, paint_image
 from brushbot.planners.registry import make_planner
 from brushbot.robot.compiler import CompileOptions
-from brushbot.robot.job import connect, prepare
+from brushbot.robot.job import prepare
 from brushbot.robot.protocol import QUEUE
-from brushbot.robot.runner import Runner
-from brushbot.robot.sim import protocol_sim
-from brushbot.robot.sim.human import SimulatedHuman
-from brushbot.robot.sim.world import World
+from brushbot.robot.sim.clocked_run import clocked_run
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,19 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def paint_on_sim(strokes: Path, queue: int) -> tuple[float, float, float, int]:
     """(ETA s, board clock s, queued share, moves) of one run."""
     job = prepare(strokes, None, "sim://stream", CompileOptions(), journal_path=os.devnull)
-    protocol_sim.register("stream", World(), reset_on_open=False)
-    link = connect("sim://stream")
-    entry = protocol_sim.entry("stream")
-    t0, clock = entry["fw"].skew, entry["link"]
-    clock.queued = clock.idle = 0
-    try:
-        human = SimulatedHuman(link.ser)
-        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, human, job.est.step_s,
-               queue=queue).run()
-    finally:
-        link.ser.close()
-        protocol_sim.forget("stream")
-    board = entry["fw"].skew - t0
+    clock, board = clocked_run(job, "stream", queue=queue)
     return job.est.total_s, board, clock.queued_share, clock.queued + clock.idle
 
 

@@ -12,11 +12,8 @@ import pytest
 
 from brushbot.core import strokes_file
 from brushbot.robot.compiler import CompileOptions
-from brushbot.robot.job import connect, prepare
-from brushbot.robot.runner import Runner
-from brushbot.robot.sim import protocol_sim
-from brushbot.robot.sim.human import SimulatedHuman
-from brushbot.robot.sim.world import World
+from brushbot.robot.job import prepare
+from brushbot.robot.sim.clocked_run import clocked_run
 from test_robot_sim import example
 
 
@@ -27,18 +24,8 @@ def _run_on_sim(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, strokes: int = 
     path = tmp_path / "strokes.json"
     strokes_file.save(example(strokes), path)
     job = prepare(path, None, "sim://stream", CompileOptions(), journal_path=os.devnull)
-    protocol_sim.register("stream", World(), reset_on_open=False)
-    link = connect("sim://stream")
-    entry = protocol_sim.entry("stream")
-    t0, clock = entry["fw"].skew, entry["link"]
-    clock.queued = clock.idle = 0
-    try:
-        human = SimulatedHuman(link.ser)
-        Runner(job.plan, job.painting, job.cal, job.opts, link, job.journal, human, job.est.step_s, **runner).run()
-    finally:
-        link.ser.close()
-        protocol_sim.forget("stream")
-    return job.plan, job.est.total_s, clock, entry["fw"].skew - t0
+    clock, board = clocked_run(job, "stream", **runner)
+    return job.plan, job.est.total_s, clock, board
 
 
 def test_every_move_streams_and_the_eta_matches_the_board(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
